@@ -1,0 +1,96 @@
+// UDP multicast (or unicast) receiver and sender for SSL traffic. Works on
+// loopback: a group 224.x with interface 127.0.0.1 or "lo".
+//
+// The receiver never blocks forever (receive() takes a timeout) and keeps
+// counters for what it had to drop, so a caller can say what was lost.
+#pragma once
+
+#include "vigil/common/time.h"
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace vigil::net {
+
+struct Endpoint {
+  std::string address;  // dotted IPv4, multicast group or unicast address
+  std::uint16_t port = 0;
+};
+
+/// Parses "ADDR:PORT" (e.g. "224.5.23.2:10006"). Throws std::invalid_argument
+/// with a message naming the text and what is wrong.
+Endpoint parse_endpoint(std::string_view text);
+
+struct ReceiverCounters {
+  std::uint64_t datagrams = 0;   // received and delivered
+  std::uint64_t oversized = 0;   // longer than max_datagram_bytes (truncated, dropped)
+  std::uint64_t dropped = 0;     // lost to a full queue / socket buffer where known
+  std::uint64_t undecodable = 0; // counted by the caller via count_undecodable()
+};
+
+struct ReceiverOptions {
+  Endpoint endpoint;
+  /// Interface name ("lo", "eth0") or IPv4 address; empty = any.
+  std::string interface;
+  /// Datagrams longer than this are counted as oversized and dropped.
+  std::size_t max_datagram_bytes = 65507;
+  /// SO_RCVBUF request; bounds what the kernel queues for us.
+  int socket_buffer_bytes = 4 * 1024 * 1024;
+};
+
+struct Datagram {
+  std::string payload;
+  TimeNs receive_time_ns = 0;  // Unix time, ns (CLOCK_REALTIME at receipt)
+  std::string sender;          // "ADDR:PORT" of the sender
+};
+
+class UdpReceiver {
+ public:
+  /// Binds and joins the group. Throws std::runtime_error naming the
+  /// endpoint, interface and OS error on failure.
+  explicit UdpReceiver(ReceiverOptions options);
+  ~UdpReceiver();
+  UdpReceiver(const UdpReceiver&) = delete;
+  UdpReceiver& operator=(const UdpReceiver&) = delete;
+
+  /// Waits up to timeout for one datagram. Returns false on timeout.
+  bool receive(Datagram& out, std::chrono::milliseconds timeout);
+  void count_undecodable() { ++counters_.undecodable; }
+  const ReceiverCounters& counters() const { return counters_; }
+
+ private:
+  int fd_ = -1;
+  ReceiverOptions options_;
+  ReceiverCounters counters_;
+};
+
+struct SenderOptions {
+  Endpoint endpoint;
+  std::string interface;  // outgoing multicast interface; empty = default
+  int ttl = 1;
+  bool loopback = true;   // IP_MULTICAST_LOOP, so local receivers hear us
+};
+
+class UdpSender {
+ public:
+  explicit UdpSender(SenderOptions options);
+  ~UdpSender();
+  UdpSender(const UdpSender&) = delete;
+  UdpSender& operator=(const UdpSender&) = delete;
+
+  /// Sends one datagram; returns false (and counts) if the OS refused it.
+  bool send(std::string_view payload);
+  std::uint64_t sent() const { return sent_; }
+  std::uint64_t failed() const { return failed_; }
+
+ private:
+  int fd_ = -1;
+  SenderOptions options_;
+  std::uint64_t sent_ = 0;
+  std::uint64_t failed_ = 0;
+};
+
+}  // namespace vigil::net
