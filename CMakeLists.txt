@@ -26,10 +26,21 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 # --- wire formats ----------------------------------------------------------
 file(GLOB VIGIL_PROTOS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/proto/*.proto)
-add_library(vigil_proto STATIC)
-protobuf_generate(TARGET vigil_proto PROTOS ${VIGIL_PROTOS}
-                  IMPORT_DIRS ${CMAKE_SOURCE_DIR}/proto
-                  PROTOC_OUT_DIR ${CMAKE_BINARY_DIR}/proto)
+# protoc runs with proto/ as its only import root, so generated code names
+# the files as they import each other ("ssl_vision_detection.proto").
+set(PROTO_OUT ${CMAKE_BINARY_DIR}/proto)
+file(MAKE_DIRECTORY ${PROTO_OUT})
+set(PROTO_SRCS)
+foreach(proto ${VIGIL_PROTOS})
+  get_filename_component(name ${proto} NAME_WE)
+  add_custom_command(
+    OUTPUT ${PROTO_OUT}/${name}.pb.cc ${PROTO_OUT}/${name}.pb.h
+    COMMAND protobuf::protoc --proto_path=${CMAKE_SOURCE_DIR}/proto --cpp_out=${PROTO_OUT} ${proto}
+    DEPENDS ${proto} ${VIGIL_PROTOS}
+    COMMENT "protoc ${name}.proto")
+  list(APPEND PROTO_SRCS ${PROTO_OUT}/${name}.pb.cc)
+endforeach()
+add_library(vigil_proto STATIC ${PROTO_SRCS})
 target_include_directories(vigil_proto PUBLIC ${CMAKE_BINARY_DIR}/proto)
 target_link_libraries(vigil_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(vigil_proto PRIVATE -w)
@@ -53,7 +64,7 @@ target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(vigil_core PUBLIC Eigen3::Eigen fmt::fmt)
 
 # --- the edges: sources, sinks, simulation and evaluation -------------------
-vigil_sources(IO_SRC sources sinks sim eval)
+vigil_sources(IO_SRC sources sinks sim eval pipeline)
 add_library(vigil_io STATIC ${IO_SRC})
 target_link_libraries(vigil_io PUBLIC vigil_core vigil_proto ZLIB::ZLIB
                       yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)

@@ -1,0 +1,72 @@
+// The Joiner (paper 001, section 4.1): the frames that several cameras took
+// at one instant become one set of world observations.
+//
+// Each detection gets the duty-zone confidence C of its camera. Detections of
+// one object from different cameras that lie within a join radius become one
+// observation. Where the paper keeps the position of the most confident
+// camera, vigil by default fuses them, weighting each by C: for independent
+// camera noise that is the minimum-variance estimate, and the fused
+// observation's weight (the sum of the C's) tells the filter how much
+// better it is than one camera's. Two detections from the same camera are
+// never joined: one camera seeing two balls close together saw two balls.
+#pragma once
+
+#include "vigil/association/camera_registry.h"
+#include "vigil/measurements/camera_frame.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace vigil {
+
+struct JoinerOptions {
+  double ball_join_radius_m = 0.08;   // noise is ~3 mm; balls are 43 mm wide
+  double robot_join_radius_m = 0.15;  // robots are 180 mm wide
+  /// true: confidence-weighted fusion; false: the paper's "most confident wins".
+  bool fuse = true;
+};
+
+struct JoinedBall {
+  Eigen::Vector2d p_F_m = Eigen::Vector2d::Zero();
+  double weight = 0.0;        // sum of duty confidences; scales 1/R
+  double z_m = 0.0;           // height when the source reported one (NaN otherwise)
+  std::uint32_t camera_mask = 0;
+};
+
+struct JoinedRobot {
+  Team team = Team::kYellow;
+  int id = 0;
+  Eigen::Vector2d p_F_m = Eigen::Vector2d::Zero();
+  double orientation_rad = 0.0;  // NaN when no camera sent one
+  double weight = 0.0;
+  std::uint32_t camera_mask = 0;
+};
+
+/// One instant's observations, the input of every filter stage.
+struct JoinedStep {
+  TimeS t_s = 0.0;
+  std::uint32_t camera_mask = 0;  // registry slots that reported at t_s
+  std::vector<JoinedBall> balls;
+  std::vector<JoinedRobot> robots;
+
+  void clear() {
+    camera_mask = 0;
+    balls.clear();
+    robots.clear();
+  }
+};
+
+/// A frame with the registry slot of its camera.
+struct SlottedFrame {
+  const CameraFrame* frame = nullptr;
+  int slot = -1;
+};
+
+/// Joins frames taken at one instant (t_s) into out (cleared first).
+void join_frames(std::span<const SlottedFrame> frames, TimeS t_s, const CameraRegistry& cameras,
+                 const JoinerOptions& options, JoinedStep& out);
+
+}  // namespace vigil

@@ -1,0 +1,57 @@
+#include "vigil/cli/tracker_cli.h"
+
+#include "vigil/sources/config/tracker_config.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace vigil::cli {
+
+TrackerOptions tracker_options_from(const std::string& config_path) {
+  return config_path.empty() ? TrackerOptions{} : load_tracker_options(config_path);
+}
+
+std::string tracker_summary(const Tracker& t) {
+  const TrackerCounters& c = t.counters();
+  std::string s;
+  s += fmt::format("tracker: {} camera frames in {} instants; {} ball tracks started, {} kicks, {} predicted bounces, "
+                   "{} primary switches\n",
+                   c.frames, c.steps, c.ball_tracks_created, c.kicks, c.bounces_predicted, c.primary_switches);
+  s += fmt::format("input problems: {} duplicate frames, {} late frames folded in, {} too late (dropped), "
+                   "{} time-jump resets, {} invalid detections, {} frames from cameras beyond {}, "
+                   "{} duplicate robot ids, {} ball observations dropped\n",
+                   c.duplicate_frames, c.late_frames_folded_in, c.late_frames_dropped, c.time_jump_resets,
+                   c.invalid_detections, c.unknown_camera_frames, kMaxCameras, c.duplicate_robot_detections,
+                   c.ball_observations_dropped);
+  for (int slot = 0; slot < kMaxCameras; ++slot) {
+    const CameraState& cam = t.cameras().camera(slot);
+    if (cam.camera_id < 0 || cam.frames == 0) continue;
+    std::string latency = "unknown";
+    if (cam.latency_samples > 0) {
+      // Receive time minus t_capture: latency when vision stamps Unix time,
+      // an offset between clocks otherwise (grSim stamps simulated time).
+      latency = std::abs(cam.latency_mean_s) < 10.0
+                    ? fmt::format("{:.1f} ms (min {:.1f}, max {:.1f})", 1e3 * cam.latency_mean_s,
+                                  1e3 * cam.latency_min_s, 1e3 * cam.latency_max_s)
+                    : fmt::format("clock offset {:.3f} s (jitter {:.1f} ms)", cam.latency_mean_s,
+                                  1e3 * (cam.latency_max_s - cam.latency_min_s));
+    }
+    s += fmt::format("camera {}: {} frames, {:.1f} Hz, centre {}, latency {}\n", cam.camera_id, cam.frames,
+                     cam.frame_interval_s > 0 ? 1.0 / cam.frame_interval_s : 0.0,
+                     cam.calibrated ? fmt::format("({:.2f}, {:.2f}, {:.2f}) m from calibration", cam.p_FC_m.x(),
+                                                  cam.p_FC_m.y(), cam.p_FC_m.z())
+                                    : std::string("learned from detections"),
+                     latency);
+  }
+  const BallModelStraightTwoPhase& m = t.ball_model();
+  s += fmt::format("ball model in use: acc_slide {:.2f} m/s^2, acc_roll {:.3f} m/s^2{}, k_switch {:.2f}\n",
+                   m.acc_slide_m_s2, m.acc_roll_m_s2,
+                   t.data().deceleration.ready(t.options().deceleration)
+                       ? fmt::format(" (learned from {} rolling segments)", t.data().deceleration.segments())
+                       : std::string(" (published or default)"),
+                   m.k_switch);
+  return s;
+}
+
+}  // namespace vigil::cli

@@ -1,0 +1,86 @@
+#include "vigil/filters/ball_filter.h"
+
+#include "vigil/filters/ball_motion.h"
+
+namespace vigil {
+
+void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptions& o) {
+  x_ << z_m, 0.0, 0.0;
+  P_.setZero();
+  const double sp = o.measurement_sigma_m;
+  const double sv = o.init_velocity_sigma_m_s;
+  P_.diagonal() << sp * sp, sp * sp, sv * sv, sv * sv;
+  t_ = t;
+  s_kick_m_s_ = 0.0;
+}
+
+void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const BallFilterOptions& o) {
+  const double dt = t - t_;
+  if (dt <= 0.0) return;
+  const BallMotion m = advance_ball(x_.head<2>(), x_.tail<2>(), dt, model, s_kick_m_s_);
+  x_ << m.p_m, m.v_m_s;
+
+  Mat4 F = Mat4::Identity();
+  F.block<2, 2>(0, 2) = dt * Eigen::Matrix2d::Identity();
+  const kalman::Mat<2> q1 = kalman::white_acceleration_q(o.accel_sigma_m_s2 * o.accel_sigma_m_s2, dt);
+  Mat4 Q = Mat4::Zero();
+  for (int axis = 0; axis < 2; ++axis) {
+    Q(axis, axis) = q1(0, 0);
+    Q(axis, axis + 2) = q1(0, 1);
+    Q(axis + 2, axis) = q1(1, 0);
+    Q(axis + 2, axis + 2) = q1(1, 1);
+  }
+  kalman::predict_covariance(P_, F, Q);
+  t_ = t;
+}
+
+BallFilter::Vec4 BallFilter::peek(TimeS t, const BallModelStraightTwoPhase& model) const {
+  const BallMotion m = advance_ball(x_.head<2>(), x_.tail<2>(), t - t_, model, s_kick_m_s_);
+  Vec4 x;
+  x << m.p_m, m.v_m_s;
+  return x;
+}
+
+namespace {
+const kalman::Mat<2, 4>& position_jacobian() {
+  static const kalman::Mat<2, 4> H = (kalman::Mat<2, 4>() << 1, 0, 0, 0, 0, 1, 0, 0).finished();
+  return H;
+}
+kalman::Mat<2> measurement_noise(double weight, const BallFilterOptions& o) {
+  const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
+  return s2 * kalman::Mat<2>::Identity();
+}
+}  // namespace
+
+kalman::Innovation<2> BallFilter::innovation(const Eigen::Vector2d& z_m, double weight,
+                                             const BallFilterOptions& o) const {
+  return kalman::innovation<4, 2>(z_m - x_.head<2>(), P_, position_jacobian(), measurement_noise(weight, o));
+}
+
+void BallFilter::update(const kalman::Innovation<2>& in, double weight, const BallFilterOptions& o) {
+  kalman::apply_update<4, 2>(x_, P_, position_jacobian(), measurement_noise(weight, o), in);
+  const double s = x_.tail<2>().norm();
+  if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
+  // A ball that speeds up without a kick being declared (slow push by a
+  // robot) restarts the phase bookkeeping from the higher speed.
+  if (s > s_kick_m_s_) s_kick_m_s_ = s;
+}
+
+void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o) {
+  x_.tail<2>() = v_guess_m_s;
+  const double sv = o.init_velocity_sigma_m_s;
+  P_.block<2, 2>(0, 2).setZero();
+  P_.block<2, 2>(2, 0).setZero();
+  P_.block<2, 2>(2, 2) = sv * sv * Eigen::Matrix2d::Identity();
+  s_kick_m_s_ = v_guess_m_s.norm();
+}
+
+void BallFilter::set_motion(const Eigen::Vector2d& p_m, const Eigen::Vector2d& v_m_s,
+                            double extra_pos_sigma_m, double extra_vel_sigma_m_s) {
+  x_ << p_m, v_m_s;
+  P_.block<2, 2>(0, 0) += extra_pos_sigma_m * extra_pos_sigma_m * Eigen::Matrix2d::Identity();
+  P_.block<2, 2>(2, 2) += extra_vel_sigma_m_s * extra_vel_sigma_m_s * Eigen::Matrix2d::Identity();
+  s_kick_m_s_ = v_m_s.norm();
+}
+
+}  // namespace vigil

@@ -1,0 +1,74 @@
+// Kalman filter for one ball rolling on the floor.
+//
+// State x = [p_x, p_y, v_x, v_y] (m, m/s, field frame), covariance P (4x4).
+// Process model: the straight two-phase model of ball_motion.h moves the
+// mean exactly; the covariance is propagated with the constant-velocity
+// Jacobian F = [I dt*I; 0 I] plus white-acceleration noise Q. Using the CV
+// Jacobian (not the model's, which is zero for a ball at rest) keeps a
+// resting ball able to start moving: position innovations still reach the
+// velocity through P's cross terms.
+// Measurement model: z = [p_x, p_y] + noise, R = sigma^2 I / weight.
+#pragma once
+
+#include "vigil/common/time.h"
+#include "vigil/filters/kalman.h"
+#include "vigil/measurements/field_geometry.h"
+
+#include <Eigen/Core>
+
+namespace vigil {
+
+struct BallFilterOptions {
+  /// 1-sigma noise of one detection, per axis. SSL-Vision: 2-5 mm.
+  double measurement_sigma_m = 0.003;
+  /// Unmodelled acceleration (carpet bumps, spin, model error), 1-sigma
+  /// over one second. Small: a rolling ball is very predictable.
+  double accel_sigma_m_s2 = 0.6;
+  /// Velocity uncertainty of a new track or after a kick.
+  double init_velocity_sigma_m_s = 3.0;
+  /// No legal kick is faster (6.5 m/s rule limit, plus margin).
+  double max_speed_m_s = 8.0;
+};
+
+class BallFilter {
+ public:
+  using Vec4 = kalman::Vec<4>;
+  using Mat4 = kalman::Mat<4>;
+
+  void init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptions& o);
+
+  /// Moves the state to time t (t >= time()); a zero-length predict changes
+  /// nothing.
+  void predict(TimeS t, const BallModelStraightTwoPhase& model, const BallFilterOptions& o);
+
+  /// Predicted state at t without committing (for outputs between frames).
+  Vec4 peek(TimeS t, const BallModelStraightTwoPhase& model) const;
+
+  kalman::Innovation<2> innovation(const Eigen::Vector2d& z_m, double weight,
+                                   const BallFilterOptions& o) const;
+  void update(const kalman::Innovation<2>& in, double weight, const BallFilterOptions& o);
+
+  /// A kick or a collision: the velocity is unknown again. Keeps the
+  /// position, sets the velocity to v_guess with a wide covariance, and
+  /// restarts the two-phase model from the new speed.
+  void restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o);
+
+  /// Overrides the mean (contact model: bounce, dribbling), inflating P.
+  void set_motion(const Eigen::Vector2d& p_m, const Eigen::Vector2d& v_m_s, double extra_pos_sigma_m,
+                  double extra_vel_sigma_m_s);
+
+  Eigen::Vector2d position() const { return x_.head<2>(); }
+  Eigen::Vector2d velocity() const { return x_.tail<2>(); }
+  const Vec4& state() const { return x_; }
+  const Mat4& covariance() const { return P_; }
+  TimeS time() const { return t_; }
+  double kick_speed() const { return s_kick_m_s_; }
+
+ private:
+  Vec4 x_ = Vec4::Zero();
+  Mat4 P_ = Mat4::Identity();
+  TimeS t_ = 0.0;
+  double s_kick_m_s_ = 0.0;  // speed at the last kick: decides slide vs roll
+};
+
+}  // namespace vigil

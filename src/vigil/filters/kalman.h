@@ -1,0 +1,75 @@
+// The Kalman filter arithmetic, in one place, for fixed-size states. Every
+// filter in vigil (ball, robot, stereo ball) calls these two functions; the
+// models (F, Q, H, R) are theirs, the algebra is here.
+//
+//   predict:  P <- F P F^T + Q                     (the mean is the model's job)
+//   update:   y = z - h(x)         innovation
+//             S = H P H^T + R      innovation covariance
+//             K = P H^T S^-1       gain
+//             x <- x + K y
+//             P <- (I - K H) P (I - K H)^T + K R K^T   (Joseph form: stays
+//                                                     symmetric and PSD)
+// The normalised innovation squared y^T S^-1 y is returned so that callers
+// can gate with a chi-squared test before committing an update.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/Core>
+
+namespace vigil::kalman {
+
+template <int N>
+using Vec = Eigen::Matrix<double, N, 1>;
+template <int R, int C = R>
+using Mat = Eigen::Matrix<double, R, C>;
+
+template <int N>
+inline void predict_covariance(Mat<N>& P, const Mat<N>& F, const Mat<N>& Q) {
+  P = F * P * F.transpose() + Q;
+  P = 0.5 * (P + P.transpose());
+}
+
+template <int M>
+struct Innovation {
+  Vec<M> y;
+  Mat<M> S;
+  double nis = 0.0;  // y^T S^-1 y, chi-squared with M degrees of freedom
+};
+
+/// Innovation of measurement z against state (x, P); does not change them.
+template <int N, int M>
+inline Innovation<M> innovation(const Vec<M>& y, const Mat<N>& P, const Mat<M, N>& H,
+                                const Mat<M>& R) {
+  Innovation<M> in;
+  in.y = y;
+  in.S = H * P * H.transpose() + R;
+  in.nis = y.dot(in.S.ldlt().solve(y));
+  return in;
+}
+
+/// Applies an update whose innovation was computed by innovation().
+template <int N, int M>
+inline void apply_update(Vec<N>& x, Mat<N>& P, const Mat<M, N>& H, const Mat<M>& R,
+                         const Innovation<M>& in) {
+  const Mat<N, M> K = P * H.transpose() * in.S.inverse();
+  x += K * in.y;
+  const Mat<N> I_KH = Mat<N>::Identity() - K * H;
+  P = I_KH * P * I_KH.transpose() + K * R * K.transpose();
+  P = 0.5 * (P + P.transpose());
+}
+
+/// Continuous white-acceleration noise of spectral density q (m^2/s^3)
+/// integrated over dt for one axis of a [position, velocity] pair.
+inline Mat<2> white_acceleration_q(double q, double dt) {
+  Mat<2> Q;
+  Q << dt * dt * dt / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt;
+  return q * Q;
+}
+
+/// Chi-squared quantiles used for gating (2 and 3 degrees of freedom).
+constexpr double kChi2_2dof_p999 = 13.82;
+constexpr double kChi2_2dof_p99 = 9.21;
+constexpr double kChi2_3dof_p999 = 16.27;
+
+}  // namespace vigil::kalman

@@ -1,0 +1,91 @@
+#include "vigil/filters/robot_filter.h"
+
+#include "vigil/common/angle.h"
+
+namespace vigil {
+
+void RobotFilter::init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, const RobotFilterOptions& o) {
+  x_ << p_m, wrap_angle(theta_rad), 0.0, 0.0, 0.0;
+  P_.setZero();
+  const double sp = o.position_sigma_m, sa = o.orientation_sigma_rad;
+  const double sv = o.init_velocity_sigma_m_s, sw = o.init_angular_velocity_sigma_rad_s;
+  P_.diagonal() << sp * sp, sp * sp, sa * sa, sv * sv, sv * sv, sw * sw;
+  t_ = t;
+}
+
+void RobotFilter::predict(TimeS t, const RobotFilterOptions& o) {
+  const double dt = t - t_;
+  if (dt <= 0.0) return;
+  x_.head<3>() += dt * x_.tail<3>();
+  x_(2) = wrap_angle(x_(2));
+  Mat6 F = Mat6::Identity();
+  F.block<3, 3>(0, 3) = dt * Eigen::Matrix3d::Identity();
+  Mat6 Q = Mat6::Zero();
+  const double q[3] = {o.accel_sigma_m_s2 * o.accel_sigma_m_s2, o.accel_sigma_m_s2 * o.accel_sigma_m_s2,
+                       o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2};
+  for (int axis = 0; axis < 3; ++axis) {
+    const kalman::Mat<2> q1 = kalman::white_acceleration_q(q[axis], dt);
+    Q(axis, axis) = q1(0, 0);
+    Q(axis, axis + 3) = q1(0, 1);
+    Q(axis + 3, axis) = q1(1, 0);
+    Q(axis + 3, axis + 3) = q1(1, 1);
+  }
+  kalman::predict_covariance(P_, F, Q);
+  t_ = t;
+}
+
+RobotFilter::Vec6 RobotFilter::peek(TimeS t) const {
+  Vec6 x = x_;
+  const double dt = t - t_;
+  if (dt > 0.0) {
+    x.head<3>() += dt * x.tail<3>();
+    x(2) = wrap_angle(x(2));
+  }
+  return x;
+}
+
+namespace {
+const kalman::Mat<3, 6>& pose_jacobian() {
+  static const kalman::Mat<3, 6> H = [] {
+    kalman::Mat<3, 6> h = kalman::Mat<3, 6>::Zero();
+    h(0, 0) = h(1, 1) = h(2, 2) = 1.0;
+    return h;
+  }();
+  return H;
+}
+kalman::Mat<3> pose_noise(double weight, const RobotFilterOptions& o) {
+  const double w = std::max(weight, 1e-3);
+  kalman::Mat<3> R = kalman::Mat<3>::Zero();
+  R.diagonal() << o.position_sigma_m * o.position_sigma_m / w, o.position_sigma_m * o.position_sigma_m / w,
+      o.orientation_sigma_rad * o.orientation_sigma_rad / w;
+  return R;
+}
+}  // namespace
+
+kalman::Innovation<3> RobotFilter::innovation_pose(const Eigen::Vector2d& p_m, double theta_rad,
+                                                   double weight, const RobotFilterOptions& o) const {
+  kalman::Vec<3> y;
+  y << p_m - x_.head<2>(), wrap_angle(theta_rad - x_(2));
+  return kalman::innovation<6, 3>(y, P_, pose_jacobian(), pose_noise(weight, o));
+}
+
+void RobotFilter::update_pose(const kalman::Innovation<3>& in, double weight, const RobotFilterOptions& o) {
+  kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), pose_noise(weight, o), in);
+  finish_update(o);
+}
+
+void RobotFilter::update_position(const Eigen::Vector2d& p_m, double weight, const RobotFilterOptions& o) {
+  const kalman::Mat<2, 6> H = pose_jacobian().topRows<2>();
+  const kalman::Mat<2> R = pose_noise(weight, o).topLeftCorner<2, 2>();
+  const auto in = kalman::innovation<6, 2>(p_m - x_.head<2>(), P_, H, R);
+  kalman::apply_update<6, 2>(x_, P_, H, R, in);
+  finish_update(o);
+}
+
+void RobotFilter::finish_update(const RobotFilterOptions& o) {
+  x_(2) = wrap_angle(x_(2));
+  const double s = x_.segment<2>(3).norm();
+  if (s > o.max_speed_m_s) x_.segment<2>(3) *= o.max_speed_m_s / s;
+}
+
+}  // namespace vigil

@@ -1,0 +1,61 @@
+// Kalman filter for one robot.
+//
+// State x = [p_x, p_y, theta, v_x, v_y, omega] (m, rad, m/s, rad/s, field
+// frame), covariance P (6x6). Constant-velocity model with white
+// acceleration noise on each of the three axes; theta is kept wrapped to
+// [-pi, pi) and every orientation innovation is wrapped before use, so a
+// robot turning through +-pi is one small step, not a spin.
+// Measurement: z = [p_x, p_y, theta] or, when vision sent no orientation,
+// z = [p_x, p_y].
+#pragma once
+
+#include "vigil/common/time.h"
+#include "vigil/filters/kalman.h"
+
+#include <Eigen/Core>
+
+namespace vigil {
+
+struct RobotFilterOptions {
+  double position_sigma_m = 0.003;        // per detection, per axis
+  double orientation_sigma_rad = 0.035;   // about 2 deg
+  double accel_sigma_m_s2 = 4.0;          // robots accelerate hard (about 3-5 m/s^2)
+  double angular_accel_sigma_rad_s2 = 30.0;
+  double init_velocity_sigma_m_s = 2.0;
+  double init_angular_velocity_sigma_rad_s = 10.0;
+  double max_speed_m_s = 5.0;             // clamps runaway estimates
+};
+
+class RobotFilter {
+ public:
+  using Vec6 = kalman::Vec<6>;
+  using Mat6 = kalman::Mat<6>;
+
+  void init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, const RobotFilterOptions& o);
+  void predict(TimeS t, const RobotFilterOptions& o);
+  Vec6 peek(TimeS t) const;
+
+  /// Innovation of a full pose (position and orientation).
+  kalman::Innovation<3> innovation_pose(const Eigen::Vector2d& p_m, double theta_rad, double weight,
+                                        const RobotFilterOptions& o) const;
+  void update_pose(const kalman::Innovation<3>& in, double weight, const RobotFilterOptions& o);
+  /// Position only (vision sent no orientation).
+  void update_position(const Eigen::Vector2d& p_m, double weight, const RobotFilterOptions& o);
+
+  Eigen::Vector2d position() const { return x_.head<2>(); }
+  double orientation() const { return x_(2); }
+  Eigen::Vector2d velocity() const { return x_.segment<2>(3); }
+  double angular_velocity() const { return x_(5); }
+  const Vec6& state() const { return x_; }
+  const Mat6& covariance() const { return P_; }
+  TimeS time() const { return t_; }
+
+ private:
+  void finish_update(const RobotFilterOptions& o);
+
+  Vec6 x_ = Vec6::Zero();
+  Mat6 P_ = Mat6::Identity();
+  TimeS t_ = 0.0;
+};
+
+}  // namespace vigil

@@ -1,0 +1,293 @@
+#include "vigil/world/ball_stage.h"
+
+#include "vigil/association/assignment.h"
+#include "vigil/filters/ball_motion.h"
+#include "vigil/world/robot_stage.h"
+
+#include <cmath>
+
+namespace vigil {
+namespace {
+
+constexpr int kMaxObservations = 32;
+constexpr double kKickCostOffset = 1e6;  // kick pairs rank after every gated pair
+
+struct StepContext {
+  const TrackerOptions& o;
+  const CameraRegistry& cameras;
+  const JoinedStep& step;
+  TrackerData& d;
+  BallStageScratch& s;
+};
+
+void finish_rolling_fit(StepContext& c, BallSlot& slot) {
+  if (!slot.rolling_fit.active()) return;
+  slot.rolling_fit.stop();
+  if (c.d.deceleration.add_segment(slot.rolling_fit, c.o.deceleration) && c.o.learn_deceleration &&
+      c.d.deceleration.ready(c.o.deceleration)) {
+    c.d.ball_model.acc_roll_m_s2 = c.d.deceleration.acc_roll_m_s2();
+  }
+}
+
+// 1. predict
+void predict_slot(StepContext& c, BallSlot& slot) {
+  const Eigen::Vector2d p0 = slot.filter.position();
+  const Eigen::Vector2d v0 = slot.filter.velocity();
+  slot.filter.predict(c.step.t_s, c.d.ball_model, c.o.ball_filter);
+  if (slot.dribbler_robot >= 0) {
+    for (std::size_t b = 0; b < c.s.bodies.size(); ++b) {
+      if (c.s.body_track[b] != slot.dribbler_robot) continue;
+      slot.filter.set_motion(dribbled_position(c.s.bodies[b], slot.dribble_offset_R_m),
+                             dribbled_velocity(c.s.bodies[b], slot.dribble_offset_R_m), 0.0, 0.0);
+      return;
+    }
+    slot.dribbler_robot = -1;  // its robot is gone
+  }
+  if (auto bounce = bounce_off_robots(p0, slot.filter.position(), v0, c.s.bodies, c.o.contact)) {
+    slot.filter.set_motion(bounce->p_m, bounce->v_m_s, 0.01, 0.3);
+    ++c.d.counters.bounces_predicted;
+    finish_rolling_fit(c, slot);
+  }
+}
+
+int find_free_slot(const TrackerData& d, double initial_score) {
+  int worst = -1;
+  for (int j = 0; j < kMaxBallSlots; ++j) {
+    if (!d.balls[j].active) return j;
+    if (j != d.primary && d.balls[j].score < initial_score &&
+        (worst < 0 || d.balls[j].score < d.balls[worst].score))
+      worst = j;
+  }
+  return worst;  // replace a weaker candidate, or -1: no room
+}
+
+void record_kick(StepContext& c, const BallSlot& slot) {
+  KickEvent k;
+  k.p_F_m = slot.p_last_seen_m;
+  k.v_F_m_s = slot.filter.velocity();
+  k.t_start_s = slot.t_last_seen_s;
+  double best = 0.3;  // a kicker stands within 30 cm of the ball
+  for (std::size_t b = 0; b < c.s.bodies.size(); ++b) {
+    const double dist = (c.s.bodies[b].p_F_m - k.p_F_m).norm();
+    if (dist < best) {
+      best = dist;
+      const int track = c.s.body_track[b];
+      k.kicker = std::make_pair(static_cast<Team>(track / kMaxRobotId), track % kMaxRobotId);
+    }
+  }
+  c.d.kick = k;
+}
+
+void refresh_kick(StepContext& c) {
+  if (!c.d.kick) return;
+  KickEvent& k = *c.d.kick;
+  if (c.d.primary >= 0 && c.step.t_s - k.t_start_s < 0.15) {
+    // The first frames after a kick pin its velocity down; keep the best guess.
+    const BallSlot& p = c.d.balls[c.d.primary];
+    k.v_F_m_s = p.filter.velocity();
+  }
+  const BallModelStraightTwoPhase& m = c.d.ball_model;
+  const BallStop stop = ball_stop(k.p_F_m, k.v_F_m_s, m, k.v_F_m_s.norm());
+  k.p_stop_F_m = stop.p_m;
+  k.t_stop_s = k.t_start_s + stop.t_s;
+  if (c.step.t_s > k.t_stop_s + 0.5 || c.step.t_s - k.t_start_s > 10.0) c.d.kick.reset();
+}
+
+bool expected_and_hidden(StepContext& c, const BallSlot& slot, bool& hidden) {
+  bool expected = false;
+  hidden = false;
+  bool all_hidden = true;
+  for (int cam = 0; cam < kMaxCameras; ++cam) {
+    if (!(c.step.camera_mask >> cam & 1u)) continue;
+    if (!c.cameras.covers(cam, slot.filter.position(), c.step.t_s)) continue;
+    expected = true;
+    const CameraState& cs = c.cameras.camera(cam);
+    Eigen::Vector3d p_FC = cs.p_FC_m;
+    if (!cs.calibrated) {
+      p_FC.head<2>() = (cs.seen_min_m + cs.seen_max_m) / 2.0;
+      p_FC.z() = c.cameras.options().assumed_height_m;
+    }
+    if (!hidden_by_robot(slot.filter.position(), p_FC, c.s.bodies, c.o.contact)) all_hidden = false;
+  }
+  hidden = expected && all_hidden;
+  return expected;
+}
+
+void select_primary(StepContext& c) {
+  TrackerData& d = c.d;
+  const BallHypothesesOptions& ob = c.o.balls;
+  auto eligible = [&](int j) { return d.balls[j].active && d.balls[j].seen_count >= ob.min_seen_to_become_primary; };
+  int rival = -1;
+  for (int j = 0; j < kMaxBallSlots; ++j) {
+    if (j == d.primary || !eligible(j)) continue;
+    if (rival < 0 || d.balls[j].score > d.balls[rival].score) rival = j;
+  }
+  const bool primary_ok = d.primary >= 0 && d.balls[d.primary].active;
+  if (!primary_ok) {
+    int any = rival;
+    if (any < 0) {  // nobody eligible yet: the best there is
+      for (int j = 0; j < kMaxBallSlots; ++j)
+        if (d.balls[j].active && (any < 0 || d.balls[j].score > d.balls[any].score)) any = j;
+    }
+    if (any != d.primary && any >= 0 && d.primary >= 0) ++d.counters.primary_switches;
+    d.primary = any;
+    return;
+  }
+  if (rival < 0) return;
+  const BallSlot& p = d.balls[d.primary];
+  const BallSlot& r = d.balls[rival];
+  const bool outscored = r.score > p.score + ob.switch_margin;
+  const bool handover = p.miss_streak >= ob.handover_miss_streak && !p.hidden &&
+                        r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
+  if (outscored || handover) {
+    d.primary = rival;
+    ++d.counters.primary_switches;
+  }
+}
+
+}  // namespace
+
+void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const JoinedStep& step,
+                 TrackerData& d, BallStageScratch& scratch) {
+  StepContext c{o, cameras, step, d, scratch};
+  scratch.bodies.clear();
+  scratch.body_track.clear();
+  robot_bodies_at(d, step.t_s, scratch.bodies, &scratch.body_track);
+
+  for (BallSlot& slot : d.balls) {
+    if (!slot.active) continue;
+    slot.seen_this_step = false;
+    predict_slot(c, slot);
+  }
+
+  // 2. associate
+  const int n_obs = std::min<int>(static_cast<int>(step.balls.size()), kMaxObservations);
+  d.counters.ball_observations_dropped += step.balls.size() - n_obs;
+  CandidatePairs<kMaxObservations * kMaxBallSlots> pairs;
+  for (int i = 0; i < n_obs; ++i) {
+    const JoinedBall& z = step.balls[i];
+    const double w = z.weight / cameras.options().max_confidence;
+    for (int j = 0; j < kMaxBallSlots; ++j) {
+      const BallSlot& slot = d.balls[j];
+      if (!slot.active) continue;
+      const auto in = slot.filter.innovation(z.p_F_m, w, o.ball_filter);
+      if (in.nis < o.balls.gate_chi2) {
+        pairs.add(i, j, in.nis);
+        continue;
+      }
+      const double unseen = step.t_s - slot.t_last_seen_s;
+      const double reach = o.ball_filter.max_speed_m_s * unseen + o.balls.kick_reach_margin_m;
+      const double dist = (z.p_F_m - slot.p_last_seen_m).norm();
+      if (dist < reach) pairs.add(i, j, kKickCostOffset + dist);
+    }
+  }
+
+  // 3. update
+  std::array<bool, kMaxObservations> claimed{};
+  pairs.assign_greedy([&](const Pair& p) {
+    const JoinedBall& z = step.balls[p.observation];
+    const double w = z.weight / cameras.options().max_confidence;
+    BallSlot& slot = d.balls[p.track];
+    claimed[p.observation] = true;
+    if (p.cost >= kKickCostOffset) {
+      const double unseen = std::max(step.t_s - slot.t_last_seen_s, 1e-3);
+      Eigen::Vector2d v_guess = (z.p_F_m - slot.p_last_seen_m) / unseen;
+      if (v_guess.norm() > o.ball_filter.max_speed_m_s) v_guess *= o.ball_filter.max_speed_m_s / v_guess.norm();
+      slot.filter.restart_velocity(v_guess, o.ball_filter);
+      slot.dribbler_robot = -1;
+      finish_rolling_fit(c, slot);
+      ++d.counters.kicks;
+      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), w, o.ball_filter);
+      if (p.track == d.primary) record_kick(c, slot);
+    } else {
+      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), w, o.ball_filter);
+    }
+    slot.seen_this_step = true;
+    // Feed the deceleration fit with the raw measurement while rolling freely.
+    const double speed = slot.filter.velocity().norm();
+    const bool rolling = speed <= d.ball_model.k_switch * slot.filter.kick_speed() + 1e-9 &&
+                         slot.dribbler_robot < 0;
+    if (rolling && speed > o.deceleration.min_speed_m_s) {
+      if (!slot.rolling_fit.active()) slot.rolling_fit.start(slot.filter.position(), slot.filter.velocity(), step.t_s);
+      slot.rolling_fit.add(z.p_F_m, step.t_s);
+    } else {
+      finish_rolling_fit(c, slot);
+    }
+  });
+
+  // 4. spawn
+  for (int i = 0; i < n_obs; ++i) {
+    if (claimed[i]) continue;
+    const int j = find_free_slot(d, o.balls.initial_score);
+    if (j < 0) {
+      ++d.counters.ball_observations_dropped;
+      continue;
+    }
+    if (j == d.primary) d.primary = -1;
+    BallSlot& slot = d.balls[j];
+    slot = BallSlot{};
+    slot.active = true;
+    slot.track_id = d.next_ball_track_id++;
+    slot.filter.init(step.balls[i].p_F_m, step.t_s, o.ball_filter);
+    slot.score = o.balls.initial_score;  // seen_count 0: scoring below does not raise it yet
+    slot.t_created_s = step.t_s;
+    slot.seen_this_step = true;
+    ++d.counters.ball_tracks_created;
+  }
+
+  // 5. score
+  for (BallSlot& slot : d.balls) {
+    if (!slot.active) continue;
+    if (slot.seen_this_step) {
+      if (slot.seen_count > 0) slot.score += o.balls.seen_gain * (1.0 - slot.score);
+      ++slot.seen_count;
+      ++slot.seen_streak;
+      slot.miss_streak = 0;
+      slot.t_last_seen_s = step.t_s;
+      slot.p_last_seen_m = slot.filter.position();
+      slot.visibility += 0.3 * (1.0 - slot.visibility);
+      slot.hidden = false;
+      if (slot.dribbler_robot < 0 || slot.filter.velocity().norm() > 0.05) {
+        const auto dribble = find_dribbler_contact(slot.filter.position(), slot.filter.velocity(), scratch.bodies, o.contact);
+        slot.dribbler_robot = dribble ? scratch.body_track[dribble->robot] : -1;
+        if (dribble) slot.dribble_offset_R_m = dribble->offset_R_m;
+      }
+    } else {
+      bool hidden = false;
+      if (expected_and_hidden(c, slot, hidden)) {
+        slot.score -= o.balls.miss_penalty * (hidden ? o.balls.hidden_penalty_factor : 1.0);
+        slot.visibility -= 0.3 * slot.visibility;
+        slot.seen_streak = 0;
+        if (!hidden) ++slot.miss_streak;
+      }
+      slot.hidden = hidden;
+      const double limit = o.balls.max_unseen_s * (hidden || slot.dribbler_robot >= 0 ? 2.0 : 1.0);
+      if (slot.score <= 0.0 || step.t_s - slot.t_last_seen_s > limit) slot.active = false;
+    }
+  }
+
+  // 6. merge hypotheses that describe one ball (e.g. after a kick that
+  // spawned a second one): the stronger keeps it.
+  for (int a = 0; a < kMaxBallSlots; ++a) {
+    for (int b = a + 1; b < kMaxBallSlots; ++b) {
+      BallSlot& A = d.balls[a];
+      BallSlot& B = d.balls[b];
+      if (!A.active || !B.active) continue;
+      if ((A.filter.position() - B.filter.position()).norm() > o.balls.merge_distance_m) continue;
+      if ((A.filter.velocity() - B.filter.velocity()).norm() > 0.5) continue;
+      const bool keep_a = a == d.primary || (b != d.primary && A.score >= B.score);
+      BallSlot& loser = keep_a ? B : A;
+      BallSlot& winner = keep_a ? A : B;
+      winner.score = std::max(winner.score, loser.score);
+      winner.seen_count = std::max(winner.seen_count, loser.seen_count);
+      loser.active = false;
+    }
+  }
+  if (d.primary >= 0 && !d.balls[d.primary].active) d.primary = -1;
+
+  // 7. select
+  select_primary(c);
+  refresh_kick(c);
+}
+
+}  // namespace vigil

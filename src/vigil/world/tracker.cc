@@ -1,0 +1,261 @@
+#include "vigil/world/tracker.h"
+
+#include "vigil/world/robot_stage.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace vigil {
+namespace {
+
+// Anything further out than this is not on any SSL field (Division A with
+// margins is 13.4 x 10.4 m).
+constexpr double kMaxAbsCoordinate_m = 20.0;
+constexpr std::size_t kHistoryCapacity = 256;
+
+bool finite_xy(const Eigen::Vector2d& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::abs(p.x()) < kMaxAbsCoordinate_m &&
+         std::abs(p.y()) < kMaxAbsCoordinate_m;
+}
+
+}  // namespace
+
+Tracker::Tracker(TrackerOptions options) : options_(options), cameras_(options.cameras) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw std::invalid_argument(error);
+  data_.ball_model = geometry_.straight;
+  history_.resize(options_.history_s > 0 ? kHistoryCapacity : 0);
+}
+
+void Tracker::set_geometry(const FieldGeometry& geometry) {
+  geometry_ = geometry;
+  geometry_set_ = true;
+  cameras_.set_calibration(geometry);
+  // Published parameters stand until the ball has shown what it really does.
+  const double learned_roll = data_.ball_model.acc_roll_m_s2;
+  data_.ball_model = geometry.straight;
+  if (options_.learn_deceleration && data_.deceleration.ready(options_.deceleration))
+    data_.ball_model.acc_roll_m_s2 = learned_roll;
+}
+
+bool Tracker::sanitize(const CameraFrame& in, CameraFrame& out) {
+  if (!std::isfinite(in.t_capture_s)) {
+    ++data_.counters.invalid_detections;
+    return false;
+  }
+  out.camera_id = in.camera_id;
+  out.frame_number = in.frame_number;
+  out.t_capture_s = in.t_capture_s;
+  out.t_sent_s = in.t_sent_s;
+  out.t_receive_s = in.t_receive_s;
+  out.balls.clear();
+  out.robots.clear();
+  for (const BallDetection& b : in.balls) {
+    if (finite_xy(b.p_F_m)) out.balls.push_back(b);
+    else ++data_.counters.invalid_detections;
+  }
+  for (const RobotDetection& r : in.robots) {
+    const bool ok = finite_xy(r.p_F_m) && r.id >= 0 && r.id < kMaxRobotId &&
+                    (std::isnan(r.orientation_rad) || std::isfinite(r.orientation_rad));
+    if (ok) out.robots.push_back(r);
+    else ++data_.counters.invalid_detections;
+  }
+  return true;
+}
+
+bool Tracker::is_duplicate(int slot, const CameraFrame& f) {
+  for (const SeenFrame& s : recent_frames_[slot])
+    if (s.frame_number == f.frame_number && s.t_s == f.t_capture_s) return true;
+  recent_frames_[slot][recent_next_[slot]] = SeenFrame{f.frame_number, f.t_capture_s};
+  recent_next_[slot] = (recent_next_[slot] + 1) % static_cast<int>(recent_frames_[slot].size());
+  return false;
+}
+
+void Tracker::reset(TimeS t) {
+  ++data_.counters.time_jump_resets;
+  TrackerData fresh;
+  fresh.counters = data_.counters;
+  fresh.ball_model = data_.ball_model;
+  fresh.deceleration = data_.deceleration;  // the floor did not change
+  fresh.next_ball_track_id = data_.next_ball_track_id;
+  data_ = fresh;
+  history_size_ = 0;
+  n_pending_ = 0;
+  cameras_ = CameraRegistry(options_.cameras);
+  if (geometry_set_) cameras_.set_calibration(geometry_);
+  recent_frames_ = {};
+  (void)t;
+}
+
+void Tracker::add_frame(const CameraFrame& frame) {
+  if (!sanitize(frame, sanitized_)) return;
+  const CameraFrame& f = sanitized_;
+  const TimeS newest = std::max(data_.t_s, n_pending_ ? pending_t_s_ : data_.t_s);
+  if (std::isfinite(newest) && std::abs(f.t_capture_s - newest) > options_.max_time_jump_s) reset(f.t_capture_s);
+
+  const int slot = cameras_.slot_of(f.camera_id);
+  if (slot < 0) {
+    ++data_.counters.unknown_camera_frames;
+    return;
+  }
+  if (is_duplicate(slot, f)) {
+    ++data_.counters.duplicate_frames;
+    return;
+  }
+  ++data_.counters.frames;
+  cameras_.observe(slot, f);
+
+  const double tol = options_.same_instant_tolerance_s;
+  if (n_pending_ > 0 && f.t_capture_s > pending_t_s_ + tol) process_pending();
+  if (n_pending_ > 0 && f.t_capture_s < pending_t_s_ - tol) {
+    // Older than the group being collected: it forms an instant of its own.
+    SlottedFrame sf{&f, slot};
+    join_frames(std::span<const SlottedFrame>(&sf, 1), f.t_capture_s, cameras_, options_.joiner, joined_);
+    process_step(joined_);
+    return;
+  }
+  if (n_pending_ == 0) pending_t_s_ = f.t_capture_s;
+  if (pending_.size() <= n_pending_) {
+    pending_.emplace_back();
+    pending_slots_.emplace_back();
+  }
+  pending_[n_pending_] = f;  // copy-assign reuses the vectors' capacity
+  pending_slots_[n_pending_] = slot;
+  ++n_pending_;
+
+  std::uint32_t have = 0;
+  for (std::size_t i = 0; i < n_pending_; ++i) have |= 1u << pending_slots_[i];
+  const std::uint32_t active = cameras_.active_mask(f.t_capture_s);
+  if ((have & active) == active) process_pending();
+}
+
+void Tracker::flush() {
+  if (n_pending_ > 0) process_pending();
+}
+
+void Tracker::process_pending() {
+  slotted_.clear();
+  for (std::size_t i = 0; i < n_pending_; ++i) slotted_.push_back(SlottedFrame{&pending_[i], pending_slots_[i]});
+  join_frames(slotted_, pending_t_s_, cameras_, options_.joiner, joined_);
+  n_pending_ = 0;
+  process_step(joined_);
+}
+
+void Tracker::process_step(const JoinedStep& step) {
+  if (step.t_s < data_.t_s) {
+    insert_late_step(step);
+    return;
+  }
+  if (!history_.empty()) {
+    // Forget what is older than the history window, then remember this step.
+    while (history_size_ > 0 &&
+           (history_size_ == history_.size() || step.t_s - history_[history_head_].step.t_s > options_.history_s)) {
+      history_head_ = (history_head_ + 1) % history_.size();
+      --history_size_;
+    }
+    HistoryEntry& e = history_[(history_head_ + history_size_) % history_.size()];
+    e.before = data_;
+    e.step = step;
+    ++history_size_;
+  }
+  run_step(step);
+}
+
+void Tracker::insert_late_step(const JoinedStep& step) {
+  if (history_size_ == 0 || step.t_s < history_[history_head_].step.t_s) {
+    ++data_.counters.late_frames_dropped;
+    return;
+  }
+  ++data_.counters.late_frames_folded_in;
+  // First entry strictly later than the late step: rewind to just before it.
+  std::size_t k = 0;
+  while (k < history_size_ && history_[(history_head_ + k) % history_.size()].step.t_s <= step.t_s) ++k;
+  const TrackerCounters counters = data_.counters;
+  const std::size_t n = history_.size();
+  data_ = history_[(history_head_ + k) % n].before;
+  data_.counters = counters;  // counters describe the input, they are not rewound
+
+  // Shift entries k.. one place later, put the late step at k, and re-run
+  // from k on, re-taking every snapshot.
+  if (history_size_ == n) {  // full: drop the oldest to make room
+    history_head_ = (history_head_ + 1) % n;
+    --history_size_;
+    if (k > 0) --k;
+  }
+  for (std::size_t i = history_size_; i > k; --i)
+    std::swap(history_[(history_head_ + i) % n], history_[(history_head_ + i - 1) % n]);
+  history_[(history_head_ + k) % n].step = step;
+  ++history_size_;
+  for (std::size_t i = k; i < history_size_; ++i) {
+    HistoryEntry& e = history_[(history_head_ + i) % n];
+    e.before = data_;
+    e.before.counters = data_.counters;
+    run_step(e.step);
+  }
+}
+
+void Tracker::run_step(const JoinedStep& step) {
+  track_robots(options_, cameras_, step, data_);
+  track_balls(options_, cameras_, step, data_, scratch_);
+  data_.t_s = std::max(data_.t_s, step.t_s);
+  ++data_.counters.steps;
+}
+
+WorldState Tracker::state_at(TimeS t) const {
+  WorldState out;
+  state_at(t, out);
+  return out;
+}
+
+void Tracker::state_at(TimeS t, WorldState& out) const {
+  out.t_s = t;
+  out.balls.clear();
+  out.robots.clear();
+  out.kick = data_.kick;
+
+  // Robots first: a dribbled ball moves with its robot.
+  for (int k = 0; k < kMaxRobotTracks; ++k) {
+    const RobotTrack& r = data_.robots[k];
+    if (!r.active) continue;
+    const RobotFilter::Vec6 x = r.filter.peek(t);
+    RobotEstimate e;
+    e.team = static_cast<Team>(k / kMaxRobotId);
+    e.id = k % kMaxRobotId;
+    e.p_F_m = x.head<2>();
+    e.orientation_rad = x(2);
+    e.v_F_m_s = x.segment<2>(3);
+    e.omega_rad_s = x(5);
+    e.pose_covariance = r.filter.covariance().topLeftCorner<3, 3>();
+    e.visibility = r.t_last_seen_s >= data_.t_s ? r.visibility : 0.0;
+    out.robots.push_back(e);
+  }
+
+  auto emit_ball = [&](const BallSlot& s) {
+    BallEstimate b;
+    b.track_id = s.track_id;
+    BallFilter::Vec4 x = s.filter.peek(t, data_.ball_model);
+    if (s.dribbler_robot >= 0 && data_.robots[s.dribbler_robot].active) {
+      const RobotFilter::Vec6 r = data_.robots[s.dribbler_robot].filter.peek(t);
+      const RobotBody body{r.head<2>(), r(2), r.segment<2>(3), r(5)};
+      x << dribbled_position(body, s.dribble_offset_R_m), dribbled_velocity(body, s.dribble_offset_R_m);
+      b.dribbled = true;
+    }
+    b.p_F_m << x.head<2>(), options_.contact.ball_radius_m;
+    b.v_F_m_s << x.tail<2>(), 0.0;
+    b.covariance = s.filter.covariance();
+    // Visibility: the running share of expected frames that saw the ball,
+    // fading once the estimate is carried by the predictor alone.
+    const double unseen = t - s.t_last_seen_s;
+    b.visibility = s.visibility * (unseen <= 0.02 ? 1.0 : std::exp(-(unseen - 0.02) / 0.2));
+    b.score = s.score;
+    out.balls.push_back(b);
+  };
+  if (data_.primary >= 0 && data_.balls[data_.primary].active) emit_ball(data_.balls[data_.primary]);
+  for (int j = 0; j < kMaxBallSlots; ++j) {
+    const BallSlot& s = data_.balls[j];
+    if (j == data_.primary || !s.active || s.seen_count < options_.balls.min_seen_to_become_primary) continue;
+    emit_ball(s);
+  }
+}
+
+}  // namespace vigil

@@ -1,0 +1,105 @@
+// The SSL tracker: camera frames in, the world's state at any instant out.
+//
+// Data flow (docs/architecture.md): CameraFrame -> camera registry and joiner
+// (frames of one instant become one JoinedStep) -> robot stage -> ball stage
+// (hypotheses, filters, contact, kicks, selector) -> WorldState.
+//
+// Time is explicit. Every frame carries its t_capture; the tracker never
+// reads a clock. Frames of one instant from several cameras are grouped
+// (a group is processed as soon as every active camera has reported, or
+// when a later instant starts, or on flush()). A frame older than the newest
+// processed instant is folded in exactly: the tracker keeps snapshots of its
+// data before each step of the last history_s seconds, rewinds to the
+// snapshot before the late frame, and re-runs the steps after it.
+//
+// Bad input is counted, never fatal: NaN or off-field detections, duplicate
+// packets (two senders), frames older than the history, time jumps (reset).
+#pragma once
+
+#include "vigil/association/camera_registry.h"
+#include "vigil/association/joiner.h"
+#include "vigil/measurements/camera_frame.h"
+#include "vigil/measurements/field_geometry.h"
+#include "vigil/world/ball_stage.h"
+#include "vigil/world/tracker_data.h"
+#include "vigil/world/tracker_options.h"
+#include "vigil/world/world_state.h"
+
+#include <array>
+#include <vector>
+
+namespace vigil {
+
+class Tracker {
+ public:
+  /// Throws std::invalid_argument with TrackerOptions::IsValid's message.
+  explicit Tracker(TrackerOptions options = {});
+
+  /// Geometry from vision: camera centres and, unless learning has replaced
+  /// them, the ball model.
+  void set_geometry(const FieldGeometry& geometry);
+
+  /// Ingests one camera frame.
+  void add_frame(const CameraFrame& frame);
+
+  /// Processes frames still waiting for the other cameras of their instant.
+  void flush();
+
+  bool has_pending() const { return n_pending_ > 0; }
+  TimeS pending_time_s() const { return pending_t_s_; }
+
+  /// The world predicted to t (any t; before the newest step it is the
+  /// newest state predicted backwards only in the trivial sense: a t older
+  /// than the newest step returns that step's estimate).
+  WorldState state_at(TimeS t) const;
+  void state_at(TimeS t, WorldState& out) const;  // reuses out's buffers
+
+  TimeS time() const { return data_.t_s; }
+  const TrackerCounters& counters() const { return data_.counters; }
+  const CameraRegistry& cameras() const { return cameras_; }
+  const TrackerData& data() const { return data_; }
+  const TrackerOptions& options() const { return options_; }
+  /// The ball model in use (published, then learned).
+  const BallModelStraightTwoPhase& ball_model() const { return data_.ball_model; }
+
+ private:
+  struct HistoryEntry {
+    TrackerData before;
+    JoinedStep step;
+  };
+
+  bool sanitize(const CameraFrame& in, CameraFrame& out);
+  bool is_duplicate(int slot, const CameraFrame& f);
+  void process_pending();
+  void process_step(const JoinedStep& step);  // in order, records history
+  void insert_late_step(const JoinedStep& step);
+  void run_step(const JoinedStep& step);      // the stages
+  void reset(TimeS t);
+
+  TrackerOptions options_;
+  FieldGeometry geometry_;
+  bool geometry_set_ = false;
+  CameraRegistry cameras_;
+  TrackerData data_;
+  BallStageScratch scratch_;
+
+  std::vector<CameraFrame> pending_;  // reused buffers
+  std::vector<int> pending_slots_;
+  std::size_t n_pending_ = 0;
+  TimeS pending_t_s_ = 0.0;
+  JoinedStep joined_;
+  std::vector<SlottedFrame> slotted_;
+  CameraFrame sanitized_;
+
+  std::vector<HistoryEntry> history_;  // ring, oldest at history_head_
+  std::size_t history_head_ = 0, history_size_ = 0;
+
+  struct SeenFrame {
+    std::uint32_t frame_number = 0;
+    TimeS t_s = 0.0;
+  };
+  std::array<std::array<SeenFrame, 4>, kMaxCameras> recent_frames_{};
+  std::array<int, kMaxCameras> recent_next_{};
+};
+
+}  // namespace vigil

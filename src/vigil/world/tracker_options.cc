@@ -1,0 +1,25 @@
+#include "vigil/world/tracker_options.h"
+
+#include <fmt/format.h>
+
+namespace vigil {
+
+bool TrackerOptions::IsValid(std::string* error) const {
+  auto fail = [&](const char* name, double value, const char* rule) {
+    if (error) *error = fmt::format("tracker option {} = {} is invalid: {}", name, value, rule);
+    return false;
+  };
+  if (!(ball_filter.measurement_sigma_m > 0)) return fail("ball_filter.measurement_sigma_m", ball_filter.measurement_sigma_m, "must be > 0");
+  if (!(ball_filter.accel_sigma_m_s2 > 0)) return fail("ball_filter.accel_sigma_m_s2", ball_filter.accel_sigma_m_s2, "must be > 0");
+  if (!(robot_filter.position_sigma_m > 0)) return fail("robot_filter.position_sigma_m", robot_filter.position_sigma_m, "must be > 0");
+  if (!(balls.initial_score > 0 && balls.initial_score < 1)) return fail("balls.initial_score", balls.initial_score, "must be in (0, 1)");
+  if (!(balls.seen_gain > 0 && balls.seen_gain <= 1)) return fail("balls.seen_gain", balls.seen_gain, "must be in (0, 1]");
+  if (!(balls.miss_penalty > 0 && balls.miss_penalty < 1)) return fail("balls.miss_penalty", balls.miss_penalty, "must be in (0, 1)");
+  if (!(balls.gate_chi2 > 0)) return fail("balls.gate_chi2", balls.gate_chi2, "must be > 0");
+  if (!(history_s >= 0 && history_s <= 2)) return fail("history_s", history_s, "must be in [0, 2] s");
+  if (!(same_instant_tolerance_s >= 0 && same_instant_tolerance_s < 0.01)) return fail("same_instant_tolerance_s", same_instant_tolerance_s, "must be in [0, 0.01) s");
+  if (!(max_time_jump_s > history_s)) return fail("max_time_jump_s", max_time_jump_s, "must exceed history_s");
+  return true;
+}
+
+}  // namespace vigil

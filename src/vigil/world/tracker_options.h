@@ -1,0 +1,114 @@
+// Every tunable of the SSL tracker, with its default, unit and reason, in
+// one place. These are the tracker's "model": constant while it runs.
+#pragma once
+
+#include "vigil/association/camera_registry.h"
+#include "vigil/association/joiner.h"
+#include "vigil/filters/ball_deceleration_estimator.h"
+#include "vigil/filters/ball_filter.h"
+#include "vigil/filters/robot_filter.h"
+#include "vigil/world/ball_robot_contact.h"
+
+#include <string>
+
+namespace vigil {
+
+constexpr int kMaxBallSlots = 8;
+
+/// Ball hypotheses (paper 001, section 4.2: slots with scores).
+struct BallHypothesesOptions {
+  double initial_score = 0.2;       // a new candidate starts unconvincing
+  double seen_gain = 0.3;           // score += gain * (1 - score) when seen
+  double miss_penalty = 0.02;       // per expected-but-missed camera frame
+  double hidden_penalty_factor = 0.2; // a ball hidden by a robot loses score 5x slower
+  double switch_margin = 0.15;      // hysteresis: a rival must beat the primary by this
+  int min_seen_to_become_primary = 3;
+  /// Fast hand-over (a ball that was moved by hand): the primary has missed
+  /// this many expected frames in a row while not hidden, and the rival was
+  /// seen in as many; bursts of false balls while the real ball is seen
+  /// never qualify.
+  int handover_miss_streak = 6;
+  double handover_min_score = 0.6;
+  double gate_chi2 = 16.0;          // NIS gate (2 dof) for a normal update
+  /// A ball seen within reach of a hypothesis but outside the gate was kicked
+  /// or bounced: reach = max_speed * time since last seen + this margin.
+  double kick_reach_margin_m = 0.05;
+  double max_unseen_s = 2.0;        // predicted longer than this: dropped
+  double merge_distance_m = 0.03;   // two hypotheses this close are one ball
+};
+
+struct RobotTrackingOptions {
+  double gate_distance_m = 0.5;     // further than this from the track: a new robot (re-init)
+  double timeout_s = 1.0;           // unseen this long: removed
+};
+
+struct TrackerOptions {
+  CameraRegistryOptions cameras;
+  JoinerOptions joiner;
+  BallFilterOptions ball_filter;
+  RobotFilterOptions robot_filter;
+  BallHypothesesOptions balls;
+  RobotTrackingOptions robots;
+  ContactOptions contact;
+  DecelerationEstimatorOptions deceleration;
+  bool learn_deceleration = true;    // replace acc_roll by what the ball does
+  /// Frames of one instant are grouped when their t_capture differ by less.
+  double same_instant_tolerance_s = 0.002;
+  /// Late frames up to this old are folded in by re-running the steps after
+  /// them; older ones are counted and dropped.
+  double history_s = 0.2;
+  /// t_capture jumping back or forward by more than this resets the tracker
+  /// (vision restarted, log spliced).
+  double max_time_jump_s = 2.0;
+
+  /// Checks ranges; on failure says which option, its value and the rule.
+  bool IsValid(std::string* error) const;
+};
+
+/// Calls v(name, value&) for every option, with the dotted name used in
+/// config files and printouts ("ball_filter.measurement_sigma_m"). The one
+/// list of names: the config reader and the startup printout both use it.
+template <typename Visitor>
+void visit_options(TrackerOptions& o, Visitor&& v) {
+  v("cameras.max_confidence", o.cameras.max_confidence);
+  v("cameras.alpha_per_m", o.cameras.alpha_per_m);
+  v("cameras.assumed_height_m", o.cameras.assumed_height_m);
+  v("cameras.coverage_margin_m", o.cameras.coverage_margin_m);
+  v("cameras.min_detections_for_coverage", o.cameras.min_detections_for_coverage);
+  v("cameras.inactive_after_s", o.cameras.inactive_after_s);
+  v("joiner.ball_join_radius_m", o.joiner.ball_join_radius_m);
+  v("joiner.robot_join_radius_m", o.joiner.robot_join_radius_m);
+  v("joiner.fuse", o.joiner.fuse);
+  v("ball_filter.measurement_sigma_m", o.ball_filter.measurement_sigma_m);
+  v("ball_filter.accel_sigma_m_s2", o.ball_filter.accel_sigma_m_s2);
+  v("ball_filter.init_velocity_sigma_m_s", o.ball_filter.init_velocity_sigma_m_s);
+  v("ball_filter.max_speed_m_s", o.ball_filter.max_speed_m_s);
+  v("robot_filter.position_sigma_m", o.robot_filter.position_sigma_m);
+  v("robot_filter.orientation_sigma_rad", o.robot_filter.orientation_sigma_rad);
+  v("robot_filter.accel_sigma_m_s2", o.robot_filter.accel_sigma_m_s2);
+  v("robot_filter.angular_accel_sigma_rad_s2", o.robot_filter.angular_accel_sigma_rad_s2);
+  v("robot_filter.max_speed_m_s", o.robot_filter.max_speed_m_s);
+  v("balls.initial_score", o.balls.initial_score);
+  v("balls.seen_gain", o.balls.seen_gain);
+  v("balls.miss_penalty", o.balls.miss_penalty);
+  v("balls.hidden_penalty_factor", o.balls.hidden_penalty_factor);
+  v("balls.switch_margin", o.balls.switch_margin);
+  v("balls.min_seen_to_become_primary", o.balls.min_seen_to_become_primary);
+  v("balls.handover_miss_streak", o.balls.handover_miss_streak);
+  v("balls.handover_min_score", o.balls.handover_min_score);
+  v("balls.gate_chi2", o.balls.gate_chi2);
+  v("balls.kick_reach_margin_m", o.balls.kick_reach_margin_m);
+  v("balls.max_unseen_s", o.balls.max_unseen_s);
+  v("balls.merge_distance_m", o.balls.merge_distance_m);
+  v("robots.gate_distance_m", o.robots.gate_distance_m);
+  v("robots.timeout_s", o.robots.timeout_s);
+  v("contact.robot_radius_m", o.contact.robot_radius_m);
+  v("contact.restitution", o.contact.restitution);
+  v("contact.tangential_keep", o.contact.tangential_keep);
+  v("learn_deceleration", o.learn_deceleration);
+  v("same_instant_tolerance_s", o.same_instant_tolerance_s);
+  v("history_s", o.history_s);
+  v("max_time_jump_s", o.max_time_jump_s);
+}
+
+}  // namespace vigil
