@@ -15,6 +15,7 @@ struct Pair {
   int observation = -1;
   int track = -1;
   double cost = std::numeric_limits<double>::infinity();
+  bool kick = false;  // explained by a velocity jump, not by the prediction
 };
 
 /// Fixed-capacity list of candidate pairs (no allocation on the hot path).
@@ -23,9 +24,9 @@ class CandidatePairs {
  public:
   void clear() { n_ = 0; }
   /// Returns false (and drops the pair) when full.
-  bool add(int observation, int track, double cost) {
+  bool add(int observation, int track, double cost, bool kick = false) {
     if (n_ >= Capacity) return false;
-    pairs_[n_++] = Pair{observation, track, cost};
+    pairs_[n_++] = Pair{observation, track, cost, kick};
     return true;
   }
   /// Picks pairs cheapest first; calls take(pair) for each chosen one.

@@ -10,7 +10,10 @@ namespace vigil {
 namespace {
 
 constexpr int kMaxObservations = 32;
-constexpr double kKickCostOffset = 1e6;  // kick pairs rank after every gated pair
+// Cost of explaining an observation by a kick or bounce of a hypothesis: it
+// ranks after a well-predicted gated pair (cost ~2-10) and before a stale
+// hypothesis whose covariance has grown past ~10 cm (cost > ~25).
+constexpr double kKickCostOffset = 20.0;
 
 struct StepContext {
   const TrackerOptions& o;
@@ -137,9 +140,17 @@ void select_primary(StepContext& c) {
   const BallSlot& p = d.balls[d.primary];
   const BallSlot& r = d.balls[rival];
   const bool outscored = r.score > p.score + ob.switch_margin;
-  const bool handover = p.miss_streak >= ob.handover_miss_streak && !p.hidden &&
-                        r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
+  // The ball vanished here and appeared there (moved by hand, or an
+  // association lost at a kick): hand over quickly, but only to a rival that
+  // appeared after the primary was last seen (a long-standing rival, e.g. a
+  // static false ball beside the field, must win on score), or back to the
+  // previous primary. A primary hidden by a robot waits three times longer.
+  const int needed = ob.handover_miss_streak * (p.hidden ? 3 : 1);
+  const bool fresh_rival = r.t_created_s >= p.t_last_seen_s - 0.05 || r.track_id == d.previous_primary_track;
+  const bool handover = p.miss_streak >= needed && r.seen_streak >= ob.handover_miss_streak &&
+                        r.score >= ob.handover_min_score && fresh_rival;
   if (outscored || handover) {
+    d.previous_primary_track = p.track_id;
     d.primary = rival;
     ++d.counters.primary_switches;
   }
@@ -172,13 +183,17 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       if (!slot.active) continue;
       const auto in = slot.filter.innovation(z.p_F_m, w, o.ball_filter);
       if (in.nis < o.balls.gate_chi2) {
-        pairs.add(i, j, in.nis);
+        // -2 log-likelihood up to a constant: the NIS plus the log of how
+        // uncertain the prediction is, so that a stale hypothesis with a huge
+        // covariance does not win every observation near it.
+        const double r2 = o.ball_filter.measurement_sigma_m * o.ball_filter.measurement_sigma_m / w;
+        pairs.add(i, j, in.nis + std::log(in.S.determinant() / (r2 * r2)));
         continue;
       }
       const double unseen = step.t_s - slot.t_last_seen_s;
       const double reach = o.ball_filter.max_speed_m_s * unseen + o.balls.kick_reach_margin_m;
       const double dist = (z.p_F_m - slot.p_last_seen_m).norm();
-      if (dist < reach) pairs.add(i, j, kKickCostOffset + dist);
+      if (dist < reach) pairs.add(i, j, kKickCostOffset + dist / reach, /*kick=*/true);
     }
   }
 
@@ -189,7 +204,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     const double w = z.weight / cameras.options().max_confidence;
     BallSlot& slot = d.balls[p.track];
     claimed[p.observation] = true;
-    if (p.cost >= kKickCostOffset) {
+    if (p.kick) {
       const double unseen = std::max(step.t_s - slot.t_last_seen_s, 1e-3);
       Eigen::Vector2d v_guess = (z.p_F_m - slot.p_last_seen_m) / unseen;
       if (v_guess.norm() > o.ball_filter.max_speed_m_s) v_guess *= o.ball_filter.max_speed_m_s / v_guess.norm();
@@ -215,7 +230,12 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     }
   });
 
+  // Evidence of other balls: something seen beside a primary that is seen.
+  const bool primary_seen = d.primary >= 0 && d.balls[d.primary].active && d.balls[d.primary].seen_this_step;
+  if (primary_seen && n_obs > 1) d.t_last_rival_s = step.t_s;
+
   // 4. spawn
+  int spawned = -1;
   for (int i = 0; i < n_obs; ++i) {
     if (claimed[i]) continue;
     const int j = find_free_slot(d, o.balls.initial_score);
@@ -233,6 +253,22 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     slot.t_created_s = step.t_s;
     slot.seen_this_step = true;
     ++d.counters.ball_tracks_created;
+    spawned = j;
+  }
+
+  // A single ball appears somewhere new in the very frame the primary
+  // vanished, and nothing has suggested a second ball for a while: the ball
+  // was moved (placement, or a jump the filter could not follow). Hand over
+  // now; in a field with false balls or several balls this never applies
+  // and the scores decide.
+  const bool clean = step.t_s - d.t_last_rival_s > o.balls.single_ball_window_s;
+  if (clean && spawned >= 0 && n_obs == 1 && d.primary >= 0 && d.primary != spawned && !primary_seen) {
+    const BallSlot& old = d.balls[d.primary];
+    d.previous_primary_track = old.track_id;
+    d.balls[spawned].score = std::max(old.score, o.balls.initial_score);
+    d.balls[spawned].seen_count = o.balls.min_seen_to_become_primary;  // it is the ball
+    d.primary = spawned;
+    ++d.counters.primary_switches;
   }
 
   // 5. score
@@ -258,10 +294,12 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         slot.score -= o.balls.miss_penalty * (hidden ? o.balls.hidden_penalty_factor : 1.0);
         slot.visibility -= 0.3 * slot.visibility;
         slot.seen_streak = 0;
-        if (!hidden) ++slot.miss_streak;
+        ++slot.miss_streak;
       }
       slot.hidden = hidden;
-      const double limit = o.balls.max_unseen_s * (hidden || slot.dribbler_robot >= 0 ? 2.0 : 1.0);
+      const bool primary = &slot == &d.balls[std::max(d.primary, 0)] && d.primary >= 0;
+      const double limit = !primary ? o.balls.candidate_max_unseen_s
+                                    : o.balls.max_unseen_s * (hidden || slot.dribbler_robot >= 0 ? 2.0 : 1.0);
       if (slot.score <= 0.0 || step.t_s - slot.t_last_seen_s > limit) slot.active = false;
     }
   }

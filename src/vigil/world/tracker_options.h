@@ -27,14 +27,18 @@ struct BallHypothesesOptions {
   /// this many expected frames in a row while not hidden, and the rival was
   /// seen in as many; bursts of false balls while the real ball is seen
   /// never qualify.
-  int handover_miss_streak = 6;
+  int handover_miss_streak = 3;
   double handover_min_score = 0.6;
   double gate_chi2 = 16.0;          // NIS gate (2 dof) for a normal update
   /// A ball seen within reach of a hypothesis but outside the gate was kicked
   /// or bounced: reach = max_speed * time since last seen + this margin.
   double kick_reach_margin_m = 0.05;
-  double max_unseen_s = 2.0;        // predicted longer than this: dropped
+  double max_unseen_s = 2.0;        // the primary, predicted longer than this: dropped
+  double candidate_max_unseen_s = 0.3;  // any other hypothesis
   double merge_distance_m = 0.03;   // two hypotheses this close are one ball
+  /// No second ball seen beside the primary for this long: a ball appearing
+  /// elsewhere as the primary vanishes is the ball, moved.
+  double single_ball_window_s = 2.0;
 };
 
 struct RobotTrackingOptions {
@@ -99,7 +103,9 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("balls.gate_chi2", o.balls.gate_chi2);
   v("balls.kick_reach_margin_m", o.balls.kick_reach_margin_m);
   v("balls.max_unseen_s", o.balls.max_unseen_s);
+  v("balls.candidate_max_unseen_s", o.balls.candidate_max_unseen_s);
   v("balls.merge_distance_m", o.balls.merge_distance_m);
+  v("balls.single_ball_window_s", o.balls.single_ball_window_s);
   v("robots.gate_distance_m", o.robots.gate_distance_m);
   v("robots.timeout_s", o.robots.timeout_s);
   v("contact.robot_radius_m", o.contact.robot_radius_m);
