@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 
@@ -47,7 +48,7 @@ int run_eval(EvalArgs a) {
   }
   if (!a.series.empty()) {
     std::ofstream s(a.series);
-    s << "t_s,ball_error_m\n";
+    s << "t_s,ball_error_m\n" << std::fixed << std::setprecision(6);
     for (const auto& [t, e] : eval.ball_error_series()) s << t << "," << e << "\n";
   }
   if (r.problem) {

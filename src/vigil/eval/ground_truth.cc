@@ -3,6 +3,7 @@
 #include "vigil/common/units.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -106,6 +107,29 @@ GroundTruth read_ground_truth(const std::string& ball_csv, const std::string& ro
   std::stable_sort(g.balls.begin(), g.balls.end(), by_t);
   std::stable_sort(g.robots.begin(), g.robots.end(), by_t);
   return g;
+}
+
+void write_ground_truth(const GroundTruth& truth, const std::string& ball_csv, const std::string& robots_csv) {
+  std::ofstream b(ball_csv);
+  if (!b) throw std::runtime_error("cannot create " + ball_csv);
+  b << "frame_number,t_capture_s,x_mm,y_mm,z_mm,vx_mm_s,vy_mm_s,vz_mm_s\n";
+  char line[256];
+  for (const BallTruth& t : truth.balls) {
+    std::snprintf(line, sizeof line, "%u,%.6f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n", t.frame_number, t.t_s,
+                  m_to_mm(t.p_m.x()), m_to_mm(t.p_m.y()), m_to_mm(t.p_m.z()), m_to_mm(t.v_m_s.x()),
+                  m_to_mm(t.v_m_s.y()), m_to_mm(t.v_m_s.z()));
+    b << line;
+  }
+  if (robots_csv.empty()) return;
+  std::ofstream r(robots_csv);
+  if (!r) throw std::runtime_error("cannot create " + robots_csv);
+  r << "frame_number,t_capture_s,team,id,x_mm,y_mm,orientation_rad,vx_mm_s,vy_mm_s\n";
+  for (const RobotTruth& t : truth.robots) {
+    std::snprintf(line, sizeof line, "%u,%.6f,%s,%d,%.3f,%.3f,%.5f,%.3f,%.3f\n", t.frame_number, t.t_s,
+                  t.team == Team::kYellow ? "yellow" : "blue", t.id, m_to_mm(t.p_m.x()), m_to_mm(t.p_m.y()),
+                  t.orientation_rad, m_to_mm(t.v_m_s.x()), m_to_mm(t.v_m_s.y()));
+    r << line;
+  }
 }
 
 }  // namespace vigil

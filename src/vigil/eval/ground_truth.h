@@ -47,4 +47,8 @@ struct GroundTruth {
 /// input.
 GroundTruth read_ground_truth(const std::string& ball_csv, const std::string& robots_csv);
 
+/// Writes truth in the same layout (mm), so that read_ground_truth and the
+/// grSim captures' tools read it.
+void write_ground_truth(const GroundTruth& truth, const std::string& ball_csv, const std::string& robots_csv);
+
 }  // namespace vigil

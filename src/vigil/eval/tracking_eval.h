@@ -18,10 +18,18 @@ namespace vigil {
 struct EvalOptions {
   double within_m = 0.1;    // "primary ball within 100 mm"
   double takeover_m = 0.5;  // primary this far from the truth: another ball took over
+  /// A truth ball that jumps further than this between two frames was
+  /// moved by hand (placement). No tracker can know where it went before
+  /// seeing it, so the "physical" statistics leave out placement_grace_s
+  /// after each jump; the overall ones keep everything.
+  double placement_jump_m = 0.3;
+  double placement_grace_s = 0.1;
 };
 
 struct EvalReport {
   ErrorStats ball_position_m, ball_velocity_m_s;
+  ErrorStats ball_position_physical_m;  // without the instants right after placements
+  std::size_t placements = 0;
   ErrorStats raw_ball_position_m;  // vision's own detections vs truth
   ErrorStats robot_position_m, robot_velocity_m_s, robot_orientation_rad;
   std::size_t instants = 0;          // evaluated (truth present)
@@ -47,11 +55,12 @@ class TrackingEvaluator {
 
  private:
   void evaluate(const WorldState& w);
+  bool after_placement(long truth_index) const;
 
   const GroundTruth& truth_;
   EvalOptions options_;
   std::optional<WorldState> held_;
-  std::vector<double> ball_p_, ball_v_, raw_p_, robot_p_, robot_v_, robot_a_;
+  std::vector<double> ball_p_, ball_p_physical_, ball_v_, raw_p_, robot_p_, robot_v_, robot_a_;
   std::vector<std::pair<double, double>> series_;
   EvalReport report_;
   bool was_far_ = false;

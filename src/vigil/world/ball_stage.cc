@@ -5,6 +5,7 @@
 #include "vigil/world/robot_stage.h"
 
 #include <cmath>
+#include <limits>
 
 namespace vigil {
 namespace {
@@ -116,9 +117,40 @@ bool expected_and_hidden(StepContext& c, const BallSlot& slot, bool& hidden) {
   return expected;
 }
 
+// A single ball appears somewhere new after the primary vanished, and
+// nothing has suggested a second ball for a while: the ball was moved
+// (placement, or a jump the filter could not follow). Hand over at once; in
+// a field with false balls or several balls this never applies and the
+// scores decide.
+bool clean_handover(StepContext& c) {
+  TrackerData& d = c.d;
+  if (d.primary < 0 || !d.balls[d.primary].active) return false;
+  if (c.step.t_s - d.t_last_rival_s <= c.o.balls.single_ball_window_s) return false;
+  const BallSlot& p = d.balls[d.primary];
+  const bool vanished = p.miss_streak >= 1 || c.step.t_s - p.t_last_seen_s > 0.05;
+  if (p.seen_this_step || !vanished) return false;
+  int fresh = -1;
+  for (int j = 0; j < kMaxBallSlots; ++j) {
+    const BallSlot& r = d.balls[j];
+    if (j == d.primary || !r.active) continue;
+    if (fresh >= 0 || r.t_created_s < p.t_last_seen_s) return false;  // more than one, or not new
+    fresh = j;
+  }
+  // Seen twice: one sighting of a false ball in the frame the real ball
+  // happened to be missed must not take over.
+  if (fresh < 0 || !d.balls[fresh].seen_this_step || d.balls[fresh].seen_count < 2) return false;
+  d.previous_primary_track = p.track_id;
+  d.balls[fresh].score = std::max(p.score, c.o.balls.initial_score);
+  d.balls[fresh].seen_count = std::max(d.balls[fresh].seen_count, c.o.balls.min_seen_to_become_primary);
+  d.primary = fresh;
+  ++d.counters.primary_switches;
+  return true;
+}
+
 void select_primary(StepContext& c) {
   TrackerData& d = c.d;
   const BallHypothesesOptions& ob = c.o.balls;
+  if (clean_handover(c)) return;
   auto eligible = [&](int j) { return d.balls[j].active && d.balls[j].seen_count >= ob.min_seen_to_become_primary; };
   int rival = -1;
   for (int j = 0; j < kMaxBallSlots; ++j) {
@@ -230,12 +262,25 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     }
   });
 
-  // Evidence of other balls: something seen beside a primary that is seen.
-  const bool primary_seen = d.primary >= 0 && d.balls[d.primary].active && d.balls[d.primary].seen_this_step;
-  if (primary_seen && n_obs > 1) d.t_last_rival_s = step.t_s;
+  // Evidence of other balls: an observation the primary did not claim while
+  // the primary itself is seen. With cameras that are not synchronised the
+  // primary may be seen by another camera a few ms later; such an
+  // observation only counts once the primary has been seen again (had the
+  // primary vanished instead, the observation may be the ball itself, moved).
+  const bool have_primary = d.primary >= 0 && d.balls[d.primary].active;
+  const bool primary_seen = have_primary && d.balls[d.primary].seen_this_step;
+  if (have_primary) {
+    const BallSlot& p = d.balls[d.primary];
+    if (primary_seen) {
+      if (n_obs > 1) d.t_last_rival_s = step.t_s;
+      if (d.t_rival_unconfirmed_s > -1e300) d.t_last_rival_s = std::max(d.t_last_rival_s, d.t_rival_unconfirmed_s);
+      d.t_rival_unconfirmed_s = -std::numeric_limits<double>::infinity();
+    } else if (n_obs > 0 && p.miss_streak == 0 && step.t_s - p.t_last_seen_s < 0.1) {
+      d.t_rival_unconfirmed_s = step.t_s;
+    }
+  }
 
   // 4. spawn
-  int spawned = -1;
   for (int i = 0; i < n_obs; ++i) {
     if (claimed[i]) continue;
     const int j = find_free_slot(d, o.balls.initial_score);
@@ -253,22 +298,6 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     slot.t_created_s = step.t_s;
     slot.seen_this_step = true;
     ++d.counters.ball_tracks_created;
-    spawned = j;
-  }
-
-  // A single ball appears somewhere new in the very frame the primary
-  // vanished, and nothing has suggested a second ball for a while: the ball
-  // was moved (placement, or a jump the filter could not follow). Hand over
-  // now; in a field with false balls or several balls this never applies
-  // and the scores decide.
-  const bool clean = step.t_s - d.t_last_rival_s > o.balls.single_ball_window_s;
-  if (clean && spawned >= 0 && n_obs == 1 && d.primary >= 0 && d.primary != spawned && !primary_seen) {
-    const BallSlot& old = d.balls[d.primary];
-    d.previous_primary_track = old.track_id;
-    d.balls[spawned].score = std::max(old.score, o.balls.initial_score);
-    d.balls[spawned].seen_count = o.balls.min_seen_to_become_primary;  // it is the ball
-    d.primary = spawned;
-    ++d.counters.primary_switches;
   }
 
   // 5. score

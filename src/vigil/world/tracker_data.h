@@ -72,6 +72,7 @@ struct TrackerData {
   int primary = -1;
   std::uint32_t previous_primary_track = 0;
   TimeS t_last_rival_s = -std::numeric_limits<double>::infinity();  // a second ball seen beside the primary
+  TimeS t_rival_unconfirmed_s = -std::numeric_limits<double>::infinity();  // seen while the primary was not
   std::uint32_t next_ball_track_id = 1;
   std::array<RobotTrack, kMaxRobotTracks> robots{};
   BallModelStraightTwoPhase ball_model;  // in use: geometry's, then learned

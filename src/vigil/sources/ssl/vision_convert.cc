@@ -75,4 +75,80 @@ FieldGeometry to_field_geometry(const SSL_GeometryData& in) {
   return g;
 }
 
+void to_detection_frame(const CameraFrame& in, SSL_DetectionFrame& out) {
+  out.Clear();
+  out.set_frame_number(in.frame_number);
+  out.set_t_capture(in.t_capture_s);
+  out.set_t_sent(in.t_sent_s);
+  out.set_camera_id(static_cast<std::uint32_t>(in.camera_id));
+  for (const BallDetection& b : in.balls) {
+    SSL_DetectionBall* d = out.add_balls();
+    d->set_confidence(static_cast<float>(b.confidence));
+    d->set_area(static_cast<std::uint32_t>(b.area_px));
+    d->set_x(static_cast<float>(m_to_mm(b.p_F_m.x())));
+    d->set_y(static_cast<float>(m_to_mm(b.p_F_m.y())));
+    if (!std::isnan(b.z_m)) d->set_z(static_cast<float>(m_to_mm(b.z_m)));
+    d->set_pixel_x(0.0f);
+    d->set_pixel_y(0.0f);
+  }
+  for (const RobotDetection& r : in.robots) {
+    SSL_DetectionRobot* d = r.team == Team::kYellow ? out.add_robots_yellow() : out.add_robots_blue();
+    d->set_confidence(static_cast<float>(r.confidence));
+    if (r.id >= 0) d->set_robot_id(static_cast<std::uint32_t>(r.id));
+    d->set_x(static_cast<float>(m_to_mm(r.p_F_m.x())));
+    d->set_y(static_cast<float>(m_to_mm(r.p_F_m.y())));
+    if (!std::isnan(r.orientation_rad)) d->set_orientation(static_cast<float>(r.orientation_rad));
+    d->set_pixel_x(0.0f);
+    d->set_pixel_y(0.0f);
+    d->set_height(150.0f);
+  }
+}
+
+void to_geometry_data(const FieldGeometry& in, SSL_GeometryData& out) {
+  out.Clear();
+  SSL_GeometryFieldSize* f = out.mutable_field();
+  f->set_field_length(static_cast<std::int32_t>(std::lround(m_to_mm(in.field_length_m))));
+  f->set_field_width(static_cast<std::int32_t>(std::lround(m_to_mm(in.field_width_m))));
+  f->set_goal_width(1800);
+  f->set_goal_depth(180);
+  f->set_boundary_width(static_cast<std::int32_t>(std::lround(m_to_mm(in.boundary_width_m))));
+  f->set_ball_radius(static_cast<float>(m_to_mm(in.ball_radius_m)));
+  f->set_max_robot_radius(static_cast<float>(m_to_mm(in.max_robot_radius_m)));
+  for (const CameraCalibration& c : in.cameras) {
+    SSL_GeometryCameraCalibration* cc = out.add_calib();
+    cc->set_camera_id(static_cast<std::uint32_t>(c.camera_id));
+    // An ideal camera looking straight down from its centre: R = rotation
+    // by pi about x (q = (1, 0, 0, 0) with q3 the scalar), t = -R * centre.
+    const Eigen::Vector3d centre = c.p_FC_m.value_or(Eigen::Vector3d(0, 0, 4.0));
+    cc->set_focal_length(500.0f);
+    cc->set_principal_point_x(390.0f);
+    cc->set_principal_point_y(290.0f);
+    cc->set_distortion(0.0f);
+    cc->set_q0(1.0f);
+    cc->set_q1(0.0f);
+    cc->set_q2(0.0f);
+    cc->set_q3(0.0f);
+    cc->set_tx(static_cast<float>(m_to_mm(-centre.x())));
+    cc->set_ty(static_cast<float>(m_to_mm(centre.y())));
+    cc->set_tz(static_cast<float>(m_to_mm(centre.z())));
+    if (c.p_FC_m) {
+      cc->set_derived_camera_world_tx(static_cast<float>(m_to_mm(c.p_FC_m->x())));
+      cc->set_derived_camera_world_ty(static_cast<float>(m_to_mm(c.p_FC_m->y())));
+      cc->set_derived_camera_world_tz(static_cast<float>(m_to_mm(c.p_FC_m->z())));
+    }
+    cc->set_pixel_image_width(780);
+    cc->set_pixel_image_height(580);
+  }
+  if (in.has_ball_models) {
+    auto* s = out.mutable_models()->mutable_straight_two_phase();
+    s->set_acc_slide(in.straight.acc_slide_m_s2);
+    s->set_acc_roll(in.straight.acc_roll_m_s2);
+    s->set_k_switch(in.straight.k_switch);
+    auto* c = out.mutable_models()->mutable_chip_fixed_loss();
+    c->set_damping_xy_first_hop(in.chip.damping_xy_first_hop);
+    c->set_damping_xy_other_hops(in.chip.damping_xy_other_hops);
+    c->set_damping_z(in.chip.damping_z);
+  }
+}
+
 }  // namespace vigil::ssl

@@ -19,4 +19,8 @@ void to_camera_frame(const SSL_DetectionFrame& in, double t_receive_s, CameraFra
 /// FieldGeometry's defaults (has_ball_models says which).
 FieldGeometry to_field_geometry(const SSL_GeometryData& in);
 
+/// The other direction, for the simulator and tests: SI -> SSL-Vision (mm).
+void to_detection_frame(const CameraFrame& in, SSL_DetectionFrame& out);
+void to_geometry_data(const FieldGeometry& in, SSL_GeometryData& out);
+
 }  // namespace vigil::ssl
