@@ -28,9 +28,12 @@ void join_into(std::vector<Joined>& joined, std::uint32_t camera_bit, const Join
 
 }  // namespace
 
-void join_frames(std::span<const SlottedFrame> frames, TimeS t_s, const CameraRegistry& cameras,
-                 const JoinerOptions& options, JoinedStep& out) {
+void join_frames(std::span<const SlottedFrame> frames, const CameraRegistry& cameras, const JoinerOptions& options,
+                 JoinedStep& out) {
   out.clear();
+  double t_sum = 0.0;
+  for (const SlottedFrame& sf : frames) t_sum += sf.frame->t_capture_s;
+  const TimeS t_s = frames.empty() ? 0.0 : t_sum / static_cast<double>(frames.size());
   out.t_s = t_s;
   for (const SlottedFrame& sf : frames) {
     const std::uint32_t bit = 1u << sf.slot;

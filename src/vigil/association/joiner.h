@@ -65,8 +65,12 @@ struct SlottedFrame {
   int slot = -1;
 };
 
-/// Joins frames taken at one instant (t_s) into out (cleared first).
-void join_frames(std::span<const SlottedFrame> frames, TimeS t_s, const CameraRegistry& cameras,
-                 const JoinerOptions& options, JoinedStep& out);
+/// Joins frames taken at one instant into out (cleared first). The instant
+/// is the mean of the frames' t_capture: frames grouped as simultaneous may
+/// differ by a little capture jitter, and the mean of positions taken at
+/// nearby times is the position at their mean time (to first order). The
+/// mean does not depend on the order the frames arrived in.
+void join_frames(std::span<const SlottedFrame> frames, const CameraRegistry& cameras, const JoinerOptions& options,
+                 JoinedStep& out);
 
 }  // namespace vigil

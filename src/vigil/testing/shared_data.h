@@ -41,8 +41,8 @@ inline std::filesystem::path temp_dir(const std::string& name) {
 
 /// Skips the current test, saying which shared file is missing and why.
 #define VIGIL_REQUIRE_SHARED(var, relative)                                              \
-  const auto var = ::vigil::testing::shared_file(relative);                              \
+  const auto var = ::vigil::testing::shared_file((relative));                              \
   if (var.empty()) {                                                                      \
-    GTEST_SKIP() << "shared data absent: " << (::vigil::testing::shared_data_dir() / relative) \
+    GTEST_SKIP() << "shared data absent: " << (::vigil::testing::shared_data_dir() / (relative)) \
                  << " (set VIGIL_SHARED_DATA to the folder holding grsim/ and real/)";     \
   }

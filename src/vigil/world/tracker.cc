@@ -80,6 +80,7 @@ void Tracker::reset(TimeS t) {
   fresh.next_ball_track_id = data_.next_ball_track_id;
   data_ = fresh;
   history_size_ = 0;
+  history_evicted_ = false;
   n_pending_ = 0;
   cameras_ = CameraRegistry(options_.cameras);
   if (geometry_set_) cameras_.set_calibration(geometry_);
@@ -108,10 +109,10 @@ void Tracker::add_frame(const CameraFrame& frame) {
   const double tol = options_.same_instant_tolerance_s;
   if (n_pending_ > 0 && f.t_capture_s > pending_t_s_ + tol) process_pending();
   if (n_pending_ > 0 && f.t_capture_s < pending_t_s_ - tol) {
-    // Older than the group being collected: it forms an instant of its own.
-    SlottedFrame sf{&f, slot};
-    join_frames(std::span<const SlottedFrame>(&sf, 1), f.t_capture_s, cameras_, options_.joiner, joined_);
-    process_step(joined_);
+    // Older than the group being collected: an instant of its own (or one
+    // already processed, which it joins).
+    const SlottedFrame sf{&f, slot};
+    process_frames(std::span<const SlottedFrame>(&sf, 1), f.t_capture_s);
     return;
   }
   if (n_pending_ == 0) pending_t_s_ = f.t_capture_s;
@@ -136,62 +137,104 @@ void Tracker::flush() {
 void Tracker::process_pending() {
   slotted_.clear();
   for (std::size_t i = 0; i < n_pending_; ++i) slotted_.push_back(SlottedFrame{&pending_[i], pending_slots_[i]});
-  join_frames(slotted_, pending_t_s_, cameras_, options_.joiner, joined_);
   n_pending_ = 0;
-  process_step(joined_);
+  process_frames(slotted_, pending_t_s_);
 }
 
-void Tracker::process_step(const JoinedStep& step) {
-  if (step.t_s < data_.t_s) {
-    insert_late_step(step);
+void Tracker::process_frames(std::span<const SlottedFrame> frames, TimeS t) {
+  const double tol = options_.same_instant_tolerance_s;
+  if (t <= data_.t_s + tol && data_.counters.steps > 0) {
+    insert_late(frames, t);
     return;
   }
+  join_frames(frames, cameras_, options_.joiner, joined_);
+  record_and_run(frames, joined_);
+}
+
+void Tracker::record_and_run(std::span<const SlottedFrame> frames, const JoinedStep& step) {
   if (!history_.empty()) {
     // Forget what is older than the history window, then remember this step.
     while (history_size_ > 0 &&
            (history_size_ == history_.size() || step.t_s - history_[history_head_].step.t_s > options_.history_s)) {
       history_head_ = (history_head_ + 1) % history_.size();
       --history_size_;
+      history_evicted_ = true;
     }
     HistoryEntry& e = history_[(history_head_ + history_size_) % history_.size()];
     e.before = data_;
     e.step = step;
+    e.frames.resize(frames.size());
+    e.slots.resize(frames.size());
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      e.frames[i] = *frames[i].frame;
+      e.slots[i] = frames[i].slot;
+    }
     ++history_size_;
   }
   run_step(step);
 }
 
-void Tracker::insert_late_step(const JoinedStep& step) {
-  if (history_size_ == 0 || step.t_s < history_[history_head_].step.t_s) {
+void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
+  const double tol = options_.same_instant_tolerance_s;
+  const std::size_t n = history_.size();
+  auto entry = [&](std::size_t i) -> HistoryEntry& { return history_[(history_head_ + i) % n]; };
+  if (history_size_ == 0 || (history_evicted_ && t < entry(0).step.t_s - tol)) {
     ++data_.counters.late_frames_dropped;
     return;
   }
   ++data_.counters.late_frames_folded_in;
-  // First entry strictly later than the late step: rewind to just before it.
+  // The first entry of this instant or later.
   std::size_t k = 0;
-  while (k < history_size_ && history_[(history_head_ + k) % history_.size()].step.t_s <= step.t_s) ++k;
-  const TrackerCounters counters = data_.counters;
-  const std::size_t n = history_.size();
-  data_ = history_[(history_head_ + k) % n].before;
-  data_.counters = counters;  // counters describe the input, they are not rewound
+  while (k < history_size_ && entry(k).step.t_s < t - tol) ++k;
 
-  // Shift entries k.. one place later, put the late step at k, and re-run
-  // from k on, re-taking every snapshot.
-  if (history_size_ == n) {  // full: drop the oldest to make room
-    history_head_ = (history_head_ + 1) % n;
-    --history_size_;
-    if (k > 0) --k;
+  if (k < history_size_ && std::abs(entry(k).step.t_s - t) <= tol) {
+    // The instant was processed without this frame: re-join it with the others.
+    HistoryEntry& e = entry(k);
+    for (const SlottedFrame& sf : frames) {
+      e.frames.push_back(*sf.frame);
+      e.slots.push_back(sf.slot);
+    }
+  } else {
+    // A new instant between k-1 and k: make room (dropping the oldest if full).
+    if (history_size_ == n) {
+      history_head_ = (history_head_ + 1) % n;
+      --history_size_;
+      history_evicted_ = true;
+      if (k == 0) {
+        ++data_.counters.late_frames_dropped;
+        return;
+      }
+      --k;
+    }
+    for (std::size_t i = history_size_; i > k; --i) std::swap(entry(i), entry(i - 1));
+    ++history_size_;
+    HistoryEntry& e = entry(k);
+    e.before = k + 1 < history_size_ ? entry(k + 1).before : data_;
+    e.step.t_s = t;
+    e.frames.clear();
+    e.slots.clear();
+    for (const SlottedFrame& sf : frames) {
+      e.frames.push_back(*sf.frame);
+      e.slots.push_back(sf.slot);
+    }
+    ++data_.counters.steps;  // a new instant (re-runs of old ones are not counted)
   }
-  for (std::size_t i = history_size_; i > k; --i)
-    std::swap(history_[(history_head_ + i) % n], history_[(history_head_ + i - 1) % n]);
-  history_[(history_head_ + k) % n].step = step;
-  ++history_size_;
+  rerun_from(k);
+}
+
+void Tracker::rerun_from(std::size_t k) {
+  const std::size_t n = history_.size();
+  const TrackerCounters counters = data_.counters;  // counters describe the input: not rewound
+  data_ = history_[(history_head_ + k) % n].before;
   for (std::size_t i = k; i < history_size_; ++i) {
     HistoryEntry& e = history_[(history_head_ + i) % n];
     e.before = data_;
-    e.before.counters = data_.counters;
+    slotted_.clear();
+    for (std::size_t j = 0; j < e.frames.size(); ++j) slotted_.push_back(SlottedFrame{&e.frames[j], e.slots[j]});
+    join_frames(slotted_, cameras_, options_.joiner, e.step);
     run_step(e.step);
   }
+  data_.counters = counters;
 }
 
 void Tracker::run_step(const JoinedStep& step) {

@@ -66,13 +66,18 @@ class Tracker {
   struct HistoryEntry {
     TrackerData before;
     JoinedStep step;
+    std::vector<CameraFrame> frames;  // the instant's raw frames, to re-join a late one
+    std::vector<int> slots;
   };
 
   bool sanitize(const CameraFrame& in, CameraFrame& out);
   bool is_duplicate(int slot, const CameraFrame& f);
   void process_pending();
-  void process_step(const JoinedStep& step);  // in order, records history
-  void insert_late_step(const JoinedStep& step);
+  /// Joins frames of one instant and runs the step, in order or late.
+  void process_frames(std::span<const SlottedFrame> frames, TimeS t);
+  void record_and_run(std::span<const SlottedFrame> frames, const JoinedStep& step);
+  void insert_late(std::span<const SlottedFrame> frames, TimeS t);
+  void rerun_from(std::size_t k);
   void run_step(const JoinedStep& step);      // the stages
   void reset(TimeS t);
 
@@ -93,6 +98,7 @@ class Tracker {
 
   std::vector<HistoryEntry> history_;  // ring, oldest at history_head_
   std::size_t history_head_ = 0, history_size_ = 0;
+  bool history_evicted_ = false;  // false: the history reaches back to the first step
 
   struct SeenFrame {
     std::uint32_t frame_number = 0;

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs what vigil needs from Debian 12's packages, or, when not root,
+# says exactly which apt-get line to run. Sourced by scripts/demo and
+# scripts/test; safe to run again (does nothing when all is there).
+set -euo pipefail
+
+VIGIL_PACKAGES=(
+  build-essential cmake ninja-build pkg-config
+  libprotobuf-dev protobuf-compiler
+  libeigen3-dev zlib1g-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev libyaml-cpp-dev libfmt-dev libspdlog-dev nlohmann-json3-dev
+  python3 python3-numpy python3-matplotlib
+)
+
+missing=()
+for p in "${VIGIL_PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -eq 0 ]; then
+    echo "vigil: installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    echo "vigil: missing Debian packages. Run, as root:" >&2
+    echo "  apt-get update && apt-get install -y ${missing[*]}" >&2
+    exit 1
+  fi
+fi

@@ -1,0 +1,206 @@
+// End-to-end tests of the SSL tracker on simulated worlds: the properties a
+// user relies on (late frames folded in exactly, duplicates ignored, bad
+// detections counted, false balls never taking over a seen ball).
+#include "vigil/world/tracker.h"
+
+#include "vigil/eval/tracking_eval.h"
+#include "vigil/sim/ssl_scenario.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace vigil {
+namespace {
+
+struct TrackRun {
+  EvalReport report;
+  TrackerCounters counters;
+  WorldState final_state;
+};
+
+// Feeds packets in the given order; scores one output per packet.
+TrackRun track(const sim::SimOutput& s, const std::vector<sim::SimPacket>& packets, TrackerOptions o = {}) {
+  Tracker tracker(o);
+  tracker.set_geometry(s.geometry);
+  TrackingEvaluator eval(s.truth);
+  for (const sim::SimPacket& p : packets) {
+    tracker.add_frame(p.frame);
+    if (!tracker.has_pending()) eval.add(tracker.state_at(p.frame.t_capture_s));
+  }
+  tracker.flush();
+  TrackRun r;
+  r.report = eval.finish();
+  r.counters = tracker.counters();
+  r.final_state = tracker.state_at(tracker.time());
+  return r;
+}
+
+TEST(Tracker, TracksTheBallOfACleanScenarioBetterThanRawVision) {
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("passes", 3, 30.0));
+  const TrackRun r = track(s, s.packets);
+  // Raw detections carry 3 mm of noise per axis (median ~3.5 mm).
+  EXPECT_LT(r.report.ball_position_physical_m.median, 0.0030);
+  EXPECT_GT(r.report.within_share(), 0.99);
+  EXPECT_LT(r.report.robot_position_m.rmse, 0.0045);
+  EXPECT_EQ(r.report.takeovers, r.report.placements) << "only placements may move the ball far";
+}
+
+TEST(Tracker, FalseBallBurstsNeverTakeOverWhileTheBallIsSeen) {
+  sim::ScenarioOptions o = sim::scenario("false-balls", 11, 40.0);
+  const sim::SimOutput s = sim::run_scenario(o);
+  const TrackRun r = track(s, s.packets);
+  EXPECT_GT(r.counters.ball_tracks_created, 50u) << "the scenario should have many false balls";
+  EXPECT_EQ(r.report.takeovers, r.report.placements);
+  EXPECT_GT(r.report.within_share(), 0.98);
+}
+
+TEST(Tracker, LateFramesAreFoldedInExactly) {
+  // The same packets, once in capture order and once with some cameras'
+  // packets delayed by up to 40 ms: the tracker must end in the same state.
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("passes", 5, 8.0));
+  std::vector<sim::SimPacket> in_order = s.packets;
+  std::stable_sort(in_order.begin(), in_order.end(), [](const auto& a, const auto& b) {
+    return a.frame.t_capture_s < b.frame.t_capture_s;
+  });
+  std::vector<sim::SimPacket> shuffled = in_order;
+  std::mt19937_64 rng(42);
+  std::vector<std::pair<double, std::size_t>> arrival;
+  for (std::size_t i = 0; i < shuffled.size(); ++i)
+    arrival.emplace_back(shuffled[i].frame.t_capture_s + std::uniform_real_distribution<double>(0, 0.04)(rng), i);
+  std::stable_sort(arrival.begin(), arrival.end());
+  std::vector<sim::SimPacket> late;
+  for (const auto& [t, i] : arrival) late.push_back(shuffled[i]);
+
+  TrackerOptions o;
+  o.cameras.min_detections_for_coverage = 1 << 30;  // DEBUG
+  const TrackRun a = track(s, in_order, o);
+  const TrackRun b = track(s, late, o);
+  EXPECT_GT(b.counters.late_frames_folded_in, 100u);
+  EXPECT_EQ(b.counters.late_frames_dropped, 0u);
+  ASSERT_EQ(a.final_state.balls.size(), b.final_state.balls.size());
+  ASSERT_FALSE(a.final_state.balls.empty());
+  EXPECT_LT((a.final_state.balls[0].p_F_m - b.final_state.balls[0].p_F_m).norm(), 1e-9);
+  ASSERT_EQ(a.final_state.robots.size(), b.final_state.robots.size());
+  for (std::size_t i = 0; i < a.final_state.robots.size(); ++i)
+    EXPECT_LT((a.final_state.robots[i].p_F_m - b.final_state.robots[i].p_F_m).norm(), 1e-9);
+}
+
+TEST(Tracker, DuplicatePacketsFromASecondSenderAreIgnored) {
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("passes", 6, 5.0));
+  std::vector<sim::SimPacket> doubled;
+  for (const auto& p : s.packets) {
+    doubled.push_back(p);
+    doubled.push_back(p);
+  }
+  const TrackRun once = track(s, s.packets);
+  const TrackRun twice = track(s, doubled);
+  EXPECT_EQ(twice.counters.duplicate_frames, s.packets.size());
+  EXPECT_EQ(once.counters.frames, twice.counters.frames);
+  ASSERT_FALSE(once.final_state.balls.empty());
+  EXPECT_LT((once.final_state.balls[0].p_F_m - twice.final_state.balls[0].p_F_m).norm(), 1e-12);
+}
+
+TEST(Tracker, BadDetectionsAreCountedAndTheGoodOnesKept) {
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("passes", 8, 5.0));
+  std::vector<sim::SimPacket> bad = s.packets;
+  std::size_t injected = 0;
+  for (std::size_t i = 0; i < bad.size(); i += 7) {
+    BallDetection nan_ball;
+    nan_ball.p_F_m = Eigen::Vector2d(std::numeric_limits<double>::quiet_NaN(), 1.0);
+    bad[i].frame.balls.push_back(nan_ball);
+    RobotDetection far_robot;
+    far_robot.p_F_m = Eigen::Vector2d(1e6, 0);
+    bad[i].frame.robots.push_back(far_robot);
+    RobotDetection bad_id;
+    bad_id.id = 99;
+    bad[i].frame.robots.push_back(bad_id);
+    injected += 3;
+  }
+  const TrackRun clean = track(s, s.packets);
+  const TrackRun dirty = track(s, bad);
+  EXPECT_EQ(dirty.counters.invalid_detections, injected);
+  ASSERT_FALSE(dirty.final_state.balls.empty());
+  EXPECT_LT((clean.final_state.balls[0].p_F_m - dirty.final_state.balls[0].p_F_m).norm(), 1e-12);
+}
+
+TEST(Tracker, TimeJumpsResetAndTrackingResumes) {
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("passes", 9, 6.0));
+  std::vector<sim::SimPacket> jumped = s.packets;
+  // Vision restarts halfway: its clock goes back by an hour.
+  for (std::size_t i = jumped.size() / 2; i < jumped.size(); ++i) jumped[i].frame.t_capture_s -= 3600.0;
+  Tracker tracker;
+  tracker.set_geometry(s.geometry);
+  for (const auto& p : jumped) tracker.add_frame(p.frame);
+  tracker.flush();
+  EXPECT_GE(tracker.counters().time_jump_resets, 1u);
+  const WorldState w = tracker.state_at(tracker.time());
+  ASSERT_FALSE(w.balls.empty());
+  const long k = s.truth.ball_at(jumped.back().frame.t_capture_s + 3600.0);
+  ASSERT_GE(k, 0);
+  EXPECT_LT((w.balls[0].p_F_m.head<2>() - s.truth.balls[k].p_m.head<2>()).norm(), 0.05);
+}
+
+TEST(Tracker, FramesFromMoreCamerasThanItCanHoldAreCounted) {
+  Tracker tracker;
+  CameraFrame f;
+  f.t_capture_s = 10.0;
+  for (int cam = 0; cam < kMaxCameras + 3; ++cam) {
+    f.camera_id = 100 + cam;
+    f.frame_number = 1;
+    tracker.add_frame(f);
+  }
+  tracker.flush();
+  EXPECT_EQ(tracker.counters().unknown_camera_frames, 3u);
+  EXPECT_EQ(tracker.counters().frames, static_cast<std::uint64_t>(kMaxCameras));
+}
+
+TEST(Tracker, StateCanBeAskedForAtAnyTime) {
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("passes", 10, 10.0));
+  Tracker tracker;
+  tracker.set_geometry(s.geometry);
+  for (const auto& p : s.packets) tracker.add_frame(p.frame);
+  tracker.flush();
+  const WorldState now = tracker.state_at(tracker.time());
+  const WorldState later = tracker.state_at(tracker.time() + 0.1);
+  ASSERT_FALSE(now.balls.empty());
+  // Predicting forward moves the ball along its velocity (it decelerates).
+  const Eigen::Vector2d moved = later.balls[0].p_F_m.head<2>() - now.balls[0].p_F_m.head<2>();
+  const Eigen::Vector2d v = now.balls[0].v_F_m_s.head<2>();
+  EXPECT_LE(moved.norm(), v.norm() * 0.1 + 1e-9);
+  if (v.norm() > 0.1) {
+    EXPECT_GT(moved.dot(v), 0.0);
+  }
+  // Asking does not change the tracker.
+  const WorldState again = tracker.state_at(tracker.time());
+  EXPECT_EQ(now.balls[0].p_F_m, again.balls[0].p_F_m);
+}
+
+TEST(Tracker, LearnsTheRealDecelerationWhenThePublishedOneIsWrong) {
+  sim::ScenarioOptions o = sim::scenario("passes", 12, 60.0);
+  o.true_ball.acc_roll_m_s2 = -0.55;
+  o.published_ball.acc_roll_m_s2 = -0.26;
+  const sim::SimOutput s = sim::run_scenario(o);
+  Tracker tracker;
+  tracker.set_geometry(s.geometry);
+  for (const auto& p : s.packets) tracker.add_frame(p.frame);
+  tracker.flush();
+  EXPECT_NEAR(tracker.ball_model().acc_roll_m_s2, -0.55, 0.05);
+}
+
+TEST(TrackerOptions, InvalidOptionsAreRejectedWithTheirName) {
+  TrackerOptions o;
+  o.balls.seen_gain = 1.5;
+  try {
+    Tracker t(o);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("balls.seen_gain = 1.5"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace vigil
