@@ -3,7 +3,7 @@
 // is never loaded whole.
 //
 // Bad input never throws past open(): a truncated or corrupt file ends the
-// stream with error() naming the byte offset (in the uncompressed stream),
+// stream with problem() naming the byte offset (in the uncompressed stream),
 // and every good record before it has been delivered.
 #pragma once
 
@@ -53,6 +53,13 @@ class LogReader {
   /// The record offsets of the index record when the file has one (reading
   /// it requires seeking, so only for uncompressed files; empty otherwise).
   std::vector<std::uint64_t> read_index() const;
+  /// The same; when there is no usable index, says why in *why_not (when
+  /// given): "compressed", "no index", or what is wrong with it.
+  std::vector<std::uint64_t> read_index(std::string* why_not) const;
+
+  /// Bytes of the (uncompressed) stream consumed so far: the offset of the
+  /// next record, or where reading stopped.
+  std::uint64_t position() const;
 
  private:
   struct Impl;
