@@ -20,8 +20,6 @@ void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const 
   const BallMotion m = advance_ball(x_.head<2>(), x_.tail<2>(), dt, model, s_kick_m_s_);
   x_ << m.p_m, m.v_m_s;
 
-  Mat4 F = Mat4::Identity();
-  F.block<2, 2>(0, 2) = dt * Eigen::Matrix2d::Identity();
   const kalman::Mat<2> q1 = kalman::white_acceleration_q(o.accel_sigma_m_s2 * o.accel_sigma_m_s2, dt);
   Mat4 Q = Mat4::Zero();
   for (int axis = 0; axis < 2; ++axis) {
@@ -30,7 +28,7 @@ void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const 
     Q(axis + 2, axis) = q1(1, 0);
     Q(axis + 2, axis + 2) = q1(1, 1);
   }
-  kalman::predict_covariance(P_, F, Q);
+  kalman::predict_covariance_cv<2>(P_, dt, Q);
   t_ = t;
 }
 

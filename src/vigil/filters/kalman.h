@@ -30,6 +30,21 @@ inline void predict_covariance(Mat<N>& P, const Mat<N>& F, const Mat<N>& Q) {
   P = 0.5 * (P + P.transpose());
 }
 
+/// The same for a constant-velocity model with state [p (K), v (K)] and
+/// F = [I dt*I; 0 I], using the block form (a quarter of the flops):
+///   P_pp <- P_pp + dt (P_pv + P_vp) + dt^2 P_vv,  P_pv <- P_pv + dt P_vv.
+template <int K>
+inline void predict_covariance_cv(Mat<2 * K>& P, double dt, const Mat<2 * K>& Q) {
+  const Mat<K> Pvv = P.template bottomRightCorner<K, K>();
+  const Mat<K> Ppv = P.template topRightCorner<K, K>() + dt * Pvv;
+  P.template topLeftCorner<K, K>() +=
+      dt * (P.template topRightCorner<K, K>() + P.template bottomLeftCorner<K, K>()) + dt * dt * Pvv;
+  P.template topRightCorner<K, K>() = Ppv;
+  P.template bottomLeftCorner<K, K>() = Ppv.transpose();
+  P += Q;
+  P = 0.5 * (P + P.transpose());
+}
+
 template <int M>
 struct Innovation {
   Vec<M> y;

@@ -2,6 +2,8 @@
 
 #include "vigil/common/angle.h"
 
+#include <algorithm>
+
 namespace vigil {
 
 void RobotFilter::init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, const RobotFilterOptions& o) {
@@ -18,8 +20,6 @@ void RobotFilter::predict(TimeS t, const RobotFilterOptions& o) {
   if (dt <= 0.0) return;
   x_.head<3>() += dt * x_.tail<3>();
   x_(2) = wrap_angle(x_(2));
-  Mat6 F = Mat6::Identity();
-  F.block<3, 3>(0, 3) = dt * Eigen::Matrix3d::Identity();
   Mat6 Q = Mat6::Zero();
   const double q[3] = {o.accel_sigma_m_s2 * o.accel_sigma_m_s2, o.accel_sigma_m_s2 * o.accel_sigma_m_s2,
                        o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2};
@@ -30,7 +30,7 @@ void RobotFilter::predict(TimeS t, const RobotFilterOptions& o) {
     Q(axis + 3, axis) = q1(1, 0);
     Q(axis + 3, axis + 3) = q1(1, 1);
   }
-  kalman::predict_covariance(P_, F, Q);
+  kalman::predict_covariance_cv<3>(P_, dt, Q);
   t_ = t;
 }
 
@@ -42,6 +42,16 @@ RobotFilter::Vec6 RobotFilter::peek(TimeS t) const {
     x(2) = wrap_angle(x(2));
   }
   return x;
+}
+
+kalman::Mat<3> RobotFilter::pose_covariance_at(TimeS t, const RobotFilterOptions& o) const {
+  const double dt = std::max(t - t_, 0.0);
+  kalman::Mat<3> P = P_.topLeftCorner<3, 3>() + dt * (P_.topRightCorner<3, 3>() + P_.bottomLeftCorner<3, 3>()) +
+                     dt * dt * P_.bottomRightCorner<3, 3>();
+  const double q_pos = o.accel_sigma_m_s2 * o.accel_sigma_m_s2 * dt * dt * dt / 3.0;
+  P.diagonal() += Eigen::Vector3d(q_pos, q_pos,
+                                  o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2 * dt * dt * dt / 3.0);
+  return P;
 }
 
 namespace {

@@ -34,6 +34,9 @@ class RobotFilter {
   void init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, const RobotFilterOptions& o);
   void predict(TimeS t, const RobotFilterOptions& o);
   Vec6 peek(TimeS t) const;
+  /// Covariance of [p_x p_y theta] predicted to t, without committing (the
+  /// pose block of F P F^T + Q only: cheap enough for every output).
+  kalman::Mat<3> pose_covariance_at(TimeS t, const RobotFilterOptions& o) const;
 
   /// Innovation of a full pose (position and orientation).
   kalman::Innovation<3> innovation_pose(const Eigen::Vector2d& p_m, double theta_rad, double weight,

@@ -6,11 +6,10 @@ namespace vigil {
 
 void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const JoinedStep& step,
                   TrackerData& d) {
-  for (RobotTrack& r : d.robots) {
-    if (!r.active) continue;
-    r.filter.predict(step.t_s, o.robot_filter);
-    r.seen_this_step = false;
-  }
+  // Tracks are predicted lazily, when a detection arrives for them: a camera
+  // frame sees a quarter of the field, so most robots wait. Outputs and the
+  // ball's contact model use peek(), which predicts the mean on the fly.
+  for (RobotTrack& r : d.robots) r.seen_this_step = false;
 
   // Best detection per track: the joiner merged cameras already; two left
   // with one id are a misdetection, and the one nearer the track wins.
@@ -21,7 +20,7 @@ void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const 
     const JoinedRobot& jr = step.robots[i];
     const int k = robot_index(jr.team, jr.id);
     const RobotTrack& t = d.robots[k];
-    const double d2 = t.active ? (jr.p_F_m - t.filter.position()).squaredNorm() : 0.0;
+    const double d2 = t.active ? (jr.p_F_m - t.filter.peek(step.t_s).head<2>()).squaredNorm() : 0.0;
     if (best[k] >= 0) {
       ++d.counters.duplicate_robot_detections;
       if (d2 >= best_d2[k]) continue;
@@ -36,7 +35,9 @@ void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const 
     const JoinedRobot& jr = step.robots[best[k]];
     const bool has_theta = !std::isnan(jr.orientation_rad);
     const double w = jr.weight / cameras.options().max_confidence;
-    if (!t.active || std::sqrt(best_d2[k]) > o.robots.gate_distance_m) {
+    if (t.active) t.filter.predict(step.t_s, o.robot_filter);
+    const double jump = t.active ? (jr.p_F_m - t.filter.position()).norm() : 0.0;
+    if (!t.active || jump > o.robots.gate_distance_m) {
       if (t.active) ++d.counters.robot_reinits;
       t.filter.init(jr.p_F_m, has_theta ? jr.orientation_rad : (t.active ? t.filter.orientation() : 0.0),
                     step.t_s, o.robot_filter);
@@ -56,8 +57,9 @@ void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const 
     if (!t.active) continue;
     bool expected = t.seen_this_step;
     if (!expected) {
+      const Eigen::Vector2d p = t.filter.peek(step.t_s).head<2>();
       for (int s = 0; s < kMaxCameras && !expected; ++s)
-        expected = (step.camera_mask >> s & 1u) && cameras.covers(s, t.filter.position(), step.t_s);
+        expected = (step.camera_mask >> s & 1u) && cameras.covers(s, p, step.t_s);
     }
     if (expected) t.visibility += 0.2 * ((t.seen_this_step ? 1.0 : 0.0) - t.visibility);
     if (step.t_s - t.t_last_seen_s > o.robots.timeout_s) t.active = false;

@@ -268,7 +268,7 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
     e.orientation_rad = x(2);
     e.v_F_m_s = x.segment<2>(3);
     e.omega_rad_s = x(5);
-    e.pose_covariance = r.filter.covariance().topLeftCorner<3, 3>();
+    e.pose_covariance = r.filter.pose_covariance_at(t, options_.robot_filter);
     e.visibility = r.t_last_seen_s >= data_.t_s ? r.visibility : 0.0;
     out.robots.push_back(e);
   }
