@@ -12,6 +12,7 @@ void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptio
   P_.diagonal() << sp * sp, sp * sp, sv * sv, sv * sv;
   t_ = t;
   s_kick_m_s_ = 0.0;
+  nis_ = {};
 }
 
 void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const BallFilterOptions& o) {
@@ -20,7 +21,8 @@ void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const 
   const BallMotion m = advance_ball(x_.head<2>(), x_.tail<2>(), dt, model, s_kick_m_s_);
   x_ << m.p_m, m.v_m_s;
 
-  const kalman::Mat<2> q1 = kalman::white_acceleration_q(o.accel_sigma_m_s2 * o.accel_sigma_m_s2, dt);
+  const double q_scale = nis_.q_scale(2, o.max_noise_scale);
+  const kalman::Mat<2> q1 = kalman::white_acceleration_q(q_scale * o.accel_sigma_m_s2 * o.accel_sigma_m_s2, dt);
   Mat4 Q = Mat4::Zero();
   for (int axis = 0; axis < 2; ++axis) {
     Q(axis, axis) = q1(0, 0);
@@ -56,6 +58,7 @@ kalman::Innovation<2> BallFilter::innovation(const Eigen::Vector2d& z_m, double 
 }
 
 void BallFilter::update(const kalman::Innovation<2>& in, double weight, const BallFilterOptions& o) {
+  nis_.add(in.nis);
   kalman::apply_update<4, 2>(x_, P_, position_jacobian(), measurement_noise(weight, o), in);
   const double s = x_.tail<2>().norm();
   if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
@@ -67,9 +70,14 @@ void BallFilter::update(const kalman::Innovation<2>& in, double weight, const Ba
 void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o) {
   x_.tail<2>() = v_guess_m_s;
   const double sv = o.init_velocity_sigma_m_s;
-  P_.block<2, 2>(0, 2).setZero();
-  P_.block<2, 2>(2, 0).setZero();
+  // The prediction that failed says nothing about where the ball is now:
+  // the position is as uncertain as the distance it may have moved since
+  // the last frame, so the next update takes the measurement.
+  const double sp = 0.05;
+  P_.setZero();
+  P_.block<2, 2>(0, 0) = sp * sp * Eigen::Matrix2d::Identity();
   P_.block<2, 2>(2, 2) = sv * sv * Eigen::Matrix2d::Identity();
+  nis_ = {};
   s_kick_m_s_ = v_guess_m_s.norm();
 }
 

@@ -28,6 +28,9 @@ struct BallFilterOptions {
   double init_velocity_sigma_m_s = 3.0;
   /// No legal kick is faster (6.5 m/s rule limit, plus margin).
   double max_speed_m_s = 8.0;
+  /// Process noise may grow this much (variance) while innovations show the
+  /// model lagging (a push, a curve, a wrong deceleration).
+  double max_noise_scale = 25.0;
 };
 
 class BallFilter {
@@ -48,9 +51,10 @@ class BallFilter {
                                    const BallFilterOptions& o) const;
   void update(const kalman::Innovation<2>& in, double weight, const BallFilterOptions& o);
 
-  /// A kick or a collision: the velocity is unknown again. Keeps the
-  /// position, sets the velocity to v_guess with a wide covariance, and
-  /// restarts the two-phase model from the new speed.
+  /// A kick or a collision: the motion is unknown again. Keeps the position
+  /// mean with a wide covariance (the next update takes the measurement),
+  /// sets the velocity to v_guess with a wide covariance, and restarts the
+  /// two-phase model from the new speed.
   void restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o);
 
   /// Overrides the mean (contact model: bounce, dribbling), inflating P.
@@ -69,6 +73,7 @@ class BallFilter {
   Mat4 P_ = Mat4::Identity();
   TimeS t_ = 0.0;
   double s_kick_m_s_ = 0.0;  // speed at the last kick: decides slide vs roll
+  kalman::NisMonitor nis_;
 };
 
 }  // namespace vigil

@@ -17,6 +17,8 @@
 #include <Eigen/LU>
 #include <Eigen/Core>
 
+#include <algorithm>
+
 namespace vigil::kalman {
 
 template <int N>
@@ -81,6 +83,20 @@ inline Mat<2> white_acceleration_q(double q, double dt) {
   Q << dt * dt * dt / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt;
   return q * Q;
 }
+
+/// Manoeuvre detection by innovation consistency: a running average of the
+/// normalised innovation squared, which a consistent filter keeps near the
+/// measurement dimension. When it runs higher the model is lagging (the
+/// object accelerates more than the process noise allows), and the process
+/// noise is scaled up by the excess, within [1, max_scale]; it falls back as
+/// soon as the innovations are consistent again.
+struct NisMonitor {
+  double average = 0.0;
+  void add(double nis, double weight = 0.25) { average += weight * (nis - average); }
+  double q_scale(int dof, double max_scale) const {
+    return std::clamp(average / static_cast<double>(dof), 1.0, max_scale);
+  }
+};
 
 /// Chi-squared quantiles used for gating (2 and 3 degrees of freedom).
 constexpr double kChi2_2dof_p999 = 13.82;

@@ -13,6 +13,7 @@ void RobotFilter::init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, co
   const double sv = o.init_velocity_sigma_m_s, sw = o.init_angular_velocity_sigma_rad_s;
   P_.diagonal() << sp * sp, sp * sp, sa * sa, sv * sv, sv * sv, sw * sw;
   t_ = t;
+  nis_ = {};
 }
 
 void RobotFilter::predict(TimeS t, const RobotFilterOptions& o) {
@@ -21,8 +22,9 @@ void RobotFilter::predict(TimeS t, const RobotFilterOptions& o) {
   x_.head<3>() += dt * x_.tail<3>();
   x_(2) = wrap_angle(x_(2));
   Mat6 Q = Mat6::Zero();
-  const double q[3] = {o.accel_sigma_m_s2 * o.accel_sigma_m_s2, o.accel_sigma_m_s2 * o.accel_sigma_m_s2,
-                       o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2};
+  const double m = nis_.q_scale(3, o.max_noise_scale);
+  const double q[3] = {m * o.accel_sigma_m_s2 * o.accel_sigma_m_s2, m * o.accel_sigma_m_s2 * o.accel_sigma_m_s2,
+                       m * o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2};
   for (int axis = 0; axis < 3; ++axis) {
     const kalman::Mat<2> q1 = kalman::white_acceleration_q(q[axis], dt);
     Q(axis, axis) = q1(0, 0);
@@ -80,6 +82,7 @@ kalman::Innovation<3> RobotFilter::innovation_pose(const Eigen::Vector2d& p_m, d
 }
 
 void RobotFilter::update_pose(const kalman::Innovation<3>& in, double weight, const RobotFilterOptions& o) {
+  nis_.add(in.nis);
   kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), pose_noise(weight, o), in);
   finish_update(o);
 }
@@ -88,6 +91,7 @@ void RobotFilter::update_position(const Eigen::Vector2d& p_m, double weight, con
   const kalman::Mat<2, 6> H = pose_jacobian().topRows<2>();
   const kalman::Mat<2> R = pose_noise(weight, o).topLeftCorner<2, 2>();
   const auto in = kalman::innovation<6, 2>(p_m - x_.head<2>(), P_, H, R);
+  nis_.add(in.nis * 1.5);  // scaled to the 3-dof expectation
   kalman::apply_update<6, 2>(x_, P_, H, R, in);
   finish_update(o);
 }

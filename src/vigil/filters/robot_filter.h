@@ -19,11 +19,16 @@ namespace vigil {
 struct RobotFilterOptions {
   double position_sigma_m = 0.003;        // per detection, per axis
   double orientation_sigma_rad = 0.035;   // about 2 deg
-  double accel_sigma_m_s2 = 4.0;          // robots accelerate hard (about 3-5 m/s^2)
-  double angular_accel_sigma_rad_s2 = 30.0;
+  // Nominal unmodelled accelerations: low, so a cruising robot's estimate is
+  // smooth; a hard manoeuvre (3-5 m/s^2) raises them through the NIS monitor.
+  double accel_sigma_m_s2 = 0.5;
+  double angular_accel_sigma_rad_s2 = 10.0;
   double init_velocity_sigma_m_s = 2.0;
   double init_angular_velocity_sigma_rad_s = 10.0;
   double max_speed_m_s = 5.0;             // clamps runaway estimates
+  /// Process noise may grow this much (variance) while innovations show a
+  /// manoeuvre the nominal accelerations above do not cover.
+  double max_noise_scale = 25.0;
 };
 
 class RobotFilter {
@@ -59,6 +64,7 @@ class RobotFilter {
   Vec6 x_ = Vec6::Zero();
   Mat6 P_ = Mat6::Identity();
   TimeS t_ = 0.0;
+  kalman::NisMonitor nis_;
 };
 
 }  // namespace vigil

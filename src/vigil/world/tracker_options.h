@@ -87,11 +87,13 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("ball_filter.accel_sigma_m_s2", o.ball_filter.accel_sigma_m_s2);
   v("ball_filter.init_velocity_sigma_m_s", o.ball_filter.init_velocity_sigma_m_s);
   v("ball_filter.max_speed_m_s", o.ball_filter.max_speed_m_s);
+  v("ball_filter.max_noise_scale", o.ball_filter.max_noise_scale);
   v("robot_filter.position_sigma_m", o.robot_filter.position_sigma_m);
   v("robot_filter.orientation_sigma_rad", o.robot_filter.orientation_sigma_rad);
   v("robot_filter.accel_sigma_m_s2", o.robot_filter.accel_sigma_m_s2);
   v("robot_filter.angular_accel_sigma_rad_s2", o.robot_filter.angular_accel_sigma_rad_s2);
   v("robot_filter.max_speed_m_s", o.robot_filter.max_speed_m_s);
+  v("robot_filter.max_noise_scale", o.robot_filter.max_noise_scale);
   v("balls.initial_score", o.balls.initial_score);
   v("balls.seen_gain", o.balls.seen_gain);
   v("balls.miss_penalty", o.balls.miss_penalty);

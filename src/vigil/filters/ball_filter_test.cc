@@ -1,0 +1,343 @@
+#include "vigil/filters/ball_filter.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+namespace vigil {
+namespace {
+
+using Mat4 = BallFilter::Mat4;
+using Vec4 = BallFilter::Vec4;
+
+constexpr double kDt60 = 1.0 / 60.0;
+
+// A model with (almost) no deceleration: the mean then moves at constant
+// velocity, which makes the filter an exact linear Kalman filter.
+BallModelStraightTwoPhase constant_velocity_model() {
+  BallModelStraightTwoPhase m;
+  m.acc_slide_m_s2 = 0.0;  // clamped to -1e-9 by ball_motion
+  m.acc_roll_m_s2 = 0.0;
+  return m;
+}
+
+// Symmetric to rounding and no eigenvalue below -tol * (largest one).
+void expect_symmetric_psd(const Mat4& P) {
+  EXPECT_LE((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-12 * P.cwiseAbs().maxCoeff()) << P;
+  const Eigen::Vector4d eig = Eigen::SelfAdjointEigenSolver<Mat4>(P).eigenvalues();
+  EXPECT_GE(eig.minCoeff(), -1e-12 * eig.cwiseAbs().maxCoeff()) << P;
+}
+
+// The discretised white-acceleration noise of one axis, written out:
+// q [dt^3/3 dt^2/2; dt^2/2 dt].
+Mat4 hand_q(double sigma_a, double dt) {
+  const double q = sigma_a * sigma_a;
+  Mat4 Q = Mat4::Zero();
+  for (int i = 0; i < 2; ++i) {
+    Q(i, i) = q * dt * dt * dt / 3.0;
+    Q(i, i + 2) = Q(i + 2, i) = q * dt * dt / 2.0;
+    Q(i + 2, i + 2) = q * dt;
+  }
+  return Q;
+}
+
+void update(BallFilter& f, const Eigen::Vector2d& z, double weight, const BallFilterOptions& o) {
+  f.update(f.innovation(z, weight, o), weight, o);
+}
+
+TEST(BallFilter, InitSetsStateAndCovariance) {
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d(1.0, -2.0), 3.5, o);
+  EXPECT_EQ(f.position(), Eigen::Vector2d(1.0, -2.0));
+  EXPECT_EQ(f.velocity(), Eigen::Vector2d::Zero());
+  EXPECT_EQ(f.time(), 3.5);
+  EXPECT_EQ(f.kick_speed(), 0.0);
+  const Eigen::Vector4d diag(0.003 * 0.003, 0.003 * 0.003, 9.0, 9.0);
+  EXPECT_TRUE(f.covariance().isApprox(Mat4(diag.asDiagonal()), 1e-15)) << f.covariance();
+}
+
+TEST(BallFilter, ZeroLengthPredictChangesNothing) {
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d(0.2, 0.3), 1.0, o);
+  f.predict(1.0 + kDt60, BallModelStraightTwoPhase{}, o);
+  update(f, Eigen::Vector2d(0.22, 0.31), 1.0, o);  // now moving, with cross terms
+  const Vec4 x = f.state();
+  const Mat4 P = f.covariance();
+  const double t = f.time();
+  f.predict(t, BallModelStraightTwoPhase{}, o);
+  EXPECT_EQ(f.state(), x);
+  EXPECT_EQ(f.covariance(), P);
+  EXPECT_EQ(f.time(), t);
+  // Time going backwards is ignored too.
+  f.predict(t - 0.5, BallModelStraightTwoPhase{}, o);
+  EXPECT_EQ(f.state(), x);
+  EXPECT_EQ(f.covariance(), P);
+  EXPECT_EQ(f.time(), t);
+  // peek at the filter's own time is the state.
+  EXPECT_EQ(f.peek(t, BallModelStraightTwoPhase{}), x);
+}
+
+TEST(BallFilter, PredictCovarianceIsConstantVelocityPlusWhiteAcceleration) {
+  BallFilterOptions o;
+  o.accel_sigma_m_s2 = 0.5;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  const double dt = 0.1;
+  f.predict(dt, BallModelStraightTwoPhase{}, o);
+  // P0 = diag(sp^2, sp^2, sv^2, sv^2), F = [I dt I; 0 I]:
+  // F P0 F^T = [sp^2 + dt^2 sv^2, dt sv^2; dt sv^2, sv^2] per axis.
+  const double sp2 = 0.003 * 0.003, sv2 = 9.0, q = 0.25;
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_NEAR(f.covariance()(i, i), sp2 + dt * dt * sv2 + q * dt * dt * dt / 3.0, 1e-15);
+    EXPECT_NEAR(f.covariance()(i, i + 2), dt * sv2 + q * dt * dt / 2.0, 1e-15);
+    EXPECT_NEAR(f.covariance()(i + 2, i + 2), sv2 + q * dt, 1e-15);
+  }
+  EXPECT_EQ(f.covariance()(0, 1), 0.0);  // the axes stay independent
+  EXPECT_EQ(f.covariance()(0, 3), 0.0);
+}
+
+TEST(BallFilter, PredictMovesMeanWithBallModel) {
+  // A rolling ball (kick speed 0: rolling only) at 1 m/s along x.
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  f.set_motion(Eigen::Vector2d::Zero(), Eigen::Vector2d(1.0, 0.0), 0.0, 0.0);  // kick speed 1
+  const double t = 0.5;
+  f.predict(t, BallModelStraightTwoPhase{}, o);
+  // |v| = 1 > 0.64: slides at -3 for (1 - 0.64) / 3 = 0.12 s, then rolls.
+  const double t1 = 0.12, d1 = 1.0 * t1 - 1.5 * t1 * t1;
+  const double t2 = t - t1, d2 = 0.64 * t2 - 0.13 * t2 * t2;
+  EXPECT_NEAR(f.position().x(), d1 + d2, 1e-12);
+  EXPECT_NEAR(f.velocity().x(), 0.64 - 0.26 * t2, 1e-12);
+  EXPECT_EQ(f.position().y(), 0.0);
+}
+
+TEST(BallFilter, FirstUpdateAveragesEqualVariances) {
+  // Right after init the position variance equals one measurement's
+  // (weight 1), so the update lands half way and halves the variance; the
+  // velocity has no cross term yet and does not move.
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d(1.0, 1.0), 0.0, o);
+  const auto in = f.innovation(Eigen::Vector2d(1.004, 0.997), 1.0, o);
+  EXPECT_NEAR(in.y.x(), 0.004, 1e-15);
+  EXPECT_NEAR(in.y.y(), -0.003, 1e-15);
+  EXPECT_NEAR(in.S(0, 0), 2.0 * 9e-6, 1e-18);
+  EXPECT_NEAR(in.nis, (0.004 * 0.004 + 0.003 * 0.003) / (2.0 * 9e-6), 1e-9);
+  f.update(in, 1.0, o);
+  EXPECT_NEAR(f.position().x(), 1.002, 1e-12);
+  EXPECT_NEAR(f.position().y(), 0.9985, 1e-12);
+  EXPECT_NEAR(f.covariance()(0, 0), 4.5e-6, 1e-18);
+  EXPECT_EQ(f.velocity(), Eigen::Vector2d::Zero());
+  EXPECT_NEAR(f.covariance()(2, 2), 9.0, 1e-12);
+}
+
+TEST(BallFilter, WeightScalesMeasurementNoise) {
+  // R = sigma^2 / w: weight 3 -> the update moves 3/4 of the way.
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  const auto in = f.innovation(Eigen::Vector2d(0.004, 0.0), 3.0, o);
+  EXPECT_NEAR(in.S(0, 0), 9e-6 + 3e-6, 1e-18);
+  f.update(in, 3.0, o);
+  EXPECT_NEAR(f.position().x(), 0.003, 1e-12);
+  EXPECT_NEAR(f.covariance()(0, 0), 9e-6 * 3e-6 / 12e-6, 1e-18);
+}
+
+TEST(BallFilter, UpdateClampsSpeedAndRaisesKickSpeed) {
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  f.predict(kDt60, BallModelStraightTwoPhase{}, o);
+  update(f, Eigen::Vector2d(1.0, 0.0), 1.0, o);  // 1 m in 1/60 s: 60 m/s
+  EXPECT_NEAR(f.velocity().norm(), o.max_speed_m_s, 1e-9);
+  EXPECT_NEAR(f.kick_speed(), f.velocity().norm(), 1e-9);
+}
+
+TEST(BallFilter, RestartVelocityWidensVelocityCovariance) {
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  const Eigen::Vector2d v_true(1.0, 0.5);
+  for (int k = 1; k <= 60; ++k) {
+    const double t = k * kDt60;
+    f.predict(t, constant_velocity_model(), o);
+    update(f, v_true * t + Eigen::Vector2d(noise(rng), noise(rng)), 1.0, o);
+  }
+  const Mat4 P_before = f.covariance();
+  const Eigen::Vector2d p_before = f.position();
+  ASSERT_LT(P_before(2, 2), 0.05) << "converged before the kick";
+  ASSERT_LT((f.velocity() - v_true).norm(), 0.1);
+
+  const Eigen::Vector2d v_guess(-2.0, 1.0);
+  f.restart_velocity(v_guess, o);
+  EXPECT_EQ(f.velocity(), v_guess);
+  EXPECT_EQ(f.position(), p_before);
+  EXPECT_NEAR(f.kick_speed(), std::sqrt(5.0), 1e-15);
+  const Mat4& P = f.covariance();
+  const Eigen::Matrix2d P_pp = P.topLeftCorner<2, 2>(), P_vv = P.bottomRightCorner<2, 2>();
+  EXPECT_EQ(P_pp, (P_before.topLeftCorner<2, 2>())) << "position uncertainty kept";
+  EXPECT_TRUE(P_vv.isApprox(9.0 * Eigen::Matrix2d::Identity())) << P;
+  EXPECT_TRUE((P.topRightCorner<2, 2>().isZero())) << P;
+  EXPECT_TRUE((P.bottomLeftCorner<2, 2>().isZero())) << P;
+  EXPECT_GT(P_vv.trace(), (100.0 * P_before.bottomRightCorner<2, 2>().trace()));
+  expect_symmetric_psd(P);
+
+  // The wide velocity lets the next measurements pull the velocity to the
+  // ball's new motion quickly.
+  const Eigen::Vector2d p_kick = v_true * 1.0, v_new(-2.0, 1.5);
+  for (int k = 1; k <= 15; ++k) {
+    const double t = 1.0 + k * kDt60;
+    f.predict(t, constant_velocity_model(), o);
+    update(f, p_kick + v_new * (t - 1.0) + Eigen::Vector2d(noise(rng), noise(rng)), 1.0, o);
+  }
+  EXPECT_LT((f.velocity() - v_new).norm(), 0.15) << f.velocity().transpose();
+}
+
+TEST(BallFilter, SetMotionInflatesCovariance) {
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  const Mat4 P0 = f.covariance();
+  f.set_motion(Eigen::Vector2d(1.0, 2.0), Eigen::Vector2d(0.0, -3.0), 0.01, 0.5);
+  EXPECT_EQ(f.position(), Eigen::Vector2d(1.0, 2.0));
+  EXPECT_EQ(f.velocity(), Eigen::Vector2d(0.0, -3.0));
+  EXPECT_NEAR(f.covariance()(0, 0), P0(0, 0) + 1e-4, 1e-15);
+  EXPECT_NEAR(f.covariance()(3, 3), P0(3, 3) + 0.25, 1e-12);
+  EXPECT_EQ(f.kick_speed(), 3.0);
+}
+
+TEST(BallFilterProperty, CovarianceStaysSymmetricPsd) {
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d(0.0, 0.0), 0.0, o);
+  const BallModelStraightTwoPhase m;
+  double t = 0.0;
+  for (int step = 0; step < 1000; ++step) {
+    const double r = u01(rng);
+    if (r < 0.45) {
+      t += (u01(rng) < 0.1) ? 0.5 * u01(rng) : 0.03 * u01(rng);  // mostly frames, some gaps
+      f.predict(t, m, o);
+    } else if (r < 0.93) {
+      // Measurements near the state, sometimes far (outliers), weights
+      // from tiny to several cameras.
+      const double spread = u01(rng) < 0.1 ? 0.5 : 0.005;
+      const Eigen::Vector2d z = f.position() + spread * Eigen::Vector2d(n01(rng), n01(rng));
+      update(f, z, 0.01 + 3.0 * u01(rng), o);
+      ASSERT_LE(f.velocity().norm(), o.max_speed_m_s + 1e-9);
+    } else if (r < 0.97) {
+      f.restart_velocity(Eigen::Vector2d(3.0 * n01(rng), 3.0 * n01(rng)), o);
+    } else {
+      f.set_motion(f.position(), Eigen::Vector2d(n01(rng), n01(rng)), 0.01 * u01(rng), 0.3 * u01(rng));
+    }
+    SCOPED_TRACE(step);
+    expect_symmetric_psd(f.covariance());
+    ASSERT_TRUE(f.state().allFinite());
+  }
+}
+
+// --- a kicked ball, tracked at 60 Hz with 3 mm noise --------------------------
+
+// Truth of a ball kicked at s0 along u at t = 0 under the default two-phase
+// model, by hand: slide at -3 to 0.64 s0, roll at -0.26 to rest.
+Eigen::Vector2d kicked_ball_truth(const Eigen::Vector2d& p0, const Eigen::Vector2d& u, double s0, double t) {
+  const double s1 = 0.64 * s0, t1 = (s0 - s1) / 3.0, t2 = s1 / 0.26;
+  double d;
+  if (t <= t1) {
+    d = s0 * t - 1.5 * t * t;
+  } else {
+    const double tr = std::min(t - t1, t2);
+    d = (s0 * s0 - s1 * s1) / 6.0 + s1 * tr - 0.13 * tr * tr;
+  }
+  return p0 + d * u;
+}
+
+TEST(BallFilter, FilteredRmseWellBelowRawNoiseOnKickedBall) {
+  const BallFilterOptions o;  // 3 mm, matching the simulated noise
+  const BallModelStraightTwoPhase m;
+  const Eigen::Vector2d p0(-2.0, -1.0), u = Eigen::Vector2d(std::cos(0.5), std::sin(0.5));
+  const double s0 = 3.0;
+  double raw2 = 0.0, filt2 = 0.0;
+  int n = 0;
+  for (int run = 0; run < 20; ++run) {
+    std::mt19937_64 rng(1000 + run);
+    std::normal_distribution<double> noise(0.0, 0.003);
+    BallFilter f;
+    for (int k = 0; k <= 240; ++k) {  // 4 s
+      const double t = k * kDt60;
+      const Eigen::Vector2d truth = kicked_ball_truth(p0, u, s0, t);
+      const Eigen::Vector2d z = truth + Eigen::Vector2d(noise(rng), noise(rng));
+      if (k == 0) {
+        f.init(z, t, o);
+        continue;
+      }
+      f.predict(t, m, o);
+      update(f, z, 1.0, o);
+      if (t < 0.5) continue;  // velocity still being learned
+      raw2 += (z - truth).squaredNorm();
+      filt2 += (f.position() - truth).squaredNorm();
+      ++n;
+    }
+  }
+  const double raw_rmse = std::sqrt(raw2 / n), filt_rmse = std::sqrt(filt2 / n);
+  RecordProperty("raw_rmse_mm", std::to_string(1000 * raw_rmse));
+  RecordProperty("filtered_rmse_mm", std::to_string(1000 * filt_rmse));
+  EXPECT_NEAR(raw_rmse, 0.003 * std::sqrt(2.0), 0.0003);
+  EXPECT_LT(filt_rmse, 0.6 * raw_rmse) << "raw " << raw_rmse << " filtered " << filt_rmse;
+}
+
+// --- consistency: NEES over seeded Monte Carlo runs ---------------------------
+
+// Truth follows exactly the filter's assumptions: constant velocity plus
+// discretised white acceleration noise of the same density, initial
+// velocity drawn from the filter's initial covariance, measurement noise
+// sigma. Then e^T P^-1 e is chi-squared with 4 degrees of freedom: mean 4.
+TEST(BallFilter, NeesAveragedOverRunsIsNearStateDimension) {
+  BallFilterOptions o;
+  o.init_velocity_sigma_m_s = 1.0;
+  const BallModelStraightTwoPhase m = constant_velocity_model();
+  const Eigen::Matrix<double, 4, 4> L = hand_q(o.accel_sigma_m_s2, kDt60).llt().matrixL();
+  constexpr int kRuns = 300, kSteps = 90;
+  double nees_sum = 0.0;
+  int n = 0;
+  for (int run = 0; run < kRuns; ++run) {
+    std::mt19937_64 rng(500 + run);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    Vec4 x;  // truth
+    x << 0.0, 0.0, o.init_velocity_sigma_m_s * n01(rng), o.init_velocity_sigma_m_s * n01(rng);
+    const double sz = o.measurement_sigma_m;
+    BallFilter f;
+    f.init(x.head<2>() + sz * Eigen::Vector2d(n01(rng), n01(rng)), 0.0, o);
+    for (int k = 1; k <= kSteps; ++k) {
+      Vec4 w;
+      w << n01(rng), n01(rng), n01(rng), n01(rng);
+      x.head<2>() += kDt60 * x.tail<2>();
+      x += L * w;
+      f.predict(k * kDt60, m, o);
+      update(f, x.head<2>() + sz * Eigen::Vector2d(n01(rng), n01(rng)), 1.0, o);
+      const Vec4 e = x - f.state();
+      nees_sum += e.dot(f.covariance().ldlt().solve(e));
+      ++n;
+    }
+  }
+  const double nees = nees_sum / n;
+  RecordProperty("mean_nees", std::to_string(nees));
+  std::printf("[ BallFilter ] mean NEES over %d runs x %d steps: %.3f (state dimension 4)\n", kRuns, kSteps, nees);
+  EXPECT_GT(nees, 3.5);
+  EXPECT_LT(nees, 4.5);
+}
+
+}  // namespace
+}  // namespace vigil
