@@ -71,6 +71,8 @@ def main():
     ap.add_argument("truth_csv", help="NAME.sim_ball.csv (mm)")
     ap.add_argument("--out", required=True, help="output PNG")
     ap.add_argument("--title", help="title (default: the truth file's capture name)")
+    ap.add_argument("--placement-jump", type=float, default=0.3,
+                    help="a truth jump longer than this (m) between rows is a placement")
     ap.add_argument("--tolerance", type=float, default=0.002, help="max |t_track - t_truth| to pair, s")
     a = ap.parse_args()
 
@@ -102,15 +104,34 @@ def main():
     gs = fig.add_gridspec(1, 2, width_ratios=[1.25, 1])
     ax_f = fig.add_subplot(gs[0])
     draw_field(ax_f)
-    ax_f.plot([x for _, x, _ in truth], [y for _, _, y in truth], color="black", linewidth=1.2, label="truth")
+    # The truth line is broken where the ball was moved by hand (placements).
+    tx, ty, jumps = [], [], []
+    for k, (_, x, y) in enumerate(truth):
+        if k and math.hypot(x - truth[k - 1][1], y - truth[k - 1][2]) > a.placement_jump:
+            tx.append(math.nan)
+            ty.append(math.nan)
+            jumps.append((x, y))
+        tx.append(x)
+        ty.append(y)
+    ax_f.plot(tx, ty, color="black", linewidth=0.8, label="truth", zorder=5)
+    if jumps:
+        ax_f.scatter([x for x, _ in jumps], [y for _, y in jumps], marker="x", s=40, color="tab:purple", zorder=4,
+                     label=f"placed here ({len(jumps)})")
     xs = [p[0] for _, p in tracks if p is not None]
     ys = [p[1] for _, p in tracks if p is not None]
     ax_f.scatter(xs, ys, s=2, color="tab:red", alpha=0.6, label="vigil primary ball", zorder=3)
     ax_f.scatter([truth[0][1]], [truth[0][2]], marker="o", s=30, color="black", zorder=4, label="start")
+    allx = [v for v in tx if math.isfinite(v)] + xs
+    ally = [v for v in ty if math.isfinite(v)] + ys
+    ax_f.set_xlim(min(-6.6, min(allx) - 0.2), max(6.6, max(allx) + 0.2))
+    ax_f.set_ylim(min(-5.1, min(ally) - 0.2), max(5.1, max(ally) + 0.2))
     ax_f.set_xlabel("x (m)")
     ax_f.set_ylabel("y (m)")
     ax_f.set_title("field view")
-    ax_f.legend(loc="upper right", fontsize=8, markerscale=3)
+    leg = ax_f.legend(loc="upper right", fontsize=8)
+    for h in leg.legend_handles if hasattr(leg, "legend_handles") else leg.legendHandles:
+        if hasattr(h, "set_sizes"):
+            h.set_sizes([20])
 
     ax_e = fig.add_subplot(gs[1])
     ax_e.plot([t - t0 for t in t_err], err, color="tab:red", linewidth=0.8)
@@ -127,7 +148,8 @@ def main():
         med = s[len(s) // 2]
         rmse = math.sqrt(sum(e * e for e in err) / len(err))
         within = 100.0 * sum(1 for e in err if e <= 100.0) / (len(err) + len(t_missing))
-        ax_e.set_title(f"error over time: rmse {rmse:.1f} mm, median {med:.1f} mm, within 100 mm {within:.1f} %")
+        ax_e.set_title(f"error over time\nrmse {rmse:.1f} mm, median {med:.1f} mm, within 100 mm {within:.2f} %",
+                       fontsize=10)
     ax_e.grid(True, which="both", alpha=0.3)
     fig.suptitle(f"{name}: tracked primary ball vs truth")
     fig.tight_layout()

@@ -106,6 +106,12 @@ bool CameraRegistry::covers(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s)
   return distance_outside_duty_zone(slot, p_F_m, now_s) <= 0.0;
 }
 
+bool CameraRegistry::covered_by_any(const Eigen::Vector2d& p_F_m, TimeS now_s) const {
+  for (int i = 0; i < kMaxCameras; ++i)
+    if (cameras_[i].active(now_s, options_) && covers(i, p_F_m, now_s)) return true;
+  return false;
+}
+
 std::uint32_t CameraRegistry::active_mask(TimeS now_s) const {
   std::uint32_t mask = 0;
   for (int i = 0; i < kMaxCameras; ++i)

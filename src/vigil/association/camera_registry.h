@@ -81,6 +81,9 @@ class CameraRegistry {
   /// Whether camera slot should see an object at p (inside what it covers).
   bool covers(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s) const;
 
+  /// Whether any active camera covers p.
+  bool covered_by_any(const Eigen::Vector2d& p_F_m, TimeS now_s) const;
+
   /// Bit mask of the slots active at now_s.
   std::uint32_t active_mask(TimeS now_s) const;
 

@@ -64,7 +64,7 @@ void BallFilter::update(const kalman::Innovation<2>& in, double weight, const Ba
   if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
   // A ball that speeds up without a kick being declared (slow push by a
   // robot) restarts the phase bookkeeping from the higher speed.
-  if (s > s_kick_m_s_) s_kick_m_s_ = s;
+  if (s > s_kick_m_s_) s_kick_m_s_ = std::min(s, o.max_speed_m_s);  // the speed kept, not the one clamped away
 }
 
 void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o) {

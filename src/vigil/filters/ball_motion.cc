@@ -25,7 +25,7 @@ ScalarMotion advance_speed(double s, double dt, const BallModelStraightTwoPhase&
   const double acc_roll = std::min(m.acc_roll_m_s2, -1e-9);
   double remaining = dt;
   while (remaining > 0.0 && out.speed_m_s > kRestSpeed_m_s) {
-    const bool sliding = out.speed_m_s > s_switch;
+    const bool sliding = s_kick > 0.0 && out.speed_m_s > s_switch;  // s_kick = 0: rolling only
     const double a = sliding ? acc_slide : acc_roll;
     const double s_end = sliding ? s_switch : 0.0;
     const double t_phase = (out.speed_m_s - s_end) / -a;

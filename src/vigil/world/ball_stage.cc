@@ -295,6 +295,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     slot.track_id = d.next_ball_track_id++;
     slot.filter.init(step.balls[i].p_F_m, step.t_s, o.ball_filter);
     slot.score = o.balls.initial_score;  // seen_count 0: scoring below does not raise it yet
+    slot.visibility = 0.5;               // one sighting: detection rate unknown
     slot.t_created_s = step.t_s;
     slot.seen_this_step = true;
     ++d.counters.ball_tracks_created;
@@ -320,10 +321,20 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     } else {
       bool hidden = false;
       if (expected_and_hidden(c, slot, hidden)) {
-        slot.score -= o.balls.miss_penalty * (hidden ? o.balls.hidden_penalty_factor : 1.0);
+        // A miss is evidence against the ball only as far as the ball is
+        // usually seen: with detections lost 90 % of the time (visibility
+        // ~0.1) a miss says little, for a ball seen every frame it says a
+        // lot. (The penalty approximates -log(1 - p_detect), p_detect being
+        // the running visibility.)
+        const double surprise = std::clamp(2.0 * slot.visibility, 0.1, 2.0);
+        slot.score -= o.balls.miss_penalty * surprise * (hidden ? o.balls.hidden_penalty_factor : 1.0);
         slot.visibility -= 0.3 * slot.visibility;
         slot.seen_streak = 0;
         ++slot.miss_streak;
+      } else if (!c.cameras.covered_by_any(slot.filter.position(), step.t_s)) {
+        // Out of every camera's view (off the field): nobody can confirm it,
+        // so it fades slowly and a ball seen on the field can win.
+        slot.score -= o.balls.miss_penalty * o.balls.out_of_view_penalty_factor;
       }
       slot.hidden = hidden;
       const bool primary = &slot == &d.balls[std::max(d.primary, 0)] && d.primary >= 0;

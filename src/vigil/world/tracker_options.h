@@ -21,6 +21,7 @@ struct BallHypothesesOptions {
   double seen_gain = 0.3;           // score += gain * (1 - score) when seen
   double miss_penalty = 0.02;       // per expected-but-missed camera frame
   double hidden_penalty_factor = 0.2; // a ball hidden by a robot loses score 5x slower
+  double out_of_view_penalty_factor = 0.25;  // per camera frame, for a ball no camera covers
   double switch_margin = 0.15;      // hysteresis: a rival must beat the primary by this
   int min_seen_to_become_primary = 3;
   /// Fast hand-over (a ball that was moved by hand): the primary has missed
@@ -98,6 +99,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("balls.seen_gain", o.balls.seen_gain);
   v("balls.miss_penalty", o.balls.miss_penalty);
   v("balls.hidden_penalty_factor", o.balls.hidden_penalty_factor);
+  v("balls.out_of_view_penalty_factor", o.balls.out_of_view_penalty_factor);
   v("balls.switch_margin", o.balls.switch_margin);
   v("balls.min_seen_to_become_primary", o.balls.min_seen_to_become_primary);
   v("balls.handover_miss_streak", o.balls.handover_miss_streak);

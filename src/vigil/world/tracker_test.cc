@@ -76,17 +76,20 @@ TEST(Tracker, LateFramesAreFoldedInExactly) {
   for (const auto& [t, i] : arrival) late.push_back(shuffled[i]);
 
   TrackerOptions o;
-  o.cameras.min_detections_for_coverage = 1 << 30;  // DEBUG
   const TrackRun a = track(s, in_order, o);
   const TrackRun b = track(s, late, o);
   EXPECT_GT(b.counters.late_frames_folded_in, 100u);
   EXPECT_EQ(b.counters.late_frames_dropped, 0u);
   ASSERT_EQ(a.final_state.balls.size(), b.final_state.balls.size());
   ASSERT_FALSE(a.final_state.balls.empty());
-  EXPECT_LT((a.final_state.balls[0].p_F_m - b.final_state.balls[0].p_F_m).norm(), 1e-9);
+  // Exact up to rounding: capture times near 1.7e9 s carry ~2e-7 s of
+  // floating-point resolution, and sums taken in another order round
+  // differently; a micrometre bounds what that can move.
+  constexpr double kRounding_m = 1e-6;
+  EXPECT_LT((a.final_state.balls[0].p_F_m - b.final_state.balls[0].p_F_m).norm(), kRounding_m);
   ASSERT_EQ(a.final_state.robots.size(), b.final_state.robots.size());
   for (std::size_t i = 0; i < a.final_state.robots.size(); ++i)
-    EXPECT_LT((a.final_state.robots[i].p_F_m - b.final_state.robots[i].p_F_m).norm(), 1e-9);
+    EXPECT_LT((a.final_state.robots[i].p_F_m - b.final_state.robots[i].p_F_m).norm(), kRounding_m);
 }
 
 TEST(Tracker, DuplicatePacketsFromASecondSenderAreIgnored) {
@@ -139,7 +142,7 @@ TEST(Tracker, TimeJumpsResetAndTrackingResumes) {
   EXPECT_GE(tracker.counters().time_jump_resets, 1u);
   const WorldState w = tracker.state_at(tracker.time());
   ASSERT_FALSE(w.balls.empty());
-  const long k = s.truth.ball_at(jumped.back().frame.t_capture_s + 3600.0);
+  const long k = s.truth.ball_at(tracker.time() + 3600.0);
   ASSERT_GE(k, 0);
   EXPECT_LT((w.balls[0].p_F_m.head<2>() - s.truth.balls[k].p_m.head<2>()).norm(), 0.05);
 }

@@ -1,0 +1,185 @@
+// vigil experiment lost-frames: the lost-frame experiment of the STOx's TDP
+// (section 5, Fig. 8) on a capture with ground truth.
+//   vigil experiment lost-frames --capture DIR/NAME [--runs N] [--seed S]
+//         [--shares 0:0.95:0.05] [--csv OUT.csv] [--json OUT.json] [--config FILE]
+//         [--threads N] [--skip-after-placement S] [--series RUN.csv --series-share P]
+//   vigil experiment lost-frames LOG --truth-ball CSV ...
+#include "vigil/cli/command_registry.h"
+#include "vigil/cli/tracker_cli.h"
+#include "vigil/eval/lost_frames.h"
+#include "vigil/pipeline/log_replay.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+namespace vigil::cli {
+namespace {
+
+struct LostFramesArgs {
+  std::string capture, log, truth_ball, csv, json, config, series;
+  double series_share = 0.5;
+  double skip_after_placement_s = 0.0;
+  std::string shares = "0:0.95:0.05";
+  int runs = 20;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  bool quiet = false;
+};
+
+/// "a:b:step" (inclusive, b reached within step/1000) or "x,y,z".
+std::vector<double> parse_shares(const std::string& text) {
+  auto number = [&](const std::string& s) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != s.size()) throw std::invalid_argument("'" + s + "' is not a number in --shares " + text);
+    return v;
+  };
+  std::vector<double> out;
+  if (text.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    std::stringstream ss(text);
+    for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+    if (parts.size() != 3) throw std::invalid_argument("--shares wants START:STOP:STEP, got " + text);
+    const double a = number(parts[0]), b = number(parts[1]), step = number(parts[2]);
+    if (!(step > 0)) throw std::invalid_argument("--shares: STEP must be > 0");
+    for (long k = 0;; ++k) {
+      const double x = a + static_cast<double>(k) * step;
+      if (x > b + step * 1e-3) break;
+      out.push_back(std::round(x * 1e9) / 1e9);
+    }
+  } else {
+    std::stringstream ss(text);
+    for (std::string p; std::getline(ss, p, ',');) out.push_back(number(p));
+  }
+  if (out.empty()) throw std::invalid_argument("--shares " + text + " gives no share");
+  for (double x : out)
+    if (x < 0 || x > 1) throw std::invalid_argument(fmt::format("--shares: {} is not in [0, 1]", x));
+  return out;
+}
+
+int run_lost_frames(LostFramesArgs a) {
+  if (!a.capture.empty()) {
+    a.log = a.capture + ".log";
+    if (a.truth_ball.empty()) a.truth_ball = a.capture + ".sim_ball.csv";
+  }
+  if (a.log.empty() || a.truth_ball.empty()) {
+    std::cerr << "vigil experiment lost-frames: give --capture DIR/NAME, or a LOG with --truth-ball CSV\n";
+    return 1;
+  }
+  LostFramesOptions o;
+  try {
+    o.shares = parse_shares(a.shares);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "vigil experiment lost-frames: " << e.what() << "\n";
+    return 1;
+  }
+  o.runs = a.runs;
+  o.base_seed = a.seed;
+  o.threads = a.threads;
+  o.skip_after_placement_s = a.skip_after_placement_s;
+
+  const GroundTruth truth = read_ground_truth(a.truth_ball, "");
+  const VisionInputs inputs = load_vision_inputs(a.log);
+  if (inputs.read.problem)
+    std::cerr << "vigil experiment lost-frames: " << a.log << ": byte " << inputs.read.problem->offset << ": "
+              << inputs.read.problem->message << " (using the part before it)\n";
+  const LostFramesExperiment experiment(inputs, truth, tracker_options_from(a.config), o);
+
+  const std::string name = std::filesystem::path(a.capture.empty() ? a.log : a.capture).stem().string();
+  const bool bar = !a.quiet;
+  auto progress = [&](std::size_t done, std::size_t total) {
+    if (!bar) return;
+    const double f = static_cast<double>(done) / static_cast<double>(total);
+    std::cerr << fmt::format("\rlost frames {} [{:<30}] {:3d} % ({}/{} runs)", name,
+                             std::string(static_cast<std::size_t>(f * 30), '#'), static_cast<int>(100 * f), done, total)
+              << (done == total ? "\n" : "") << std::flush;
+  };
+  const LostFramesResult r = experiment.run(progress);
+
+  std::cout << fmt::format(
+      "lost frames on {}: {} frames ({} with a ball detection), {} detection packets ({} matching no truth row); "
+      "{} placements{}; {} runs per share, seeds {}..{}; {:.1f} s\n",
+      a.log, r.frames, r.frames_with_ball, r.camera_frames, r.unmatched_camera_frames, r.placements,
+      r.scored_frames == r.frames ? std::string()
+                                  : fmt::format(" ({} frames after them not scored)", r.frames - r.scored_frames),
+      r.runs, a.seed,
+      a.seed + static_cast<std::uint64_t>(a.runs) - 1, r.wall_s);
+  std::cout << "rmse_del: RMSE of the primary ball on the deleted frames (mean over runs); <100mm: share of all "
+               "frames within 100 mm;\ngain: hold-last rmse_del / vigil rmse_del\n";
+  std::cout << format_lost_frames_table(r);
+  if (!a.csv.empty()) {
+    std::ofstream out(a.csv);
+    if (!out) {
+      std::cerr << "vigil experiment lost-frames: cannot create " << a.csv << "\n";
+      return 1;
+    }
+    out << lost_frames_csv(r);
+  }
+  if (!a.json.empty()) {
+    std::ofstream out(a.json);
+    if (!out) {
+      std::cerr << "vigil experiment lost-frames: cannot create " << a.json << "\n";
+      return 1;
+    }
+    out << lost_frames_json(r, name) << "\n";
+  }
+  if (!a.series.empty()) {
+    std::vector<LostFramesSeriesRow> series;
+    const LostFramesRun run = experiment.run_once(a.series_share, a.seed, &series);
+    std::ofstream out(a.series);
+    if (!out) {
+      std::cerr << "vigil experiment lost-frames: cannot create " << a.series << "\n";
+      return 1;
+    }
+    out << lost_frames_series_csv(series);
+    std::cout << fmt::format("series of the run at share {} with seed {} ({} frames deleted) -> {}\n", a.series_share,
+                             a.seed, run.deleted.size(), a.series);
+  }
+  return 0;
+}
+
+void setup_experiment(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("experiment", "Reproducible experiments on captures with ground truth");
+  cmd->require_subcommand(1);
+
+  auto args = std::make_shared<LostFramesArgs>();
+  CLI::App* lf = cmd->add_subcommand(
+      "lost-frames", "Delete a share of the frames' ball detections; vigil vs holding the last position (TDP Fig. 8)");
+  lf->add_option("log", args->log, "SSL log to track")->check(CLI::ExistingFile);
+  lf->add_option("--capture", args->capture, "capture prefix: PREFIX.log and PREFIX.sim_ball.csv");
+  lf->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
+  lf->add_option("--runs", args->runs, "runs per share (default 20)")->check(CLI::Range(1, 100000));
+  lf->add_option("--seed", args->seed, "run r uses seed S + r (default 1)");
+  lf->add_option("--shares", args->shares, "START:STOP:STEP or a comma list (default 0:0.95:0.05)");
+  lf->add_option("--threads", args->threads, "worker threads, 0: one per core (default 1; results do not depend on it)")
+      ->check(CLI::Range(0, 1024));
+  lf->add_option("--csv", args->csv, "write the table (one row per share and method) here");
+  lf->add_option("--json", args->json, "write the results as JSON here");
+  lf->add_option("--skip-after-placement", args->skip_after_placement_s,
+                 "do not score the frames this many seconds after each placement (truth jump > 0.3 m); default 0")
+      ->check(CLI::Range(0.0, 60.0));
+  lf->add_option("--series", args->series, "also write one run's per-frame estimates and errors (CSV) here");
+  lf->add_option("--series-share", args->series_share, "the share of that run (default 0.5; its seed is --seed)")
+      ->check(CLI::Range(0.0, 1.0));
+  lf->add_option("--config", args->config, "tracker options, YAML")->check(CLI::ExistingFile);
+  lf->add_flag("--quiet", args->quiet, "no progress bar");
+  lf->callback([args] {
+    if (const int rc = run_lost_frames(*args); rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace
+VIGIL_REGISTER_COMMAND(setup_experiment);
+}  // namespace vigil::cli

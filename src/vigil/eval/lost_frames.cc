@@ -1,0 +1,438 @@
+#include "vigil/eval/lost_frames.h"
+
+#include "vigil/world/tracker.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+namespace vigil {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Mean and sample standard deviation of the finite values; NaN when none.
+struct MeanStd {
+  double mean = kNaN, std = kNaN;
+};
+MeanStd mean_std(const std::vector<double>& xs) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (double x : xs)
+    if (std::isfinite(x)) {
+      sum += x;
+      ++n;
+    }
+  MeanStd r;
+  if (n == 0) return r;
+  r.mean = sum / static_cast<double>(n);
+  double ss = 0;
+  for (double x : xs)
+    if (std::isfinite(x)) ss += (x - r.mean) * (x - r.mean);
+  r.std = n > 1 ? std::sqrt(ss / static_cast<double>(n - 1)) : 0.0;
+  if (r.std <= 1e-12 * std::abs(r.mean)) r.std = 0.0;  // equal values, up to rounding
+  return r;
+}
+
+std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.9g}", x) : std::string("nan"); }
+
+}  // namespace
+
+std::vector<double> LostFramesOptions::default_shares() {
+  std::vector<double> s;
+  for (int k = 0; k <= 19; ++k) s.push_back(k * 0.05);
+  return s;
+}
+
+const char* method_name(LostFramesMethod m) { return m == LostFramesMethod::kVigil ? "vigil" : "hold_last"; }
+
+struct LostFramesExperiment::Workspace {
+  std::vector<VisionInput> inputs;  // a copy whose deleted frames lose their balls
+  std::vector<Eigen::Vector2d> est;
+  std::vector<char> has, is_deleted;
+};
+
+LostFramesExperiment::LostFramesExperiment(const VisionInputs& inputs, const GroundTruth& truth,
+                                           TrackerOptions tracker_options, LostFramesOptions options)
+    : inputs_(inputs.inputs), truth_(truth), tracker_options_(std::move(tracker_options)), options_(std::move(options)) {
+  if (options_.runs < 1) throw std::invalid_argument("lost frames: runs must be at least 1");
+  if (options_.shares.empty()) throw std::invalid_argument("lost frames: no shares");
+  for (double p : options_.shares)
+    if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument(fmt::format("lost frames: share {} is not in [0, 1]", p));
+  if (!(options_.match_tolerance_s >= 0.0)) throw std::invalid_argument("lost frames: match tolerance must be >= 0");
+  if (!(options_.skip_after_placement_s >= 0.0))
+    throw std::invalid_argument("lost frames: skip_after_placement_s must be >= 0");
+  if (!(options_.within_m > 0.0)) throw std::invalid_argument("lost frames: within distance must be > 0");
+  if (options_.threads < 0) throw std::invalid_argument("lost frames: threads must be >= 0");
+
+  // Each detection packet belongs to the truth row nearest its t_capture.
+  std::vector<long> frame_of_truth(truth_.balls.size(), -1);
+  std::vector<long> truth_of_packet;
+  for (const VisionInput& in : inputs_) {
+    if (!in.frame) continue;
+    ++camera_frames_;
+    const double t = in.frame->t_capture_s;
+    const auto it = std::lower_bound(truth_.balls.begin(), truth_.balls.end(), t,
+                                     [](const BallTruth& b, double x) { return b.t_s < x; });
+    long best = -1;
+    double best_dt = options_.match_tolerance_s;
+    if (it != truth_.balls.end() && std::abs(it->t_s - t) <= best_dt) {
+      best = static_cast<long>(it - truth_.balls.begin());
+      best_dt = std::abs(it->t_s - t);
+    }
+    if (it != truth_.balls.begin() && std::abs(std::prev(it)->t_s - t) <= best_dt)
+      best = static_cast<long>(std::prev(it) - truth_.balls.begin());
+    truth_of_packet.push_back(best);
+    if (best < 0) ++unmatched_;
+    else frame_of_truth[static_cast<std::size_t>(best)] = 0;  // marked; numbered below
+  }
+  for (std::size_t k = 0; k < frame_of_truth.size(); ++k) {
+    if (frame_of_truth[k] < 0) continue;
+    frame_of_truth[k] = static_cast<long>(frames_.size());
+    Frame f;
+    f.t_s = truth_.balls[k].t_s;
+    f.truth_index = k;
+    frames_.push_back(std::move(f));
+  }
+  if (frames_.empty())
+    throw std::invalid_argument(fmt::format(
+        "lost frames: none of the {} detection packets is within {} s of a ball truth row (is the truth for this "
+        "capture?)",
+        camera_frames_, options_.match_tolerance_s));
+  std::size_t packet = 0;
+  for (std::size_t i = 0; i < inputs_.size(); ++i) {
+    if (!inputs_[i].frame) continue;
+    const long tk = truth_of_packet[packet++];
+    const long fi = tk < 0 ? -1 : frame_of_truth[static_cast<std::size_t>(tk)];
+    frame_of_packet_.push_back(fi);
+    if (fi >= 0 && !inputs_[i].frame->balls.empty()) frames_[static_cast<std::size_t>(fi)].inputs.push_back(i);
+  }
+  for (const Frame& f : frames_) frames_with_ball_ += f.inputs.empty() ? 0 : 1;
+  // Placements: truth jumps; the frames shortly after them are not scored.
+  std::vector<double> jumps;
+  for (std::size_t k = 1; k < truth_.balls.size(); ++k)
+    if ((truth_.balls[k].p_m - truth_.balls[k - 1].p_m).head<2>().norm() > options_.placement_jump_m)
+      jumps.push_back(truth_.balls[k].t_s);
+  placements_ = jumps.size();
+  for (Frame& f : frames_) {
+    if (options_.skip_after_placement_s > 0)
+      for (double tj : jumps)
+        if (f.t_s >= tj - 1e-9 && f.t_s - tj <= options_.skip_after_placement_s) f.scored = false;
+    scored_frames_ += f.scored ? 1 : 0;
+  }
+  Tracker check(tracker_options_);  // throws on bad options now, not in a worker thread
+}
+
+std::vector<std::size_t> LostFramesExperiment::choose_deleted(double share, std::uint64_t seed) const {
+  const std::size_t n = frames_.size();
+  const std::size_t k = std::min<std::size_t>(n, static_cast<std::size_t>(std::llround(share * static_cast<double>(n))));
+  std::vector<std::size_t> idx(n);
+  for (std::size_t i = 0; i < n; ++i) idx[i] = i;
+  // Partial Fisher-Yates with an explicit (portable) draw: std::shuffle and
+  // the std distributions differ between standard libraries.
+  std::mt19937_64 rng(seed);
+  for (std::size_t i = 0; i < k; ++i) {
+    const std::uint64_t range = n - i;
+    const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % range;
+    std::uint64_t r;
+    do r = rng();
+    while (r >= limit);  // rejection: no modulo bias
+    std::swap(idx[i], idx[i + static_cast<std::size_t>(r % range)]);
+  }
+  idx.resize(k);
+  std::sort(idx.begin(), idx.end());
+  return idx;
+}
+
+LostFramesRunScore LostFramesExperiment::score(const std::vector<Eigen::Vector2d>& est, const std::vector<char>& has,
+                                               const std::vector<char>& is_deleted) const {
+  LostFramesRunScore s;
+  std::vector<double> all, del;
+  all.reserve(frames_.size());
+  for (std::size_t i = 0; i < frames_.size(); ++i) {
+    if (!frames_[i].scored) continue;
+    const bool d = is_deleted[i] != 0;
+    ++s.frames;
+    if (d) ++s.deleted_frames;
+    if (!has[i]) {
+      ++s.missing;
+      if (d) ++s.missing_deleted;
+      continue;
+    }
+    const double e = (est[i] - truth_.balls[frames_[i].truth_index].p_m.head<2>()).norm();
+    all.push_back(e);
+    if (d) del.push_back(e);
+    if (e <= options_.within_m) {
+      ++s.within;
+      if (d) ++s.within_deleted;
+    }
+  }
+  s.all = error_stats(std::move(all));
+  s.deleted = error_stats(std::move(del));
+  return s;
+}
+
+LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::uint64_t seed,
+                                             std::vector<LostFramesSeriesRow>* series) const {
+  const std::size_t n = frames_.size();
+  LostFramesRun run;
+  run.share = share;
+  run.seed = seed;
+  run.deleted = choose_deleted(share, seed);
+  ws.is_deleted.assign(n, 0);
+  for (std::size_t i : run.deleted) ws.is_deleted[i] = 1;
+  ws.est.assign(n, Eigen::Vector2d::Zero());
+
+  // (a) vigil on the masked copy.
+  for (std::size_t i : run.deleted)
+    for (std::size_t k : frames_[i].inputs) ws.inputs[k].frame->balls.clear();
+  ws.has.assign(n, 0);
+  {
+    Tracker tracker(tracker_options_);
+    run_inputs(ws.inputs, tracker, [&](const OutputTag& tag, const WorldState& w) {
+      if (tag.input_index >= frame_of_packet_.size()) return;
+      const long f = frame_of_packet_[tag.input_index];
+      if (f < 0) return;
+      const auto fi = static_cast<std::size_t>(f);
+      if (w.balls.empty()) {
+        ws.has[fi] = 0;  // the last output of the instant counts
+      } else {
+        ws.has[fi] = 1;
+        ws.est[fi] = w.balls.front().p_F_m.head<2>();
+      }
+    });
+  }
+  for (std::size_t i : run.deleted)
+    for (std::size_t k : frames_[i].inputs) ws.inputs[k].frame->balls = inputs_[k].frame->balls;
+  run.vigil = score(ws.est, ws.has, ws.is_deleted);
+  if (series) {
+    series->assign(n, LostFramesSeriesRow{});
+    for (std::size_t i = 0; i < n; ++i) {
+      LostFramesSeriesRow& row = (*series)[i];
+      row.t_s = frames_[i].t_s;
+      row.deleted = ws.is_deleted[i] != 0;
+      row.scored = frames_[i].scored;
+      row.truth_m = truth_.balls[frames_[i].truth_index].p_m.head<2>();
+      row.vigil_has = ws.has[i] != 0;
+      row.vigil_m = ws.est[i];
+    }
+  }
+
+  // (b) hold the last position.
+  bool have = false;
+  Eigen::Vector2d last = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!ws.is_deleted[i]) {
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      std::size_t count = 0;
+      for (std::size_t k : frames_[i].inputs)
+        for (const BallDetection& b : inputs_[k].frame->balls) {
+          sum += b.p_F_m;
+          ++count;
+        }
+      if (count > 0) {
+        last = sum / static_cast<double>(count);
+        have = true;
+      }
+    }
+    ws.has[i] = have ? 1 : 0;
+    ws.est[i] = last;
+  }
+  run.baseline = score(ws.est, ws.has, ws.is_deleted);
+  if (series)
+    for (std::size_t i = 0; i < n; ++i) {
+      (*series)[i].baseline_has = ws.has[i] != 0;
+      (*series)[i].baseline_m = ws.est[i];
+    }
+  return run;
+}
+
+LostFramesRun LostFramesExperiment::run_once(double share, std::uint64_t seed,
+                                             std::vector<LostFramesSeriesRow>* series) const {
+  Workspace ws;
+  ws.inputs = inputs_;
+  return run_with(ws, share, seed, series);
+}
+
+LostFramesSummary summarize_runs(const std::vector<const LostFramesRunScore*>& runs) {
+  LostFramesSummary s;
+  s.runs = static_cast<int>(runs.size());
+  std::vector<double> rmse_del, mean_del, rmse_all, median_all, p95_all, within, within_del, missing;
+  for (const LostFramesRunScore* r : runs) {
+    const bool has_del = r->deleted.n > 0, has_all = r->all.n > 0;
+    rmse_del.push_back(has_del ? r->deleted.rmse : kNaN);
+    mean_del.push_back(has_del ? r->deleted.mean : kNaN);
+    rmse_all.push_back(has_all ? r->all.rmse : kNaN);
+    median_all.push_back(has_all ? r->all.median : kNaN);
+    p95_all.push_back(has_all ? r->all.p95 : kNaN);
+    within.push_back(r->frames ? r->within_share() : kNaN);
+    within_del.push_back(r->deleted_frames ? r->within_deleted_share() : kNaN);
+    missing.push_back(r->frames ? static_cast<double>(r->missing) / static_cast<double>(r->frames) : kNaN);
+  }
+  const MeanStd a = mean_std(rmse_del), b = mean_std(mean_del), c = mean_std(rmse_all), w = mean_std(within);
+  s.rmse_deleted_m = a.mean;
+  s.rmse_deleted_std_m = a.std;
+  s.mean_deleted_m = b.mean;
+  s.mean_deleted_std_m = b.std;
+  s.rmse_all_m = c.mean;
+  s.rmse_all_std_m = c.std;
+  s.median_all_m = mean_std(median_all).mean;
+  s.p95_all_m = mean_std(p95_all).mean;
+  s.within_share = w.mean;
+  s.within_share_std = w.std;
+  s.within_deleted_share = mean_std(within_del).mean;
+  s.missing_share = mean_std(missing).mean;
+  return s;
+}
+
+LostFramesResult LostFramesExperiment::run(const LostFramesProgress& progress) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t runs = static_cast<std::size_t>(options_.runs);
+  const std::size_t total = options_.shares.size() * runs;
+  LostFramesResult result;
+  result.frames = frames_.size();
+  result.frames_with_ball = frames_with_ball_;
+  result.scored_frames = scored_frames_;
+  result.placements = placements_;
+  result.camera_frames = camera_frames_;
+  result.unmatched_camera_frames = unmatched_;
+  result.runs = options_.runs;
+  result.all_runs.resize(total);
+
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0;
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    Workspace ws;
+    ws.inputs = inputs_;
+    for (std::size_t job = next++; job < total; job = next++) {
+      const double share = options_.shares[job / runs];
+      const std::uint64_t seed = options_.base_seed + job % runs;
+      result.all_runs[job] = run_with(ws, share, seed);
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(++done, total);
+      }
+    }
+  };
+  std::size_t threads = options_.threads == 0 ? std::max(1u, std::thread::hardware_concurrency())
+                                              : static_cast<std::size_t>(options_.threads);
+  threads = std::min(threads, total);
+  if (threads <= 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (std::size_t k = 0; k < threads; ++k) pool.emplace_back(worker);
+    for (std::thread& t : pool) t.join();
+  }
+
+  for (std::size_t si = 0; si < options_.shares.size(); ++si) {
+    LostFramesShareResult sr;
+    sr.share = options_.shares[si];
+    std::vector<const LostFramesRunScore*> v, b;
+    for (std::size_t r = 0; r < runs; ++r) {
+      const LostFramesRun& run = result.all_runs[si * runs + r];
+      sr.deleted_frames = run.deleted.size();
+      v.push_back(&run.vigil);
+      b.push_back(&run.baseline);
+    }
+    sr.vigil = summarize_runs(v);
+    sr.baseline = summarize_runs(b);
+    result.shares.push_back(sr);
+  }
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+std::string lost_frames_csv(const LostFramesResult& r) {
+  std::string s =
+      "share,method,runs,rmse_deleted_m,mean_deleted_m,rmse_all_m,median_all_m,p95_all_m,within_100mm,rmse_all_std_m,"
+      "mean_deleted_std_m,rmse_deleted_std_m,within_100mm_std,within_100mm_deleted,missing_share,deleted_frames,"
+      "frames\n";
+  for (const LostFramesShareResult& sr : r.shares) {
+    for (LostFramesMethod m : {LostFramesMethod::kVigil, LostFramesMethod::kHoldLast}) {
+      const LostFramesSummary& x = sr.summary(m);
+      s += fmt::format("{:.4f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", sr.share, method_name(m), x.runs,
+                       num(x.rmse_deleted_m), num(x.mean_deleted_m), num(x.rmse_all_m), num(x.median_all_m),
+                       num(x.p95_all_m), num(x.within_share), num(x.rmse_all_std_m), num(x.mean_deleted_std_m),
+                       num(x.rmse_deleted_std_m), num(x.within_share_std), num(x.within_deleted_share),
+                       num(x.missing_share), sr.deleted_frames, r.frames);
+    }
+  }
+  return s;
+}
+
+std::string lost_frames_json(const LostFramesResult& r, const std::string& capture, int indent) {
+  auto summary = [](const LostFramesSummary& x) {
+    auto v = [](double d) { return std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr); };
+    return nlohmann::json{{"runs", x.runs},
+                          {"rmse_deleted_m", v(x.rmse_deleted_m)},
+                          {"rmse_deleted_std_m", v(x.rmse_deleted_std_m)},
+                          {"mean_deleted_m", v(x.mean_deleted_m)},
+                          {"mean_deleted_std_m", v(x.mean_deleted_std_m)},
+                          {"rmse_all_m", v(x.rmse_all_m)},
+                          {"rmse_all_std_m", v(x.rmse_all_std_m)},
+                          {"median_all_m", v(x.median_all_m)},
+                          {"p95_all_m", v(x.p95_all_m)},
+                          {"within_100mm", v(x.within_share)},
+                          {"within_100mm_std", v(x.within_share_std)},
+                          {"within_100mm_deleted", v(x.within_deleted_share)},
+                          {"missing_share", v(x.missing_share)}};
+  };
+  nlohmann::json shares = nlohmann::json::array();
+  for (const LostFramesShareResult& sr : r.shares)
+    shares.push_back({{"share", sr.share},
+                      {"deleted_frames", sr.deleted_frames},
+                      {"vigil", summary(sr.vigil)},
+                      {"hold_last", summary(sr.baseline)}});
+  nlohmann::json j{{"experiment", "lost-frames"},
+                   {"capture", capture},
+                   {"frames", r.frames},
+                   {"frames_with_ball", r.frames_with_ball},
+                   {"scored_frames", r.scored_frames},
+                   {"placements", r.placements},
+                   {"camera_frames", r.camera_frames},
+                   {"unmatched_camera_frames", r.unmatched_camera_frames},
+                   {"runs", r.runs},
+                   {"wall_s", r.wall_s},
+                   {"shares", shares}};
+  return j.dump(indent);
+}
+
+std::string format_lost_frames_table(const LostFramesResult& r) {
+  auto mm = [](double m) { return std::isfinite(m) ? fmt::format("{:.1f}", 1e3 * m) : std::string("-"); };
+  auto pct = [](double x) { return std::isfinite(x) ? fmt::format("{:.1f} %", 100 * x) : std::string("-"); };
+  std::string s = fmt::format("{:>6} {:>8} | {:>14} {:>14} | {:>13} {:>13} | {:>6}\n", "share", "deleted",
+                              "vigil rmse_del", "hold rmse_del", "vigil <100mm", "hold <100mm", "gain");
+  s += fmt::format("{:>6} {:>8} | {:>14} {:>14} | {:>13} {:>13} | {:>6}\n", "", "frames", "mm", "mm", "all frames",
+                   "all frames", "x");
+  for (const LostFramesShareResult& sr : r.shares) {
+    const double g = sr.baseline.rmse_deleted_m / sr.vigil.rmse_deleted_m;
+    s += fmt::format("{:>6.2f} {:>8} | {:>14} {:>14} | {:>13} {:>13} | {:>6}\n", sr.share, sr.deleted_frames,
+                     mm(sr.vigil.rmse_deleted_m), mm(sr.baseline.rmse_deleted_m), pct(sr.vigil.within_share),
+                     pct(sr.baseline.within_share), std::isfinite(g) ? fmt::format("{:.2f}", g) : std::string("-"));
+  }
+  return s;
+}
+
+std::string lost_frames_series_csv(const std::vector<LostFramesSeriesRow>& series) {
+  std::string s = "t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m\n";
+  auto est = [](bool has, const Eigen::Vector2d& p, const Eigen::Vector2d& truth) {
+    return has ? fmt::format("{:.5f},{:.5f},{:.5f}", p.x(), p.y(), (p - truth).norm()) : std::string(",,");
+  };
+  for (const LostFramesSeriesRow& r : series)
+    s += fmt::format("{:.6f},{},{},{:.5f},{:.5f},{},{}\n", r.t_s, r.deleted ? 1 : 0, r.scored ? 1 : 0, r.truth_m.x(), r.truth_m.y(),
+                     est(r.vigil_has, r.vigil_m, r.truth_m), est(r.baseline_has, r.baseline_m, r.truth_m));
+  return s;
+}
+
+}  // namespace vigil
