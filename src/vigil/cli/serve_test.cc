@@ -60,13 +60,9 @@ TEST(Serve, PublishesTrackedFramesLiveAtTheRequestedRate) {
   std::size_t frames = 0, with_ball = 0;
   double first_rx = 0, last_rx = 0;
   net::Datagram dg;
-  auto deadline = testing::Clock::now() + std::chrono::seconds(9);
-  bool play_done = false;
+  // The log lasts 4 s; listen that long and a little more.
+  const auto deadline = testing::Clock::now() + milliseconds(4500);
   while (testing::Clock::now() < deadline) {
-    if (!play_done && play.wait_exit(milliseconds(0))) {
-      play_done = true;  // listen a little longer, then stop
-      deadline = std::min(deadline, testing::Clock::now() + milliseconds(300));
-    }
     if (!listener.receive(dg, milliseconds(100))) continue;
     ASSERT_TRUE(packet.ParseFromString(dg.payload));
     ASSERT_TRUE(packet.has_tracked_frame());
