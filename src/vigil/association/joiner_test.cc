@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace vigil {
@@ -68,7 +69,7 @@ JoinedStep join(CameraRegistry& reg, const std::vector<CameraFrame>& frames, Joi
   for (const CameraFrame& f : frames) slotted.push_back({&f, reg.slot_of(f.camera_id)});
   JoinedStep out;
   out.balls.push_back({});  // join_frames clears what was there
-  join_frames(slotted, kT, reg, o, out);
+  join_frames(slotted, reg, o, out);
   return out;
 }
 
@@ -193,6 +194,21 @@ TEST(DutyZones, LearnedCentresWithoutCalibration) {
 }
 
 // --- joining ------------------------------------------------------------------
+
+TEST(Joiner, InstantIsTheMeanCaptureTimeInAnyOrder) {
+  CameraRegistry reg = calibrated(kSixCameras);
+  std::vector<CameraFrame> frames = {frame_of(3, {}), frame_of(7, {}), frame_of(99, {})};
+  frames[0].t_capture_s = kT - 0.001;
+  frames[1].t_capture_s = kT + 0.0025;
+  frames[2].t_capture_s = kT + 0.0015;
+  const double mean = kT + 0.001;  // (-1 + 2.5 + 1.5) / 3 ms
+  EXPECT_NEAR(join(reg, frames).t_s, mean, 1e-12);
+  std::swap(frames[0], frames[2]);
+  EXPECT_NEAR(join(reg, frames).t_s, mean, 1e-12);
+  EXPECT_EQ(join(reg, {}).t_s, 0.0);
+  EXPECT_EQ(join(reg, frames).camera_mask,
+            (1u << reg.find_slot(3)) | (1u << reg.find_slot(7)) | (1u << reg.find_slot(99)));
+}
 
 TEST(Joiner, OneBallSeenByTwoCamerasIsOneWeightedObservation) {
   CameraRegistry reg = calibrated(kLeftRight);

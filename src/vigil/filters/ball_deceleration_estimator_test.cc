@@ -19,6 +19,8 @@ struct Segment {
   double v0 = 2.0, a = -0.4;
   double rate_hz = 60.0, duration_s = 1.0;
   double sigma_m = 0.0;
+  double start_behind_m = 0.0;  // start() this far before the first sample
+  double cross_jitter_m = 0.0;  // +-this across the line, alternating
 };
 
 RollingSegmentFit fit_segment(const Segment& s, std::uint64_t seed = 1) {
@@ -26,59 +28,48 @@ RollingSegmentFit fit_segment(const Segment& s, std::uint64_t seed = 1) {
   std::normal_distribution<double> noise(0.0, 1.0);
   RollingSegmentFit fit;
   // Direction given unnormalised on purpose: start() normalises it.
-  fit.start(s.p0, 3.0 * s.u, s.t0);
+  fit.start(s.p0 - s.start_behind_m * s.u, 3.0 * s.u, s.t0);
+  const Eigen::Vector2d across(-s.u.y(), s.u.x());
   const int n = static_cast<int>(std::lround(s.duration_s * s.rate_hz));
   for (int k = 0; k <= n; ++k) {
     const double t = k / s.rate_hz;
     const double d = s.v0 * t + 0.5 * s.a * t * t;
-    const Eigen::Vector2d z = s.p0 + d * s.u + s.sigma_m * Eigen::Vector2d(noise(rng), noise(rng));
+    const double jitter = (k % 2 ? 1.0 : -1.0) * s.cross_jitter_m;
+    const Eigen::Vector2d z = s.p0 + d * s.u + jitter * across + s.sigma_m * Eigen::Vector2d(noise(rng), noise(rng));
     fit.add(z, s.t0 + t);
   }
   return fit;
 }
 
+// The fitted [s0, v0, a] of a noise-free segment.
+void expect_coefficients(const RollingSegmentFit& fit, double s0, double v0, double a) {
+  Eigen::Vector3d c;
+  ASSERT_TRUE(fit.solve(c));
+  EXPECT_NEAR(c(0), s0, 1e-9);
+  EXPECT_NEAR(c(1), v0, 1e-8);
+  EXPECT_NEAR(c(2), a, 1e-7);
+}
+
 TEST(RollingSegmentFit, NoiseFreeSamplesGiveExactCoefficients) {
-  Segment s;
-  const RollingSegmentFit fit = fit_segment(s);
+  const RollingSegmentFit fit = fit_segment(Segment{});
   EXPECT_TRUE(fit.active());
   EXPECT_EQ(fit.samples(), 61);
   EXPECT_NEAR(fit.duration(), 1.0, 1e-9);
-  Eigen::Vector3d c;
-  ASSERT_TRUE(fit.solve(c));
-  EXPECT_NEAR(c(0), 0.0, 1e-9);
-  EXPECT_NEAR(c(1), 2.0, 1e-8);
-  EXPECT_NEAR(c(2), -0.4, 1e-7);
+  expect_coefficients(fit, 0.0, 2.0, -0.4);
 }
 
 TEST(RollingSegmentFit, OffsetStartIsTheConstantTerm) {
   // The fit's origin is where start() was called; samples begin 0.3 m on.
   Segment s;
-  RollingSegmentFit fit;
-  fit.start(s.p0 - 0.3 * s.u, s.u, s.t0);
-  for (int k = 0; k <= 60; ++k) {
-    const double t = k / 60.0;
-    fit.add(s.p0 + (s.v0 * t + 0.5 * s.a * t * t) * s.u, s.t0 + t);
-  }
-  Eigen::Vector3d c;
-  ASSERT_TRUE(fit.solve(c));
-  EXPECT_NEAR(c(0), 0.3, 1e-9);
-  EXPECT_NEAR(c(1), 2.0, 1e-8);
-  EXPECT_NEAR(c(2), -0.4, 1e-7);
+  s.start_behind_m = 0.3;
+  expect_coefficients(fit_segment(s), 0.3, 2.0, -0.4);
 }
 
-TEST(RollingSegmentFit, CrossTrackNoiseDoesNotMatter) {
-  // Only the component along u enters the fit.
+TEST(RollingSegmentFit, CrossTrackOffsetsDoNotMatter) {
+  // Only the component along u enters the fit: 5 cm either side is ignored.
   Segment s;
-  RollingSegmentFit fit;
-  fit.start(s.p0, s.u, s.t0);
-  const Eigen::Vector2d across(-s.u.y(), s.u.x());
-  for (int k = 0; k <= 60; ++k) {
-    const double t = k / 60.0;
-    fit.add(s.p0 + (s.v0 * t + 0.5 * s.a * t * t) * s.u + 0.05 * ((k % 2) ? 1.0 : -1.0) * across, s.t0 + t);
-  }
-  Eigen::Vector3d c;
-  ASSERT_TRUE(fit.solve(c));
-  EXPECT_NEAR(c(2), -0.4, 1e-7);
+  s.cross_jitter_m = 0.05;
+  expect_coefficients(fit_segment(s), 0.0, 2.0, -0.4);
 }
 
 TEST(RollingSegmentFit, NoisySamplesFitTheDeceleration) {

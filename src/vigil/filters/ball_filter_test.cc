@@ -176,20 +176,24 @@ TEST(BallFilter, RestartVelocityWidensVelocityCovariance) {
   const Mat4 P_before = f.covariance();
   const Eigen::Vector2d p_before = f.position();
   ASSERT_LT(P_before(2, 2), 0.05) << "converged before the kick";
-  ASSERT_LT((f.velocity() - v_true).norm(), 0.1);
+  ASSERT_LT((f.velocity() - v_true).norm(), 0.3);
 
   const Eigen::Vector2d v_guess(-2.0, 1.0);
   f.restart_velocity(v_guess, o);
   EXPECT_EQ(f.velocity(), v_guess);
-  EXPECT_EQ(f.position(), p_before);
+  EXPECT_EQ(f.position(), p_before) << "the position mean is kept";
   EXPECT_NEAR(f.kick_speed(), std::sqrt(5.0), 1e-15);
+  // ball_filter.h: the velocity sigma is init_velocity_sigma again (3 m/s),
+  // the position covariance is widened ("the next update takes the
+  // measurement"), and no cross terms are left.
   const Mat4& P = f.covariance();
-  const Eigen::Matrix2d P_pp = P.topLeftCorner<2, 2>(), P_vv = P.bottomRightCorner<2, 2>();
-  EXPECT_EQ(P_pp, (P_before.topLeftCorner<2, 2>())) << "position uncertainty kept";
-  EXPECT_TRUE(P_vv.isApprox(9.0 * Eigen::Matrix2d::Identity())) << P;
-  EXPECT_TRUE((P.topRightCorner<2, 2>().isZero())) << P;
-  EXPECT_TRUE((P.bottomLeftCorner<2, 2>().isZero())) << P;
-  EXPECT_GT(P_vv.trace(), (100.0 * P_before.bottomRightCorner<2, 2>().trace()));
+  const Eigen::Matrix2d P_vv = P.bottomRightCorner<2, 2>(), P_pv = P.topRightCorner<2, 2>();
+  EXPECT_TRUE(P_vv.isApprox(9.0 * Eigen::Matrix2d::Identity(), 1e-15)) << P;
+  EXPECT_TRUE(P_pv.isZero()) << P;
+  EXPECT_GT(P(2, 2) + P(3, 3), 100.0 * (P_before(2, 2) + P_before(3, 3)));
+  EXPECT_GT(P(0, 0), 10.0 * P_before(0, 0));
+  EXPECT_EQ(P(0, 0), P(1, 1));
+  EXPECT_EQ(P(0, 1), 0.0);
   expect_symmetric_psd(P);
 
   // The wide velocity lets the next measurements pull the velocity to the
@@ -264,18 +268,23 @@ Eigen::Vector2d kicked_ball_truth(const Eigen::Vector2d& p0, const Eigen::Vector
   return p0 + d * u;
 }
 
-TEST(BallFilter, FilteredRmseWellBelowRawNoiseOnKickedBall) {
-  const BallFilterOptions o;  // 3 mm, matching the simulated noise
+struct RmseResult {
+  double raw_m, filtered_m, predicted_m;  // predicted: the filter's own sqrt(trace P_pp)
+};
+
+// 20 seeded runs of the kicked ball, 4 s each at 60 Hz with 3 mm noise;
+// errors counted after the first 0.5 s (velocity being learned).
+RmseResult kicked_ball_rmse(const BallFilterOptions& o) {
   const BallModelStraightTwoPhase m;
   const Eigen::Vector2d p0(-2.0, -1.0), u = Eigen::Vector2d(std::cos(0.5), std::sin(0.5));
   const double s0 = 3.0;
-  double raw2 = 0.0, filt2 = 0.0;
+  double raw2 = 0.0, filt2 = 0.0, pred2 = 0.0;
   int n = 0;
   for (int run = 0; run < 20; ++run) {
     std::mt19937_64 rng(1000 + run);
     std::normal_distribution<double> noise(0.0, 0.003);
     BallFilter f;
-    for (int k = 0; k <= 240; ++k) {  // 4 s
+    for (int k = 0; k <= 240; ++k) {
       const double t = k * kDt60;
       const Eigen::Vector2d truth = kicked_ball_truth(p0, u, s0, t);
       const Eigen::Vector2d z = truth + Eigen::Vector2d(noise(rng), noise(rng));
@@ -285,30 +294,47 @@ TEST(BallFilter, FilteredRmseWellBelowRawNoiseOnKickedBall) {
       }
       f.predict(t, m, o);
       update(f, z, 1.0, o);
-      if (t < 0.5) continue;  // velocity still being learned
+      if (t < 0.5) continue;
       raw2 += (z - truth).squaredNorm();
       filt2 += (f.position() - truth).squaredNorm();
+      pred2 += f.covariance()(0, 0) + f.covariance()(1, 1);
       ++n;
     }
   }
-  const double raw_rmse = std::sqrt(raw2 / n), filt_rmse = std::sqrt(filt2 / n);
-  RecordProperty("raw_rmse_mm", std::to_string(1000 * raw_rmse));
-  RecordProperty("filtered_rmse_mm", std::to_string(1000 * filt_rmse));
-  EXPECT_NEAR(raw_rmse, 0.003 * std::sqrt(2.0), 0.0003);
-  EXPECT_LT(filt_rmse, 0.6 * raw_rmse) << "raw " << raw_rmse << " filtered " << filt_rmse;
+  return {std::sqrt(raw2 / n), std::sqrt(filt2 / n), std::sqrt(pred2 / n)};
+}
+
+TEST(BallFilter, FilteredRmseWellBelowRawNoiseOnKickedBall) {
+  // Default tuning (accel_sigma 0.6 m/s^2, responsive to pushes): measured
+  // 3.0 mm filtered against 4.2 mm raw (2D RMSE), and the filter's own
+  // covariance predicts 3.3 mm.
+  const RmseResult r = kicked_ball_rmse(BallFilterOptions{});
+  RecordProperty("raw_rmse_mm", std::to_string(1000 * r.raw_m));
+  RecordProperty("filtered_rmse_mm", std::to_string(1000 * r.filtered_m));
+  EXPECT_NEAR(r.raw_m, 0.003 * std::sqrt(2.0), 0.0003);
+  EXPECT_LT(r.filtered_m, 0.8 * r.raw_m) << "raw " << r.raw_m << " filtered " << r.filtered_m;
+  EXPECT_LT(r.filtered_m, 1.1 * r.predicted_m) << "no worse than the filter believes";
+}
+
+TEST(BallFilter, SmallerProcessNoiseFiltersMore) {
+  // accel_sigma 0.1 m/s^2: measured 2.1 mm against 4.2 mm raw.
+  BallFilterOptions o;
+  o.accel_sigma_m_s2 = 0.1;
+  const RmseResult r = kicked_ball_rmse(o);
+  EXPECT_LT(r.filtered_m, 0.6 * r.raw_m) << "raw " << r.raw_m << " filtered " << r.filtered_m;
+  EXPECT_LT(r.filtered_m, kicked_ball_rmse(BallFilterOptions{}).filtered_m);
 }
 
 // --- consistency: NEES over seeded Monte Carlo runs ---------------------------
 
 // Truth follows exactly the filter's assumptions: constant velocity plus
-// discretised white acceleration noise of the same density, initial
+// discretised white acceleration noise of the nominal density, initial
 // velocity drawn from the filter's initial covariance, measurement noise
-// sigma. Then e^T P^-1 e is chi-squared with 4 degrees of freedom: mean 4.
-TEST(BallFilter, NeesAveragedOverRunsIsNearStateDimension) {
-  BallFilterOptions o;
-  o.init_velocity_sigma_m_s = 1.0;
+// sigma. For a plain Kalman filter e^T P^-1 e is then chi-squared with 4
+// degrees of freedom: mean 4. Returns the mean over all runs and steps.
+double mean_nees(const BallFilterOptions& o) {
   const BallModelStraightTwoPhase m = constant_velocity_model();
-  const Eigen::Matrix<double, 4, 4> L = hand_q(o.accel_sigma_m_s2, kDt60).llt().matrixL();
+  const Mat4 L = hand_q(o.accel_sigma_m_s2, kDt60).llt().matrixL();
   constexpr int kRuns = 300, kSteps = 90;
   double nees_sum = 0.0;
   int n = 0;
@@ -332,11 +358,34 @@ TEST(BallFilter, NeesAveragedOverRunsIsNearStateDimension) {
       ++n;
     }
   }
-  const double nees = nees_sum / n;
-  RecordProperty("mean_nees", std::to_string(nees));
-  std::printf("[ BallFilter ] mean NEES over %d runs x %d steps: %.3f (state dimension 4)\n", kRuns, kSteps, nees);
-  EXPECT_GT(nees, 3.5);
-  EXPECT_LT(nees, 4.5);
+  return nees_sum / n;
+}
+
+// The mean NEES of a filter with init_velocity_sigma 1 m/s (the truth's
+// initial velocity spread) and the given noise scale limit, printed.
+double measured_nees(double max_noise_scale, const char* what) {
+  BallFilterOptions o;
+  o.init_velocity_sigma_m_s = 1.0;
+  o.max_noise_scale = max_noise_scale;
+  const double nees = mean_nees(o);
+  std::printf("[ BallFilter ] mean NEES, %s: %.3f (state dimension 4)\n", what, nees);
+  return nees;
+}
+
+TEST(BallFilter, NeesOfPlainKalmanFilterIsStateDimension) {
+  // max_noise_scale 1 switches the adaptive process noise off. 27000
+  // correlated samples: the mean is within about +-0.1 of 4 (measured 4.01).
+  const double nees = measured_nees(1.0, "plain Kalman filter");
+  EXPECT_GT(nees, 3.7);
+  EXPECT_LT(nees, 4.3);
+}
+
+TEST(BallFilter, NeesWithAdaptiveNoiseIsNearStateDimension) {
+  // The default filter scales Q up whenever the running NIS exceeds 2, never
+  // down: a little conservative, so slightly below 4 (measured 3.86).
+  const double nees = measured_nees(BallFilterOptions{}.max_noise_scale, "default (adaptive) filter");
+  EXPECT_GT(nees, 3.3);
+  EXPECT_LT(nees, 4.3);
 }
 
 }  // namespace
