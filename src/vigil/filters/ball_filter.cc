@@ -22,15 +22,8 @@ void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const 
   x_ << m.p_m, m.v_m_s;
 
   const double q_scale = nis_.q_scale(2, o.max_noise_scale);
-  const kalman::Mat<2> q1 = kalman::white_acceleration_q(q_scale * o.accel_sigma_m_s2 * o.accel_sigma_m_s2, dt);
-  Mat4 Q = Mat4::Zero();
-  for (int axis = 0; axis < 2; ++axis) {
-    Q(axis, axis) = q1(0, 0);
-    Q(axis, axis + 2) = q1(0, 1);
-    Q(axis + 2, axis) = q1(1, 0);
-    Q(axis + 2, axis + 2) = q1(1, 1);
-  }
-  kalman::predict_covariance_cv<2>(P_, dt, Q);
+  const double q = q_scale * o.accel_sigma_m_s2 * o.accel_sigma_m_s2;
+  kalman::predict_covariance_cv<2>(P_, dt, kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), dt));
   t_ = t;
 }
 

@@ -98,6 +98,21 @@ struct NisMonitor {
   }
 };
 
+/// White-acceleration noise for a constant-velocity state [p (K), v (K)]
+/// whose K axes have spectral densities q (independent axes).
+template <int K>
+inline Mat<2 * K> white_acceleration_q_cv(const Vec<K>& q, double dt) {
+  Mat<2 * K> Q = Mat<2 * K>::Zero();
+  for (int axis = 0; axis < K; ++axis) {
+    const Mat<2> q1 = white_acceleration_q(q(axis), dt);
+    Q(axis, axis) = q1(0, 0);
+    Q(axis, axis + K) = q1(0, 1);
+    Q(axis + K, axis) = q1(1, 0);
+    Q(axis + K, axis + K) = q1(1, 1);
+  }
+  return Q;
+}
+
 /// Chi-squared quantiles used for gating (2 and 3 degrees of freedom).
 constexpr double kChi2_2dof_p999 = 13.82;
 constexpr double kChi2_2dof_p99 = 9.21;

@@ -21,18 +21,10 @@ void RobotFilter::predict(TimeS t, const RobotFilterOptions& o) {
   if (dt <= 0.0) return;
   x_.head<3>() += dt * x_.tail<3>();
   x_(2) = wrap_angle(x_(2));
-  Mat6 Q = Mat6::Zero();
   const double m = nis_.q_scale(3, o.max_noise_scale);
-  const double q[3] = {m * o.accel_sigma_m_s2 * o.accel_sigma_m_s2, m * o.accel_sigma_m_s2 * o.accel_sigma_m_s2,
-                       m * o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2};
-  for (int axis = 0; axis < 3; ++axis) {
-    const kalman::Mat<2> q1 = kalman::white_acceleration_q(q[axis], dt);
-    Q(axis, axis) = q1(0, 0);
-    Q(axis, axis + 3) = q1(0, 1);
-    Q(axis + 3, axis) = q1(1, 0);
-    Q(axis + 3, axis + 3) = q1(1, 1);
-  }
-  kalman::predict_covariance_cv<3>(P_, dt, Q);
+  const kalman::Vec<3> q(m * o.accel_sigma_m_s2 * o.accel_sigma_m_s2, m * o.accel_sigma_m_s2 * o.accel_sigma_m_s2,
+                         m * o.angular_accel_sigma_rad_s2 * o.angular_accel_sigma_rad_s2);
+  kalman::predict_covariance_cv<3>(P_, dt, kalman::white_acceleration_q_cv<3>(q, dt));
   t_ = t;
 }
 
