@@ -2,6 +2,8 @@
 
 #include "vigil/filters/ball_motion.h"
 
+#include <algorithm>
+
 namespace vigil {
 
 void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptions& o) {
@@ -22,7 +24,14 @@ void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const 
   x_ << m.p_m, m.v_m_s;
 
   const double q_scale = nis_.q_scale(2, o.max_noise_scale);
-  const double q = q_scale * o.accel_sigma_m_s2 * o.accel_sigma_m_s2;
+  // Unmodelled accelerations (spin, carpet, curved paths) grow with speed; a
+  // ball at rest does not wander. A resting ball's covariance therefore
+  // stays tight, and a kick out of rest fails the gate at once instead of
+  // being smeared over the gap as a slow drift.
+  const double speed_factor =
+      o.full_noise_speed_m_s > 0.0 ? std::clamp(x_.tail<2>().norm() / o.full_noise_speed_m_s, 0.1, 1.0) : 1.0;
+  const double sigma = o.accel_sigma_m_s2 * speed_factor;
+  const double q = q_scale * sigma * sigma;
   kalman::predict_covariance_cv<2>(P_, dt, kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), dt));
   t_ = t;
 }

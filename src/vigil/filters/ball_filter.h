@@ -24,6 +24,9 @@ struct BallFilterOptions {
   /// Unmodelled acceleration (carpet bumps, spin, model error), 1-sigma
   /// over one second. Small: a rolling ball is very predictable.
   double accel_sigma_m_s2 = 0.6;
+  /// ...at this speed and above; slower balls get proportionally less (down
+  /// to a tenth), a ball at rest stays put. 0: the same noise at any speed.
+  double full_noise_speed_m_s = 1.0;
   /// Velocity uncertainty of a new track or after a kick.
   double init_velocity_sigma_m_s = 3.0;
   /// No legal kick is faster (6.5 m/s rule limit, plus margin).

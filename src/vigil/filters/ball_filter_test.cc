@@ -87,6 +87,7 @@ TEST(BallFilter, ZeroLengthPredictChangesNothing) {
 TEST(BallFilter, PredictCovarianceIsConstantVelocityPlusWhiteAcceleration) {
   BallFilterOptions o;
   o.accel_sigma_m_s2 = 0.5;
+  o.full_noise_speed_m_s = 0.0;  // the same noise at any speed, as computed by hand below
   BallFilter f;
   f.init(Eigen::Vector2d::Zero(), 0.0, o);
   const double dt = 0.1;
@@ -367,6 +368,7 @@ double measured_nees(double max_noise_scale, const char* what) {
   BallFilterOptions o;
   o.init_velocity_sigma_m_s = 1.0;
   o.max_noise_scale = max_noise_scale;
+  o.full_noise_speed_m_s = 0.0;  // the truth's noise does not depend on speed
   const double nees = mean_nees(o);
   std::printf("[ BallFilter ] mean NEES, %s: %.3f (state dimension 4)\n", what, nees);
   return nees;
@@ -386,6 +388,33 @@ TEST(BallFilter, NeesWithAdaptiveNoiseIsNearStateDimension) {
   const double nees = measured_nees(BallFilterOptions{}.max_noise_scale, "default (adaptive) filter");
   EXPECT_GT(nees, 3.3);
   EXPECT_LT(nees, 4.3);
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
+  // Speed-dependent process noise: over half a second unseen, a ball at rest
+  // grows a tenth of the position spread a ball rolling at 1 m/s does.
+  BallFilterOptions o;
+  const BallModelStraightTwoPhase model{};
+  auto spread_after_gap = [&](double speed) {
+    BallFilter f;
+    f.init(Eigen::Vector2d::Zero(), 0.0, o);
+    f.restart_velocity(Eigen::Vector2d(speed, 0.0), o);
+    for (int k = 1; k <= 30; ++k) {  // converge on a clean track first
+      f.predict(k / 60.0, model, o);
+      const Eigen::Vector2d z = f.position();
+      f.update(f.innovation(z, 1.0, o), 1.0, o);
+    }
+    f.predict(30 / 60.0 + 0.5, model, o);
+    return std::sqrt(f.covariance()(1, 1));  // across the motion
+  };
+  const double at_rest = spread_after_gap(0.0), rolling = spread_after_gap(1.5);
+  EXPECT_LT(at_rest, 0.2 * rolling) << at_rest << " vs " << rolling;
 }
 
 }  // namespace

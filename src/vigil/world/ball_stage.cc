@@ -65,6 +65,26 @@ int find_free_slot(const TrackerData& d, double initial_score) {
   return worst;  // replace a weaker candidate, or -1: no room
 }
 
+// The velocity right after a kick, from where the ball was last seen and
+// where it is now. The kick happened at an unknown moment since the last
+// sighting: the ball moved d in at most `unseen` and at least one camera
+// frame. Over a gap of lost frames d / unseen underestimates badly (the kick
+// was probably late in the gap); assume a typical kick speed, bounded by
+// what d allows: between d / unseen and d / frame_interval.
+Eigen::Vector2d kick_velocity_guess(const StepContext& c, const BallSlot& slot, const Eigen::Vector2d& z) {
+  const Eigen::Vector2d d = z - slot.p_last_seen_m;
+  const double dist = d.norm();
+  if (dist < 1e-9) return Eigen::Vector2d::Zero();
+  double frame_s = 1.0 / 60.0;
+  for (int cam = 0; cam < kMaxCameras; ++cam) {
+    const double f = c.cameras.camera(cam).frame_interval_s;
+    if ((c.step.camera_mask >> cam & 1u) && f > 0.0) frame_s = std::min(frame_s, f);
+  }
+  const double unseen = std::max(c.step.t_s - slot.t_last_seen_s, frame_s);
+  const double speed = std::clamp(c.o.balls.typical_kick_speed_m_s, dist / unseen, dist / frame_s);
+  return d / dist * std::min(speed, c.o.ball_filter.max_speed_m_s);
+}
+
 void record_kick(StepContext& c, const BallSlot& slot) {
   KickEvent k;
   k.p_F_m = slot.p_last_seen_m;
@@ -237,9 +257,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     BallSlot& slot = d.balls[p.track];
     claimed[p.observation] = true;
     if (p.kick) {
-      const double unseen = std::max(step.t_s - slot.t_last_seen_s, 1e-3);
-      Eigen::Vector2d v_guess = (z.p_F_m - slot.p_last_seen_m) / unseen;
-      if (v_guess.norm() > o.ball_filter.max_speed_m_s) v_guess *= o.ball_filter.max_speed_m_s / v_guess.norm();
+      const Eigen::Vector2d v_guess = kick_velocity_guess(c, slot, z.p_F_m);
       slot.filter.restart_velocity(v_guess, o.ball_filter);
       slot.dribbler_robot = -1;
       finish_rolling_fit(c, slot);

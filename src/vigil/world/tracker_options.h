@@ -34,6 +34,9 @@ struct BallHypothesesOptions {
   /// A ball seen within reach of a hypothesis but outside the gate was kicked
   /// or bounced: reach = max_speed * time since last seen + this margin.
   double kick_reach_margin_m = 0.05;
+  /// Speed assumed for a kick seen only after a gap of lost frames, within
+  /// what the distance moved allows (SSL passes: 1-6.5 m/s).
+  double typical_kick_speed_m_s = 3.0;
   double max_unseen_s = 2.0;        // the primary, predicted longer than this: dropped
   double candidate_max_unseen_s = 0.3;  // any other hypothesis
   double merge_distance_m = 0.03;   // two hypotheses this close are one ball
@@ -86,6 +89,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("joiner.fuse", o.joiner.fuse);
   v("ball_filter.measurement_sigma_m", o.ball_filter.measurement_sigma_m);
   v("ball_filter.accel_sigma_m_s2", o.ball_filter.accel_sigma_m_s2);
+  v("ball_filter.full_noise_speed_m_s", o.ball_filter.full_noise_speed_m_s);
   v("ball_filter.init_velocity_sigma_m_s", o.ball_filter.init_velocity_sigma_m_s);
   v("ball_filter.max_speed_m_s", o.ball_filter.max_speed_m_s);
   v("ball_filter.max_noise_scale", o.ball_filter.max_noise_scale);
@@ -106,6 +110,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("balls.handover_min_score", o.balls.handover_min_score);
   v("balls.gate_chi2", o.balls.gate_chi2);
   v("balls.kick_reach_margin_m", o.balls.kick_reach_margin_m);
+  v("balls.typical_kick_speed_m_s", o.balls.typical_kick_speed_m_s);
   v("balls.max_unseen_s", o.balls.max_unseen_s);
   v("balls.candidate_max_unseen_s", o.balls.candidate_max_unseen_s);
   v("balls.merge_distance_m", o.balls.merge_distance_m);
