@@ -2,7 +2,7 @@
 // filter in vigil (ball, robot, stereo ball) calls these two functions; the
 // models (F, Q, H, R) are theirs, the algebra is here.
 //
-//   predict:  P <- F P F^T + Q                     (the mean is the model's job)
+//   predict:  P <- F P F^T + Q   (constant-velocity F; the mean is the model's job)
 //   update:   y = z - h(x)         innovation
 //             S = H P H^T + R      innovation covariance
 //             K = P H^T S^-1       gain
@@ -26,14 +26,9 @@ using Vec = Eigen::Matrix<double, N, 1>;
 template <int R, int C = R>
 using Mat = Eigen::Matrix<double, R, C>;
 
-template <int N>
-inline void predict_covariance(Mat<N>& P, const Mat<N>& F, const Mat<N>& Q) {
-  P = F * P * F.transpose() + Q;
-  P = 0.5 * (P + P.transpose());
-}
-
-/// The same for a constant-velocity model with state [p (K), v (K)] and
-/// F = [I dt*I; 0 I], using the block form (a quarter of the flops):
+/// Covariance prediction P <- F P F^T + Q for a constant-velocity model with
+/// state [p (K), v (K)] and F = [I dt*I; 0 I], in block form (a quarter of
+/// the flops of the dense product):
 ///   P_pp <- P_pp + dt (P_pv + P_vp) + dt^2 P_vv,  P_pv <- P_pv + dt P_vv.
 template <int K>
 inline void predict_covariance_cv(Mat<2 * K>& P, double dt, const Mat<2 * K>& Q) {

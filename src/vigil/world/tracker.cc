@@ -71,7 +71,7 @@ bool Tracker::is_duplicate(int slot, const CameraFrame& f) {
   return false;
 }
 
-void Tracker::reset(TimeS t) {
+void Tracker::reset() {
   ++data_.counters.time_jump_resets;
   TrackerData fresh;
   fresh.counters = data_.counters;
@@ -85,14 +85,13 @@ void Tracker::reset(TimeS t) {
   cameras_ = CameraRegistry(options_.cameras);
   if (geometry_set_) cameras_.set_calibration(geometry_);
   recent_frames_ = {};
-  (void)t;
 }
 
 void Tracker::add_frame(const CameraFrame& frame) {
   if (!sanitize(frame, sanitized_)) return;
   const CameraFrame& f = sanitized_;
   const TimeS newest = std::max(data_.t_s, n_pending_ ? pending_t_s_ : data_.t_s);
-  if (std::isfinite(newest) && std::abs(f.t_capture_s - newest) > options_.max_time_jump_s) reset(f.t_capture_s);
+  if (std::isfinite(newest) && std::abs(f.t_capture_s - newest) > options_.max_time_jump_s) reset();
 
   const int slot = cameras_.slot_of(f.camera_id);
   if (slot < 0) {

@@ -48,9 +48,9 @@ class Tracker {
   bool has_pending() const { return n_pending_ > 0; }
   TimeS pending_time_s() const { return pending_t_s_; }
 
-  /// The world predicted to t (any t; before the newest step it is the
-  /// newest state predicted backwards only in the trivial sense: a t older
-  /// than the newest step returns that step's estimate).
+  /// The world predicted to t, without changing the tracker. A t older than
+  /// the newest processed instant returns that instant's estimate (the
+  /// filters do not run backwards).
   WorldState state_at(TimeS t) const;
   void state_at(TimeS t, WorldState& out) const;  // reuses out's buffers
 
@@ -79,7 +79,7 @@ class Tracker {
   void insert_late(std::span<const SlottedFrame> frames, TimeS t);
   void rerun_from(std::size_t k);
   void run_step(const JoinedStep& step);      // the stages
-  void reset(TimeS t);
+  void reset();  // after a time jump: forget the tracks, keep what was learnt
 
   TrackerOptions options_;
   FieldGeometry geometry_;
