@@ -1,6 +1,6 @@
 #include "vigil/pipeline/vision_decoder.h"
 
-#include "vigil/common/units.h"
+#include "vigil/sources/log/log_format.h"
 #include "vigil/sources/ssl/vision_convert.h"
 #include "vigil/sources/ssl/vision_decode.h"
 
@@ -10,44 +10,25 @@ bool VisionDecoder::decode(std::int32_t log_type, std::string_view payload, Time
   has_frame_ = has_geometry_ = false;
   ++counters_.packets;
   const double t_receive_s = ns_to_s(receive_time_ns);
-  if (log_type == 2) {
-    if (!ssl::decode_legacy_wrapper(payload, legacy_)) {
-      ++counters_.undecodable;
-      return false;
-    }
-    if (legacy_.has_detection()) {
-      ssl::to_camera_frame(legacy_.detection(), t_receive_s, frame_);
+  // Both wrappers carry the same detection message; only the geometry differs.
+  auto take = [&](const auto& wrapper) {
+    if (wrapper.has_detection()) {
+      ssl::to_camera_frame(wrapper.detection(), t_receive_s, frame_);
       has_frame_ = true;
     }
-    if (legacy_.has_geometry()) {
-      // The 2010 geometry carries field size and calibrations; no ball models.
-      geometry_ = FieldGeometry{};
-      geometry_.field_length_m = mm_to_m(legacy_.geometry().field().field_length());
-      geometry_.field_width_m = mm_to_m(legacy_.geometry().field().field_width());
-      for (const auto& c : legacy_.geometry().calib()) {
-        CameraCalibration cc;
-        cc.camera_id = static_cast<int>(c.camera_id());
-        if (c.has_derived_camera_world_tx() && c.has_derived_camera_world_ty() && c.has_derived_camera_world_tz())
-          cc.p_FC_m = Eigen::Vector3d(mm_to_m(c.derived_camera_world_tx()), mm_to_m(c.derived_camera_world_ty()),
-                                      mm_to_m(c.derived_camera_world_tz()));
-        geometry_.cameras.push_back(cc);
-      }
+    if (wrapper.has_geometry()) {
+      geometry_ = ssl::to_field_geometry(wrapper.geometry());
       has_geometry_ = true;
     }
-  } else {
-    if (!ssl::decode_wrapper(payload, wrapper_)) {
-      ++counters_.undecodable;
-      return false;
-    }
-    if (wrapper_.has_detection()) {
-      ssl::to_camera_frame(wrapper_.detection(), t_receive_s, frame_);
-      has_frame_ = true;
-    }
-    if (wrapper_.has_geometry()) {
-      geometry_ = ssl::to_field_geometry(wrapper_.geometry());
-      has_geometry_ = true;
-    }
+  };
+  const bool legacy = log_type == static_cast<std::int32_t>(log::MessageType::kVision2010);
+  const bool ok = legacy ? ssl::decode_legacy_wrapper(payload, legacy_) : ssl::decode_wrapper(payload, wrapper_);
+  if (!ok) {
+    ++counters_.undecodable;
+    return false;
   }
+  if (legacy) take(legacy_);
+  else take(wrapper_);
   counters_.detections += has_frame_;
   counters_.geometries += has_geometry_;
   return true;

@@ -39,6 +39,30 @@ void to_camera_frame(const SSL_DetectionFrame& in, double t_receive_s, CameraFra
   add_robots(in.robots_blue(), Team::kBlue);
 }
 
+namespace {
+// The camera centre is the one calibration field every source fills
+// meaningfully (grSim's quaternions are placeholders).
+CameraCalibration to_camera_calibration(const SSL_GeometryCameraCalibration& c) {
+  CameraCalibration cc;
+  cc.camera_id = static_cast<int>(c.camera_id());
+  if (c.has_derived_camera_world_tx() && c.has_derived_camera_world_ty() && c.has_derived_camera_world_tz()) {
+    const Eigen::Vector3d p(mm_to_m(c.derived_camera_world_tx()), mm_to_m(c.derived_camera_world_ty()),
+                            mm_to_m(c.derived_camera_world_tz()));
+    if (p.allFinite()) cc.p_FC_m = p;
+  }
+  return cc;
+}
+}  // namespace
+
+FieldGeometry to_field_geometry(const RoboCup2014Legacy::Geometry::SSL_GeometryData& in) {
+  FieldGeometry g;
+  if (in.field().field_length() > 0) g.field_length_m = mm_to_m(in.field().field_length());
+  if (in.field().field_width() > 0) g.field_width_m = mm_to_m(in.field().field_width());
+  g.boundary_width_m = mm_to_m(in.field().boundary_width());
+  for (const SSL_GeometryCameraCalibration& c : in.calib()) g.cameras.push_back(to_camera_calibration(c));
+  return g;
+}
+
 FieldGeometry to_field_geometry(const SSL_GeometryData& in) {
   FieldGeometry g;
   const SSL_GeometryFieldSize& f = in.field();
@@ -47,16 +71,7 @@ FieldGeometry to_field_geometry(const SSL_GeometryData& in) {
   g.boundary_width_m = mm_to_m(f.boundary_width());
   if (f.has_ball_radius() && f.ball_radius() > 0) g.ball_radius_m = mm_to_m(f.ball_radius());
   if (f.has_max_robot_radius() && f.max_robot_radius() > 0) g.max_robot_radius_m = mm_to_m(f.max_robot_radius());
-  for (const SSL_GeometryCameraCalibration& c : in.calib()) {
-    CameraCalibration cc;
-    cc.camera_id = static_cast<int>(c.camera_id());
-    if (c.has_derived_camera_world_tx() && c.has_derived_camera_world_ty() && c.has_derived_camera_world_tz()) {
-      const Eigen::Vector3d p(mm_to_m(c.derived_camera_world_tx()), mm_to_m(c.derived_camera_world_ty()),
-                              mm_to_m(c.derived_camera_world_tz()));
-      if (p.allFinite()) cc.p_FC_m = p;
-    }
-    g.cameras.push_back(cc);
-  }
+  for (const SSL_GeometryCameraCalibration& c : in.calib()) g.cameras.push_back(to_camera_calibration(c));
   if (in.has_models()) {
     const SSL_GeometryModels& m = in.models();
     if (m.has_straight_two_phase()) {

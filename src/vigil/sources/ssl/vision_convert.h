@@ -8,6 +8,7 @@
 
 #include "ssl_vision_detection.pb.h"
 #include "ssl_vision_geometry.pb.h"
+#include "ssl_vision_legacy.pb.h"
 
 namespace vigil::ssl {
 
@@ -18,6 +19,8 @@ void to_camera_frame(const SSL_DetectionFrame& in, double t_receive_s, CameraFra
 /// Field size, camera centres and ball models; fields that are absent keep
 /// FieldGeometry's defaults (has_ball_models says which).
 FieldGeometry to_field_geometry(const SSL_GeometryData& in);
+/// The 2010 geometry: field size and calibrations, no ball models.
+FieldGeometry to_field_geometry(const RoboCup2014Legacy::Geometry::SSL_GeometryData& in);
 
 /// The other direction, for the simulator and tests: SI -> SSL-Vision (mm).
 void to_detection_frame(const CameraFrame& in, SSL_DetectionFrame& out);
