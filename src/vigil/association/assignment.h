@@ -43,7 +43,6 @@ class CandidatePairs {
       take(p);
     }
   }
-  int size() const { return n_; }
 
  private:
   std::array<Pair, Capacity> pairs_{};

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <regex>
 #include <set>
 
 namespace vigil {
@@ -26,7 +27,10 @@ TEST(ReplayCli, OneTrackedFramePerDetectionAtItsCaptureTime) {
   ASSERT_EQ(sim.wait_exit(milliseconds(20000)), 0) << sim.output();
   testing::Child replay({testing::vigil_binary(), "replay", in, "--out", out, "--csv", csv});
   ASSERT_EQ(replay.wait_exit(milliseconds(20000)), 0) << replay.output();
-  EXPECT_NE(replay.output().find("duplicate frames"), std::string::npos) << replay.output();
+  // The match scenario repeats about 1 % of its packets from a second sender.
+  std::smatch dup;
+  ASSERT_TRUE(std::regex_search(replay.output(), dup, std::regex("([0-9]+) duplicate frames"))) << replay.output();
+  EXPECT_GT(std::stoi(dup[1]), 0) << replay.output();
 
   log::LogReader reader(out);
   log::LogRecord r;

@@ -94,7 +94,7 @@ TEST(Serve, PublishesTrackedFramesLiveAtTheRequestedRate) {
   std::sort(ball_errors.begin(), ball_errors.end());
   // Predicted to the send time over a loaded loopback: centimetre-level.
   EXPECT_LT(ball_errors[ball_errors.size() / 2], 0.03) << serve.output();
-  EXPECT_NE(serve.output().find("0 undecodable"), std::string::npos) << serve.output();
+  EXPECT_NE(serve.output().find("(0 undecodable"), std::string::npos) << serve.output();
 }
 
 }  // namespace

@@ -108,9 +108,4 @@ inline Mat<2 * K> white_acceleration_q_cv(const Vec<K>& q, double dt) {
   return Q;
 }
 
-/// Chi-squared quantiles used for gating (2 and 3 degrees of freedom).
-constexpr double kChi2_2dof_p999 = 13.82;
-constexpr double kChi2_2dof_p99 = 9.21;
-constexpr double kChi2_3dof_p999 = 16.27;
-
 }  // namespace vigil::kalman

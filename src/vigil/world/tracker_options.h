@@ -30,7 +30,7 @@ struct BallHypothesesOptions {
   /// never qualify.
   int handover_miss_streak = 3;
   double handover_min_score = 0.6;
-  double gate_chi2 = 16.0;          // NIS gate (2 dof) for a normal update
+  double gate_chi2 = 16.0;          // NIS gate for a normal update: chi-squared, 2 dof, p = 0.9997
   /// A ball seen within reach of a hypothesis but outside the gate was kicked
   /// or bounced: reach = max_speed * time since last seen + this margin.
   double kick_reach_margin_m = 0.05;
