@@ -22,6 +22,17 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 
+# OpenCV from Debian's per-module packages (libopencv-core-dev etc.). Those
+# ship no CMake config (only the libopencv-dev meta package does, and it drags
+# in VTK and MPI), so the few modules vigil uses are found by hand.
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+add_library(vigil_opencv INTERFACE)
+target_include_directories(vigil_opencv INTERFACE ${OPENCV_INCLUDE_DIR})
+foreach(module core imgproc imgcodecs videoio calib3d)
+  find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  target_link_libraries(vigil_opencv INTERFACE ${OPENCV_${module}_LIBRARY})
+endforeach()
+
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 # --- wire formats ----------------------------------------------------------
@@ -58,7 +69,7 @@ function(vigil_sources out)
 endfunction()
 
 # --- estimation core: no I/O, no protobuf, no clock -------------------------
-vigil_sources(CORE_SRC common measurements association filters world)
+vigil_sources(CORE_SRC common measurements cameras attention association filters world)
 add_library(vigil_core STATIC ${CORE_SRC})
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(vigil_core PUBLIC Eigen3::Eigen fmt::fmt)
@@ -67,7 +78,8 @@ target_link_libraries(vigil_core PUBLIC Eigen3::Eigen fmt::fmt)
 vigil_sources(IO_SRC sources sinks sim eval pipeline)
 add_library(vigil_io STATIC ${IO_SRC})
 target_link_libraries(vigil_io PUBLIC vigil_core vigil_proto ZLIB::ZLIB
-                      yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)
+                      yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog
+                      vigil_opencv)
 
 # --- the command-line tool --------------------------------------------------
 file(GLOB CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/cli/*.cc)
