@@ -27,7 +27,7 @@ find_package(Threads REQUIRED)
 # in VTK and MPI), so the few modules vigil uses are found by hand.
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
 add_library(vigil_opencv INTERFACE)
-target_include_directories(vigil_opencv INTERFACE ${OPENCV_INCLUDE_DIR})
+target_include_directories(vigil_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
 foreach(module core imgproc imgcodecs videoio calib3d)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
   target_link_libraries(vigil_opencv INTERFACE ${OPENCV_${module}_LIBRARY})

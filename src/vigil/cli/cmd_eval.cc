@@ -60,12 +60,12 @@ int run_eval(EvalArgs a) {
 
 void setup_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
-  CLI::App* cmd = app.add_subcommand("eval", "Score the tracker against ground truth (RMSE, median, p95, max, takeovers)");
+  CLI::App* cmd = app.add_subcommand("eval", "Score the tracker against ground truth: errors, takeovers, ball track breaks, time to re-acquire, robot identity switches");
   cmd->add_option("log", args->log, "SSL log to track");
   cmd->add_option("--capture", args->capture, "capture prefix: PREFIX.log, PREFIX.sim_ball.csv, PREFIX.sim_robots.csv");
   cmd->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
   cmd->add_option("--truth-robots", args->truth_robots, "robot truth CSV");
-  cmd->add_option("--json", args->json, "write the metrics as JSON here");
+  cmd->add_option("--json", args->json, "write the metrics as JSON here (docs/outputs.md defines them)");
   cmd->add_option("--series", args->series, "write the primary ball's error over time (CSV) here");
   cmd->add_option("--config", args->config, "tracker options, YAML")->check(CLI::ExistingFile);
   cmd->callback([args] {

@@ -7,6 +7,7 @@
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/tracker_cli.h"
 #include "vigil/eval/lost_frames.h"
+#include "vigil/eval/progress.h"
 #include "vigil/pipeline/log_replay.h"
 
 #include <fmt/format.h>
@@ -27,7 +28,7 @@ struct LostFramesArgs {
   double series_share = 0.5;
   double skip_after_placement_s = 0.0;
   std::string shares = "0:0.95:0.05";
-  int runs = 20;
+  int runs = 100;
   std::uint64_t seed = 1;
   int threads = 1;
   bool quiet = false;
@@ -98,14 +99,8 @@ int run_lost_frames(LostFramesArgs a) {
   const LostFramesExperiment experiment(inputs, truth, tracker_options_from(a.config), o);
 
   const std::string name = std::filesystem::path(a.capture.empty() ? a.log : a.capture).stem().string();
-  const bool bar = !a.quiet;
-  auto progress = [&](std::size_t done, std::size_t total) {
-    if (!bar) return;
-    const double f = static_cast<double>(done) / static_cast<double>(total);
-    std::cerr << fmt::format("\rlost frames {} [{:<30}] {:3d} % ({}/{} runs)", name,
-                             std::string(static_cast<std::size_t>(f * 30), '#'), static_cast<int>(100 * f), done, total)
-              << (done == total ? "\n" : "") << std::flush;
-  };
+  ProgressMeter meter("lost frames " + name, "runs", std::cerr, ProgressMeter::style_for_stderr(a.quiet));
+  auto progress = [&](std::size_t done, std::size_t total) { meter.update(done, total); };
   const LostFramesResult r = experiment.run(progress);
 
   std::cout << fmt::format(
@@ -160,7 +155,7 @@ void setup_experiment(CLI::App& app) {
   lf->add_option("log", args->log, "SSL log to track")->check(CLI::ExistingFile);
   lf->add_option("--capture", args->capture, "capture prefix: PREFIX.log and PREFIX.sim_ball.csv");
   lf->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
-  lf->add_option("--runs", args->runs, "runs per share (default 20)")->check(CLI::Range(1, 100000));
+  lf->add_option("--runs", args->runs, "runs per share (default 100, as in the paper)")->check(CLI::Range(1, 100000));
   lf->add_option("--seed", args->seed, "run r uses seed S + r (default 1)");
   lf->add_option("--shares", args->shares, "START:STOP:STEP or a comma list (default 0:0.95:0.05)");
   lf->add_option("--threads", args->threads, "worker threads, 0: one per core (default 1; results do not depend on it)")
@@ -174,7 +169,8 @@ void setup_experiment(CLI::App& app) {
   lf->add_option("--series-share", args->series_share, "the share of that run (default 0.5; its seed is --seed)")
       ->check(CLI::Range(0.0, 1.0));
   lf->add_option("--config", args->config, "tracker options, YAML")->check(CLI::ExistingFile);
-  lf->add_flag("--quiet", args->quiet, "no progress bar");
+  lf->add_flag("--quiet", args->quiet,
+              "no progress (otherwise a bar on a terminal, a line per tenth of the runs elsewhere)");
   lf->callback([args] {
     if (const int rc = run_lost_frames(*args); rc != 0) throw CLI::RuntimeError(rc);
   });

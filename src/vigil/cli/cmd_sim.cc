@@ -2,7 +2,9 @@
 // Writes a deterministic SSL scenario as a standard log, and its ground truth
 // as PREFIX.sim_ball.csv / PREFIX.sim_robots.csv (the grSim captures'
 // layout; PREFIX defaults to OUT without ".log").
+// vigil sim juggle ... renders juggling image datasets instead (sim_juggle.cc).
 #include "vigil/cli/command_registry.h"
+#include "vigil/cli/sim_juggle.h"
 #include "vigil/sim/ssl_scenario.h"
 #include "vigil/sources/log/log_writer.h"
 #include "vigil/sources/ssl/vision_convert.h"
@@ -76,13 +78,18 @@ void setup_sim(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("sim", "Simulate an SSL scenario: a standard vision log plus ground truth");
   std::string names;
   for (const auto& n : sim::scenario_names()) names += (names.empty() ? "" : ", ") + n;
-  cmd->add_option("scenario", args->scenario, "one of: " + names)->required();
-  cmd->add_option("--out", args->out, "output SSL log")->required();
+  // Not ->required(): `vigil sim juggle ...` has neither; checked below instead.
+  cmd->add_option("scenario", args->scenario, "one of: " + names + " (or: juggle SCENARIO ..., see sim juggle --help)");
+  cmd->add_option("--out", args->out, "output SSL log (required)");
   cmd->add_option("--truth", args->truth, "truth file prefix (default: OUT without .log)");
   cmd->add_option("--seed", args->seed, "random seed; the same seed gives a byte-identical log");
   cmd->add_option("--duration", args->duration_s, "simulated seconds")->check(CLI::Range(0.1, 3600.0));
   cmd->add_flag("--quiet", args->quiet, "no progress or summary");
-  cmd->callback([args] {
+  add_sim_juggle(*cmd);
+  cmd->callback([args, cmd] {
+    if (cmd->got_subcommand("juggle")) return;
+    if (args->scenario.empty()) throw CLI::RequiredError("scenario");
+    if (args->out.empty()) throw CLI::RequiredError("--out");
     if (const int rc = run_sim(*args); rc != 0) throw CLI::RuntimeError(rc);
   });
 }

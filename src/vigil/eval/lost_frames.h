@@ -34,7 +34,7 @@ namespace vigil {
 struct LostFramesOptions {
   /// Shares of lost frames, each in [0, 1].
   std::vector<double> shares = default_shares();
-  int runs = 20;
+  int runs = 100;  // the paper averages 100 runs per share
   std::uint64_t base_seed = 1;
   double within_m = 0.1;
   /// A camera frame belongs to the truth row nearest its t_capture when it

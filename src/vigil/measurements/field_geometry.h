@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace vigil {
@@ -26,11 +27,39 @@ struct BallModelChipFixedLoss {
   double damping_z = 0.47;
 };
 
+/// A camera's full calibration as SSL-Vision publishes it
+/// (SSL_GeometryCameraCalibration), in SI. SSL-Vision's model
+/// (ssl-wire.md, 1.5): p_C = R(q) * p_F + t; normalise by depth; radial
+/// distortion in normalised coordinates, r_u = r_d * (1 + distortion * r_d^2);
+/// pixel = focal_length * p_d + principal point. sim/ssl_camera_model.h
+/// projects and back-projects with it.
+struct SslCameraParameters {
+  double focal_length_px = 0.0;
+  Eigen::Vector2d principal_point_px = Eigen::Vector2d::Zero();
+  double distortion = 0.0;  // unitless: it acts on normalised image coordinates
+  /// q0, q1, q2 (vector part), q3 (scalar), in wire order; R(q) turns field
+  /// into camera axes. Not necessarily of unit length (floats on the wire).
+  Eigen::Vector4d q = Eigen::Vector4d(0.0, 0.0, 0.0, 1.0);
+  Eigen::Vector3d t_m = Eigen::Vector3d::Zero();  // tx, ty, tz
+  int image_width_px = 0;   // 0: not sent
+  int image_height_px = 0;
+};
+
 struct CameraCalibration {
+  CameraCalibration() = default;
+  // A constructor rather than aggregate initialisation, so that callers that
+  // give only id and centre need not mention the model.
+  CameraCalibration(int id, std::optional<Eigen::Vector3d> centre,
+                    std::optional<SslCameraParameters> parameters = std::nullopt)
+      : camera_id(id), p_FC_m(std::move(centre)), model(std::move(parameters)) {}
+
   int camera_id = 0;
   /// Camera centre in the field frame, m; from derived_camera_world_* (the
   /// only calibration field grSim fills meaningfully).
   std::optional<Eigen::Vector3d> p_FC_m;
+  /// The full calibration, when the source has one (the simulator); decoded
+  /// from every geometry packet, though grSim's are placeholders.
+  std::optional<SslCameraParameters> model;
 };
 
 struct FieldGeometry {

@@ -1,20 +1,22 @@
 #include "vigil/sim/ssl_scenario.h"
 
+#include "vigil/common/units.h"
 #include "vigil/filters/ball_motion.h"
+#include "vigil/sim/ball_flight.h"
 #include "vigil/world/ball_robot_contact.h"
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
 namespace vigil::sim {
 namespace {
 
-constexpr double kFieldHalfLength_m = 6.0, kFieldHalfWidth_m = 4.5;
-constexpr double kCameraHeight_m = 4.0;
-constexpr double kOverlap_m = 0.2;
 constexpr double kBallRadius_m = 0.0215;
+constexpr double kFloorMargin_m = 0.7;  // around the field (ssl-wire.md, 4)
+constexpr double kOverlap_m = 0.2;      // grSim's overlap between cameras
 
 struct SimRobot {
   Team team;
@@ -26,33 +28,50 @@ struct SimRobot {
 
 struct SimCamera {
   int id;
-  Eigen::Vector3d p_FC_m;
-  Eigen::Vector2d min_m, max_m;  // ground area it sees
-  int phase;                     // which sub-step of a frame it captures at
+  SslCameraModel model;
+  double ball_noise_px, robot_noise_px;
+  int phase;  // which sub-step of a frame it captures at
 };
 
 struct FalseBurst {
   int camera;
-  Eigen::Vector2d p_m;
+  Eigen::Vector2d pixel;  // where in that camera's image
   int frames_left;
 };
 
+// Whether a robot (a cylinder) stands between the camera and the ball: the
+// line of sight from the ball centre is inside robot height for a fraction
+// of its horizontal run, and hides the ball if that stretch passes within a
+// robot's radius. A ball above the robots is never hidden.
+bool hidden(const Eigen::Vector3d& ball_m, const Eigen::Vector3d& camera_m, const std::vector<RobotBody>& robots,
+            const ContactOptions& o) {
+  const double rise = camera_m.z() - ball_m.z();
+  if (rise <= 0.0 || ball_m.z() >= o.robot_height_m) return false;
+  const double f = std::clamp((o.robot_height_m - ball_m.z()) / rise, 0.0, 1.0);
+  const Eigen::Vector2d a = ball_m.head<2>();
+  const Eigen::Vector2d b = a + f * (camera_m.head<2>() - a);
+  for (const RobotBody& r : robots) {
+    const Eigen::Vector2d ab = b - a;
+    const double s = ab.squaredNorm() > 0 ? std::clamp((r.p_F_m - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    if ((a + s * ab - r.p_F_m).norm() < o.robot_radius_m) return true;
+  }
+  return false;
+}
+
 class World {
  public:
-  explicit World(const ScenarioOptions& o) : o_(o), rng_(o.seed) {
+  explicit World(const ScenarioOptions& o)
+      : o_(o), rng_(o.seed), loss_rng_(loss_seed(o.seed)), half_length_m_(o.field_length_m / 2), half_width_m_(o.field_width_m / 2) {
     const bool unsynced = o.name == "match";
-    const double hx = kFieldHalfLength_m / 2.0, hy = kFieldHalfWidth_m / 2.0;
-    const int signs[4][2] = {{1, 1}, {1, -1}, {-1, -1}, {-1, 1}};  // grSim's quadrant order
-    for (int c = 0; c < 4; ++c) {
-      SimCamera cam;
-      cam.id = c;
-      cam.p_FC_m = Eigen::Vector3d(signs[c][0] * hx, signs[c][1] * hy, kCameraHeight_m);
-      const double mx = kFieldHalfLength_m + 0.7, my = kFieldHalfWidth_m + 0.7;
-      cam.min_m = Eigen::Vector2d(signs[c][0] > 0 ? -kOverlap_m : -mx, signs[c][1] > 0 ? -kOverlap_m : -my);
-      cam.max_m = Eigen::Vector2d(signs[c][0] > 0 ? mx : kOverlap_m, signs[c][1] > 0 ? my : kOverlap_m);
-      cam.phase = unsynced ? c : 0;
-      cameras_.push_back(cam);
+    int index = 0;
+    for (const RigCamera& rc : scenario_cameras(o)) {
+      const SslCameraModel model(rc.parameters);
+      cameras_.push_back(SimCamera{rc.camera_id, model, pixel_noise_px(o, model, kBallRadius_m),
+                                   pixel_noise_px(o, model, o.robot_height_m), unsynced ? index % kSubsteps : 0});
+      ++index;
     }
+    flight_.ball_radius_m = kBallRadius_m;
+    flight_.gravity_m_s2 = kGravity_m_s2;
     for (int team = 0; team < 2; ++team) {
       for (int id = 0; id < o.robots_per_team; ++id) {
         SimRobot r{static_cast<Team>(team), id, {}, random_point(0.3), 0.0};
@@ -62,19 +81,18 @@ class World {
         robots_.push_back(r);
       }
     }
-    ball_p_ = random_point(1.0);
+    ball_.p_m << random_point(1.0), kBallRadius_m;
     next_kick_s_ = 0.5 + exponential(o.kick_interval_s);
   }
 
   SimOutput run(const std::function<void(double)>& progress) {
     SimOutput out;
     out.geometry = geometry();
-    const int substeps = 4;
-    const double dt = 1.0 / (o_.fps * substeps);
+    const double dt = 1.0 / (o_.fps * kSubsteps);
     const long frames = static_cast<long>(o_.duration_s * o_.fps);
     for (long k = 0; k < frames; ++k) {
-      for (int sub = 0; sub < substeps; ++sub) {
-        const double t = (k * substeps + sub) * dt;
+      for (int sub = 0; sub < kSubsteps; ++sub) {
+        const double t = (k * kSubsteps + sub) * dt;
         bool captured = false;
         for (const SimCamera& cam : cameras_) {
           if (cam.phase != sub) continue;
@@ -93,22 +111,34 @@ class World {
   }
 
  private:
-  static double kPi() { return 3.141592653589793; }
+  static constexpr int kSubsteps = 4;
+  static double kPi() { return vigil::kPi; }
   double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
   double normal(double s) { return s > 0 ? std::normal_distribution<double>(0.0, s)(rng_) : 0.0; }
   double exponential(double mean) { return std::exponential_distribution<double>(1.0 / mean)(rng_); }
   bool chance(double p) { return p > 0 && uniform(0.0, 1.0) < p; }
+  // Vanishing detections draw from their own generator, so that turning
+  // loss on or off leaves the world and its noise exactly as they were.
+  static std::uint64_t loss_seed(std::uint64_t seed) {
+    std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32), 0x1055u};
+    std::uint32_t w[2];
+    seq.generate(w, w + 2);
+    return (static_cast<std::uint64_t>(w[0]) << 32) | w[1];
+  }
+  bool lost(double p) { return p > 0 && std::uniform_real_distribution<double>(0.0, 1.0)(loss_rng_) < p; }
   Eigen::Vector2d random_point(double margin) {
-    return {uniform(-kFieldHalfLength_m + margin, kFieldHalfLength_m - margin),
-            uniform(-kFieldHalfWidth_m + margin, kFieldHalfWidth_m - margin)};
+    return {uniform(-half_length_m_ + margin, half_length_m_ - margin),
+            uniform(-half_width_m_ + margin, half_width_m_ - margin)};
   }
 
   FieldGeometry geometry() const {
     FieldGeometry g;
-    g.field_length_m = 2 * kFieldHalfLength_m;
-    g.field_width_m = 2 * kFieldHalfWidth_m;
-    for (const SimCamera& c : cameras_) g.cameras.push_back(CameraCalibration{c.id, c.p_FC_m});
+    g.field_length_m = o_.field_length_m;
+    g.field_width_m = o_.field_width_m;
+    for (const SimCamera& c : cameras_)
+      g.cameras.push_back(CameraCalibration{c.id, c.model.centre_F_m(), c.model.parameters()});
     g.straight = o_.published_ball;
+    g.chip = o_.published_chip;
     g.has_ball_models = true;
     return g;
   }
@@ -138,44 +168,64 @@ class World {
       r.body.omega_rad_s = std::clamp(3.0 * dh, -4.0, 4.0);
       r.body.theta_rad = std::remainder(r.body.theta_rad + r.body.omega_rad_s * dt, 2 * kPi());
     }
-    // Ball: kicks, rolling, bounces off robots, placement when out.
-    if (t >= next_kick_s_ && ball_v_.norm() < 0.3 && !out_of_field()) {
+    // Ball: kicks and chips, flight, rolling, bounces off robots, placement
+    // when out.
+    if (t >= next_kick_s_ && !ball_.airborne && ball_.v_m_s.head<2>().norm() < 0.3 && !out_of_field()) {
       const SimRobot& target = robots_[static_cast<std::size_t>(uniform(0, robots_.size() - 1e-9))];
-      const Eigen::Vector2d dir = (target.body.p_F_m - ball_p_).normalized();
-      const double speed = uniform(o_.kick_speed_min_m_s, o_.kick_speed_max_m_s);
-      ball_v_ = dir * speed;
-      ball_s_kick_ = speed;
+      const Eigen::Vector2d dir = (target.body.p_F_m - ball_.p_m.head<2>()).normalized();
+      if (chance(o_.chip_share)) {
+        const double speed = uniform(o_.chip_speed_min_m_s, o_.chip_speed_max_m_s);
+        const double angle = uniform(o_.chip_angle_min_rad, o_.chip_angle_max_rad);
+        ball_.v_m_s << dir * speed * std::cos(angle), speed * std::sin(angle);
+        ball_.airborne = true;
+        ball_.hops = 0;
+        ball_s_kick_ = 0.0;  // after its last hop the chipped ball rolls
+      } else {
+        const double speed = uniform(o_.kick_speed_min_m_s, o_.kick_speed_max_m_s);
+        ball_.v_m_s << dir * speed, 0.0;
+        ball_s_kick_ = speed;
+      }
       next_kick_s_ = t + 0.5 + exponential(o_.kick_interval_s);
     }
-    const Eigen::Vector2d p0 = ball_p_;
-    const Eigen::Vector2d v0 = ball_v_;
-    const BallMotion m = advance_ball(ball_p_, ball_v_, dt, o_.true_ball, ball_s_kick_);
-    ball_p_ = m.p_m;
-    ball_v_ = m.v_m_s;
+    const Eigen::Vector2d p0 = ball_.p_m.head<2>();
+    const Eigen::Vector2d v0 = ball_.v_m_s.head<2>();
+    double roll_s = dt;
+    if (ball_.airborne) roll_s = fly(ball_, dt, o_.true_chip, flight_);
+    if (!ball_.airborne && roll_s > 0.0) {
+      const BallMotion m = advance_ball(ball_.p_m.head<2>(), ball_.v_m_s.head<2>(), roll_s, o_.true_ball, ball_s_kick_);
+      ball_.p_m.head<2>() = m.p_m;
+      ball_.v_m_s.head<2>() = m.v_m_s;
+    }
     ContactOptions contact;
     contact.restitution = o_.robot_restitution;
+    contact.robot_height_m = o_.robot_height_m;
     const std::vector<RobotBody> b = bodies();
-    if (auto bounce = bounce_off_robots(p0, ball_p_, v0, b, contact)) {
-      ball_p_ = bounce->p_m;
-      ball_v_ = bounce->v_m_s;
-      ball_s_kick_ = ball_v_.norm();
-    }
-    // A robot driving into a resting ball pushes it out of its hull.
-    for (const RobotBody& r : b) {
-      const Eigen::Vector2d d = ball_p_ - r.p_F_m;
-      const double reach = contact.robot_radius_m + kBallRadius_m;
-      if (d.norm() < reach && d.norm() > 1e-9) {
-        ball_p_ = r.p_F_m + d.normalized() * reach;
-        const double vn = (ball_v_ - r.v_F_m_s).dot(d.normalized());
-        if (vn < 0) ball_v_ -= (1.0 + o_.robot_restitution) * vn * d.normalized();
-        ball_s_kick_ = std::max(ball_s_kick_, ball_v_.norm());
+    // Robots only stop a ball that is not above them.
+    const bool low = ball_.p_m.z() - kBallRadius_m < contact.robot_height_m;
+    if (low) {
+      if (auto bounce = bounce_off_robots(p0, ball_.p_m.head<2>(), v0, b, contact)) {
+        ball_.p_m.head<2>() = bounce->p_m;
+        ball_.v_m_s.head<2>() = bounce->v_m_s;
+        if (!ball_.airborne) ball_s_kick_ = bounce->v_m_s.norm();
+      }
+      // A robot driving into a resting ball pushes it out of its hull.
+      for (const RobotBody& r : b) {
+        const Eigen::Vector2d d = ball_.p_m.head<2>() - r.p_F_m;
+        const double reach = contact.robot_radius_m + kBallRadius_m;
+        if (d.norm() < reach && d.norm() > 1e-9) {
+          ball_.p_m.head<2>() = r.p_F_m + d.normalized() * reach;
+          const Eigen::Vector2d v = ball_.v_m_s.head<2>();
+          const double vn = (v - r.v_F_m_s).dot(d.normalized());
+          if (vn < 0) ball_.v_m_s.head<2>() = v - (1.0 + o_.robot_restitution) * vn * d.normalized();
+          if (!ball_.airborne) ball_s_kick_ = std::max(ball_s_kick_, ball_.v_m_s.head<2>().norm());
+        }
       }
     }
     if (out_of_field()) {
       if (out_since_s_ < 0) out_since_s_ = t;
       if (t - out_since_s_ > 1.0) {  // the referee places it back
-        ball_p_ = random_point(1.0);
-        ball_v_.setZero();
+        ball_ = FlyingBall{};
+        ball_.p_m << random_point(1.0), kBallRadius_m;
         out_since_s_ = -1;
       }
     } else {
@@ -184,11 +234,21 @@ class World {
   }
 
   bool out_of_field() const {
-    return std::abs(ball_p_.x()) > kFieldHalfLength_m + 0.2 || std::abs(ball_p_.y()) > kFieldHalfWidth_m + 0.2;
+    return std::abs(ball_.p_m.x()) > half_length_m_ + 0.2 || std::abs(ball_.p_m.y()) > half_width_m_ + 0.2;
   }
 
-  static bool sees(const SimCamera& c, const Eigen::Vector2d& p) {
-    return (p.array() >= c.min_m.array()).all() && (p.array() <= c.max_m.array()).all();
+  // SSL-Vision's path from an object to a detection: its true centre into
+  // the image, pixel noise, dropped outside the image, the noisy pixel back
+  // onto the plane of the assumed height.
+  std::optional<Eigen::Vector2d> observe(const SimCamera& cam, const Eigen::Vector3d& p_m, double assumed_z_m,
+                                         double sigma_px) {
+    const std::optional<Eigen::Vector2d> pixel = cam.model.project(p_m);
+    if (!pixel) return std::nullopt;
+    const Eigen::Vector2d noisy = *pixel + Eigen::Vector2d(normal(sigma_px), normal(sigma_px));
+    if (!cam.model.in_image(noisy)) return std::nullopt;
+    const std::optional<Eigen::Vector3d> on_plane = cam.model.back_project(noisy, assumed_z_m);
+    if (!on_plane) return std::nullopt;
+    return on_plane->head<2>();
   }
 
   void capture(const SimCamera& cam, std::uint32_t frame, double t, SimOutput& out) {
@@ -199,32 +259,46 @@ class World {
     f.t_capture_s = o_.unix_epoch_s + t + normal(o_.capture_jitter_s);
     f.t_sent_s = f.t_capture_s + 0.002;
     for (const SimRobot& r : robots_) {
-      if (!sees(cam, r.body.p_F_m) || chance(o_.robot_vanish_p)) continue;
+      const Eigen::Vector3d centre(r.body.p_F_m.x(), r.body.p_F_m.y(), o_.robot_height_m);
+      const std::optional<Eigen::Vector2d> seen = observe(cam, centre, o_.robot_height_m, cam.robot_noise_px);
+      if (!seen) continue;
       RobotDetection d;
       d.team = r.team;
       d.id = r.id;
-      d.p_F_m = r.body.p_F_m + Eigen::Vector2d(normal(o_.noise_xy_m), normal(o_.noise_xy_m));
+      d.p_F_m = *seen;
       d.orientation_rad = std::remainder(r.body.theta_rad + normal(o_.noise_angle_rad), 2 * kPi());
       d.confidence = uniform(0.85, 1.0);
-      f.robots.push_back(d);
+      // Decided last, once every draw of the world's generator is made.
+      if (!lost(o_.robot_vanish_p)) f.robots.push_back(d);
     }
     const std::vector<RobotBody> b = bodies();
     ContactOptions contact;
-    if (sees(cam, ball_p_) && !chance(o_.ball_vanish_p) && !hidden_by_robot(ball_p_, cam.p_FC_m, b, contact)) {
+    contact.robot_height_m = o_.robot_height_m;
+    const std::optional<Eigen::Vector2d> seen = observe(cam, ball_.p_m, kBallRadius_m, cam.ball_noise_px);
+    if (seen && !hidden(ball_.p_m, cam.model.centre_F_m(), b, contact)) {
       BallDetection d;
-      d.p_F_m = ball_p_ + Eigen::Vector2d(normal(o_.noise_xy_m), normal(o_.noise_xy_m));
+      d.p_F_m = *seen;
       d.confidence = uniform(0.85, 1.0);
-      d.area_px = 80;
-      f.balls.push_back(d);
+      // The blob of a 43 mm ball at that distance.
+      const double range_m = (ball_.p_m - cam.model.centre_F_m()).norm();
+      const double radius_px = cam.model.parameters().focal_length_px * kBallRadius_m / range_m;
+      d.area_px = std::round(kPi() * radius_px * radius_px);
+      if (!lost(o_.ball_vanish_p)) f.balls.push_back(d);
     }
-    // False balls: short bursts at random places, one camera each.
-    if (chance(o_.false_ball_rate_hz / o_.fps / cameras_.size()))
-      bursts_.push_back(FalseBurst{cam.id, random_point(0.0), 1 + static_cast<int>(exponential(o_.false_ball_burst_frames))});
+    // False balls: short bursts at random places of one camera's image.
+    if (chance(o_.false_ball_rate_hz / o_.fps / cameras_.size())) {
+      const SslCameraParameters& p = cam.model.parameters();
+      const Eigen::Vector2d pixel(uniform(0.0, p.image_width_px - 1.0), uniform(0.0, p.image_height_px - 1.0));
+      bursts_.push_back(FalseBurst{cam.id, pixel, 1 + static_cast<int>(exponential(o_.false_ball_burst_frames))});
+    }
     for (FalseBurst& fb : bursts_) {
       if (fb.camera != cam.id || fb.frames_left <= 0) continue;
       --fb.frames_left;
+      const Eigen::Vector2d noisy = fb.pixel + Eigen::Vector2d(normal(cam.ball_noise_px), normal(cam.ball_noise_px));
+      const std::optional<Eigen::Vector3d> on_plane = cam.model.back_project(noisy, kBallRadius_m);
+      if (!on_plane) continue;
       BallDetection d;
-      d.p_F_m = fb.p_m + Eigen::Vector2d(normal(o_.noise_xy_m), normal(o_.noise_xy_m));
+      d.p_F_m = on_plane->head<2>();
       d.confidence = uniform(0.3, 0.9);
       d.area_px = 40;
       f.balls.push_back(d);
@@ -243,8 +317,8 @@ class World {
     BallTruth bt;
     bt.frame_number = frame;
     bt.t_s = t;
-    bt.p_m << ball_p_, kBallRadius_m;
-    bt.v_m_s << ball_v_, 0.0;
+    bt.p_m = ball_.p_m;
+    bt.v_m_s = ball_.v_m_s;
     truth.balls.push_back(bt);
     for (const SimRobot& r : robots_) {
       RobotTruth rt;
@@ -261,10 +335,13 @@ class World {
 
   ScenarioOptions o_;
   std::mt19937_64 rng_;
+  std::mt19937_64 loss_rng_;
   std::vector<SimCamera> cameras_;
   std::vector<SimRobot> robots_;
   std::vector<FalseBurst> bursts_;
-  Eigen::Vector2d ball_p_ = Eigen::Vector2d::Zero(), ball_v_ = Eigen::Vector2d::Zero();
+  double half_length_m_, half_width_m_;
+  FlyingBall ball_;  // on the floor (z = radius) unless airborne
+  FlightOptions flight_;
   double ball_s_kick_ = 0.0;
   double next_kick_s_ = 0.0;
   double out_since_s_ = -1.0;
@@ -272,20 +349,43 @@ class World {
 
 }  // namespace
 
-std::vector<std::string> scenario_names() { return {"match", "passes", "false-balls", "occlusion", "lossy"}; }
+std::vector<std::string> scenario_names() { return {"match", "passes", "chips", "false-balls", "occlusion", "lossy"}; }
+
+std::vector<RigCamera> scenario_cameras(const ScenarioOptions& o) {
+  RigLayout g;
+  g.floor_length_m = o.field_length_m + 2 * kFloorMargin_m;
+  g.floor_width_m = o.field_width_m + 2 * kFloorMargin_m;
+  g.columns = o.camera_columns;
+  g.rows = o.camera_rows;
+  g.height_m = o.camera_height_m;
+  g.overlap_m = kOverlap_m;
+  g.see_up_to_height_m = o.robot_height_m;
+  g.distortion = o.lens_distortion;
+  g.width_px = o.image_width_px;
+  g.height_px = o.image_height_px;
+  return overhead_rig(g);
+}
+
+double pixel_noise_px(const ScenarioOptions& o, const SslCameraModel& camera, double height_m) {
+  return o.noise_xy_m * camera.parameters().focal_length_px / (camera.centre_F_m().z() - height_m);
+}
 
 ScenarioOptions scenario(const std::string& name, std::uint64_t seed, double duration_s) {
   ScenarioOptions o;
   o.name = name;
   o.seed = seed;
   o.duration_s = duration_s;
-  if (name == "match") {  // everything at once, cameras not synchronised
+  if (name == "match") {  // everything at once on a Division A rig, cameras not synchronised
     o.robots_per_team = 8;
+    o.camera_columns = 4;
+    o.chip_share = 0.25;
     o.ball_vanish_p = 0.05;
     o.robot_vanish_p = 0.02;
     o.false_ball_rate_hz = 0.5;
     o.duplicate_packet_p = 0.01;
   } else if (name == "passes") {
+  } else if (name == "chips") {  // every kick a chip: flights, hops, then rolling
+    o.chip_share = 1.0;
   } else if (name == "false-balls") {
     o.false_ball_rate_hz = 3.0;
     o.false_ball_burst_frames = 6;

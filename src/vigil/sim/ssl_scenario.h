@@ -1,15 +1,26 @@
 // A deterministic Small Size League world for tests, demos and experiments:
-// robots driving to random waypoints, a ball that is kicked between them and
-// rolls under the two-phase model, bounces off robots, leaves the field and
-// is placed back; seen by a ring of overhead cameras with overlapping views,
-// Gaussian noise, per-camera latency and jitter, detections that vanish,
-// bursts of false balls and packets duplicated by a second sender.
-// The same seed gives the same world, frame for frame.
+// robots driving to random waypoints, a ball that is kicked or chipped
+// between them, flies, bounces and rolls under the two-phase model, bounces
+// off robots, leaves the field and is placed back; seen by a grid of
+// calibrated overhead cameras with overlapping views (SSL-Vision's camera
+// model, sim/ssl_camera_model.h), pixel noise, per-camera latency and
+// jitter, detections that vanish, bursts of false balls and packets
+// duplicated by a second sender. The same seed gives the same world, frame
+// for frame.
+//
+// Detections are made the way SSL-Vision makes them: the true 3D centre is
+// projected into each camera, noise is added to the pixel, the object is
+// kept only if that pixel is inside the image, and the pixel is
+// back-projected onto the plane of the object's assumed height (the ball's
+// radius, the robots' height). A flying ball is therefore reported where the
+// camera's ray through it meets that plane, a different place per camera.
 #pragma once
 
 #include "vigil/eval/ground_truth.h"
 #include "vigil/measurements/camera_frame.h"
 #include "vigil/measurements/field_geometry.h"
+
+#include "vigil/sim/ssl_camera_model.h"
 
 #include <cstdint>
 #include <functional>
@@ -28,11 +39,33 @@ struct ScenarioOptions {
   double robot_accel_m_s2 = 3.0;
   double kick_interval_s = 3.0;       // mean time between kicks
   double kick_speed_min_m_s = 1.0, kick_speed_max_m_s = 6.0;
+  /// Share of kicks that are chips: launched at chip_speed (total, m/s) and
+  /// chip_angle above the floor.
+  double chip_share = 0.0;
+  double chip_speed_min_m_s = 2.5, chip_speed_max_m_s = 5.0;
+  double chip_angle_min_rad = 0.5, chip_angle_max_rad = 1.0;
   /// The ball really decelerates like this...
   BallModelStraightTwoPhase true_ball{-3.5, -0.4, 0.7};
   /// ...while the geometry packets publish this (deliberately off, as in
   /// grSim, so that the tracker has to learn).
   BallModelStraightTwoPhase published_ball{-3.0, -0.26, 0.64};
+  /// Chip bounces: the true floor keeps the measured restitution 0.56
+  /// (ssl-wire.md, 5); the published model is a leading team's values.
+  BallModelChipFixedLoss true_chip{0.75, 0.90, 0.56};
+  BallModelChipFixedLoss published_chip{0.80, 0.85, 0.47};
+  /// The field (Division A by default) and the camera grid over it and its
+  /// 0.7 m margins: 2 x 2 as in Division B and grSim, 4 x 2 for Division A.
+  double field_length_m = 12.0, field_width_m = 9.0;
+  int camera_columns = 2, camera_rows = 2;
+  double camera_height_m = 4.0;
+  double lens_distortion = 0.1;
+  int image_width_px = 1280, image_height_px = 1024;
+  /// The height SSL-Vision is configured to back-project robots onto.
+  double robot_height_m = 0.15;
+  /// Detection noise, given as what it amounts to on the object's plane
+  /// straight below a camera: each camera adds Gaussian noise of
+  /// pixel_noise_px() per pixel axis. Away from the nadir the same pixel
+  /// noise covers more ground (longer and slanted rays), as in real vision.
   double noise_xy_m = 0.003;
   double noise_angle_rad = 0.035;
   double ball_vanish_p = 0.0;     // per camera and frame
@@ -46,7 +79,7 @@ struct ScenarioOptions {
   double robot_restitution = 0.5;
 };
 
-/// Applies a named scenario's settings (match, passes, false-balls,
+/// Applies a named scenario's settings (match, passes, chips, false-balls,
 /// occlusion, lossy); throws std::invalid_argument for unknown names.
 ScenarioOptions scenario(const std::string& name, std::uint64_t seed, double duration_s);
 std::vector<std::string> scenario_names();
@@ -61,6 +94,14 @@ struct SimOutput {
   std::vector<SimPacket> packets;  // in receive order
   GroundTruth truth;            // per frame, t = t_capture
 };
+
+/// The calibrated cameras of a scenario (fixed by its layout, not its seed).
+std::vector<RigCamera> scenario_cameras(const ScenarioOptions& o);
+
+/// The pixel noise (1 sigma per axis) of one camera for objects whose centre
+/// is at height_m: noise_xy_m * focal length / (camera height - height_m),
+/// so that it is noise_xy_m on that plane straight below the camera.
+double pixel_noise_px(const ScenarioOptions& o, const SslCameraModel& camera, double height_m);
 
 /// Runs the scenario. progress(fraction) is called now and then if set.
 SimOutput run_scenario(const ScenarioOptions& o, const std::function<void(double)>& progress = {});

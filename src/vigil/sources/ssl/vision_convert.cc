@@ -50,6 +50,15 @@ CameraCalibration to_camera_calibration(const SSL_GeometryCameraCalibration& c) 
                             mm_to_m(c.derived_camera_world_tz()));
     if (p.allFinite()) cc.p_FC_m = p;
   }
+  SslCameraParameters m;
+  m.focal_length_px = c.focal_length();
+  m.principal_point_px << c.principal_point_x(), c.principal_point_y();
+  m.distortion = c.distortion();
+  m.q << c.q0(), c.q1(), c.q2(), c.q3();
+  m.t_m << mm_to_m(c.tx()), mm_to_m(c.ty()), mm_to_m(c.tz());
+  m.image_width_px = static_cast<int>(c.pixel_image_width());
+  m.image_height_px = static_cast<int>(c.pixel_image_height());
+  cc.model = m;
   return cc;
 }
 }  // namespace
@@ -153,6 +162,22 @@ void to_geometry_data(const FieldGeometry& in, SSL_GeometryData& out) {
     }
     cc->set_pixel_image_width(780);
     cc->set_pixel_image_height(580);
+    if (c.model) {  // a real calibration replaces the ideal one above
+      const SslCameraParameters& m = *c.model;
+      cc->set_focal_length(static_cast<float>(m.focal_length_px));
+      cc->set_principal_point_x(static_cast<float>(m.principal_point_px.x()));
+      cc->set_principal_point_y(static_cast<float>(m.principal_point_px.y()));
+      cc->set_distortion(static_cast<float>(m.distortion));
+      cc->set_q0(static_cast<float>(m.q[0]));
+      cc->set_q1(static_cast<float>(m.q[1]));
+      cc->set_q2(static_cast<float>(m.q[2]));
+      cc->set_q3(static_cast<float>(m.q[3]));
+      cc->set_tx(static_cast<float>(m_to_mm(m.t_m.x())));
+      cc->set_ty(static_cast<float>(m_to_mm(m.t_m.y())));
+      cc->set_tz(static_cast<float>(m_to_mm(m.t_m.z())));
+      cc->set_pixel_image_width(static_cast<std::uint32_t>(m.image_width_px));
+      cc->set_pixel_image_height(static_cast<std::uint32_t>(m.image_height_px));
+    }
   }
   if (in.has_ball_models) {
     auto* s = out.mutable_models()->mutable_straight_two_phase();

@@ -1,0 +1,120 @@
+#include "vigil/attention/ballness.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace vigil {
+
+const char* to_string(WindowVerdict verdict) {
+  switch (verdict) {
+    case WindowVerdict::kValid: return "valid";
+    case WindowVerdict::kEmpty: return "empty";
+    case WindowVerdict::kNotABall: return "not_a_ball";
+    case WindowVerdict::kTruncated: return "truncated";
+  }
+  return "unknown";
+}
+
+std::optional<WindowVerdict> window_verdict_from_string(std::string_view text) {
+  for (WindowVerdict v : {WindowVerdict::kValid, WindowVerdict::kEmpty, WindowVerdict::kNotABall,
+                          WindowVerdict::kTruncated}) {
+    if (text == to_string(v)) return v;
+  }
+  return std::nullopt;
+}
+
+bool BallnessLimits::IsValid(std::string* error) const {
+  auto fail = [&](const char* name, double value, const char* rule) {
+    if (error) *error = fmt::format("ballness limit {} = {} is invalid: {}", name, value, rule);
+    return false;
+  };
+  if (!(min_area_px >= 0)) return fail("min_area_px", min_area_px, "must be >= 0");
+  if (!(min_area_ratio >= 0 && min_area_ratio < 1)) return fail("min_area_ratio", min_area_ratio, "must be in [0, 1)");
+  if (!(max_area_ratio > 1)) return fail("max_area_ratio", max_area_ratio, "must be > 1");
+  if (!(max_eigen_ratio >= 1)) return fail("max_eigen_ratio", max_eigen_ratio, "must be >= 1");
+  if (!(ratio_slack_per_sample >= 0)) return fail("ratio_slack_per_sample", ratio_slack_per_sample, "must be >= 0");
+  if (!(orientation_test_ratio >= 1)) return fail("orientation_test_ratio", orientation_test_ratio, "must be >= 1");
+  if (!(max_orientation_error_rad > 0 && max_orientation_error_rad <= std::numbers::pi / 2))
+    return fail("max_orientation_error_rad", max_orientation_error_rad, "must be in (0, pi/2]");
+  if (!(min_compactness >= 0 && min_compactness <= 1)) return fail("min_compactness", min_compactness, "must be in [0, 1]");
+  if (!(min_shape_samples >= 3)) return fail("min_shape_samples", static_cast<double>(min_shape_samples), "must be >= 3");
+  return true;
+}
+
+double MomentShape::ratio() const {
+  if (lambda_minor_px2 > 0) return lambda_major_px2 / lambda_minor_px2;
+  return lambda_major_px2 > 0 ? std::numeric_limits<double>::infinity() : 1.0;
+}
+
+double MomentShape::compactness(double area_px) const {
+  const double spread = 4.0 * std::numbers::pi * std::sqrt(lambda_major_px2 * lambda_minor_px2);
+  return spread > 0 ? area_px / spread : 0.0;
+}
+
+MomentShape moment_shape(const BlobMoments& m) {
+  // Eigenvalues of [[a, b], [b, c]]: (a + c)/2 +- sqrt(((a - c)/2)^2 + b^2);
+  // the major axis is at atan2(2b, a - c) / 2.
+  const double a = m.mu20_px2, b = m.mu11_px2, c = m.mu02_px2;
+  const double mean = 0.5 * (a + c);
+  const double radius = std::hypot(0.5 * (a - c), b);
+  MomentShape s;
+  s.lambda_major_px2 = mean + radius;
+  s.lambda_minor_px2 = std::max(0.0, mean - radius);
+  s.major_axis_rad = 0.5 * std::atan2(2.0 * b, a - c);
+  return s;
+}
+
+WindowVerdict judge(const BlobMoments& m, const BallnessLimits& limits, const ExpectedBall& expected) {
+  if (m.bright_samples == 0 || m.m00_px < limits.min_area_px) return WindowVerdict::kEmpty;
+  // A cut blob has the moments of the part that was seen: its centroid is
+  // pulled inwards. The window manager answers by growing the window, which
+  // is right for every cause (the ball is off-centre because the prediction
+  // is off, or sits on the image edge, or beside another window).
+  if (m.touches_window_edge || m.touches_excised) return WindowVerdict::kTruncated;
+
+  const double r = expected.radius_px;
+  const double blur = std::max(0.0, expected.blur_px);
+  if (r > 0) {
+    const double disc = std::numbers::pi * r * r;
+    if (m.m00_px > limits.max_area_ratio * (disc + 2.0 * r * blur)) return WindowVerdict::kNotABall;
+    // A smear can threshold shorter than its full length (its ends are
+    // dimmer), so the lower bound is on the disc alone.
+    if (m.m00_px < limits.min_area_ratio * disc) return WindowVerdict::kTruncated;
+  }
+
+  if (m.bright_samples < limits.min_shape_samples) return WindowVerdict::kValid;
+  const MomentShape shape = moment_shape(m);
+  const double ratio = shape.ratio();
+  const double blur_ratio = r > 0 ? 1.0 + blur * blur / (3.0 * r * r) : 1.0;
+  const double band = limits.max_eigen_ratio +
+                      limits.ratio_slack_per_sample / std::sqrt(static_cast<double>(m.bright_samples));
+  if (!(ratio <= band * blur_ratio)) return WindowVerdict::kNotABall;
+  if (shape.compactness(m.m00_px) < limits.min_compactness) return WindowVerdict::kNotABall;
+  const double dir_norm = expected.blur_direction.norm();
+  if (ratio > limits.orientation_test_ratio && dir_norm > 0) {
+    const double blur_axis = std::atan2(expected.blur_direction.y(), expected.blur_direction.x());
+    // Axes, not directions: the angle between them is modulo pi.
+    double d = std::remainder(shape.major_axis_rad - blur_axis, std::numbers::pi);
+    if (std::abs(d) > limits.max_orientation_error_rad) return WindowVerdict::kNotABall;
+  }
+  return WindowVerdict::kValid;
+}
+
+WindowVerdict judge(const BlobMoments& moments, const BallnessLimits& limits, double expected_radius_px) {
+  ExpectedBall e;
+  e.radius_px = expected_radius_px;
+  return judge(moments, limits, e);
+}
+
+double centroid_sigma_px(const BlobMoments& moments, const CentroidNoise& noise) {
+  const double s = std::max(moments.step, 1);
+  // An empty or one-sample blob has no size: take one sample's footprint.
+  const double r = std::max(std::sqrt(moments.m00_px / std::numbers::pi), 0.5 * s);
+  const double q = noise.quantisation_gain * noise.quantisation_gain * s * s * s / (12.0 * std::numbers::pi * r);
+  return std::sqrt(noise.sigma0_px * noise.sigma0_px + q);
+}
+
+}  // namespace vigil

@@ -1,0 +1,220 @@
+#include "vigil/attention/ballness.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "vigil/attention/test_scene.h"
+
+namespace vigil {
+namespace {
+
+using attention_testing::TestImage;
+constexpr std::uint8_t kThreshold = 128;
+
+// A dark, noisy frame as the benchmark and the cameras see it.
+TestImage background(int w, int h, std::mt19937& rng) {
+  TestImage img(w, h);
+  attention_testing::fill_noise(img, 25.0, 8.0, rng);
+  return img;
+}
+
+BlobMoments moments_around(const TestImage& img, double cx, double cy, int half, int step) {
+  const int x = static_cast<int>(std::lround(cx)), y = static_cast<int>(std::lround(cy));
+  return window_moments(img.view(), PixelRect{x - half, y - half, x + half + 1, y + half + 1}, step, kThreshold);
+}
+
+TEST(Ballness, SingleShadedBallIsValidAtAnySizeAndStep) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const BallnessLimits limits;
+  for (double r : {4.0, 6.0, 9.0, 12.0, 20.0}) {
+    for (int step = 1; step <= 4; ++step) {
+      // A ball must cover some 25 samples to be judged at all; coarser grids
+      // on small balls are what the pixel budget is there to avoid.
+      if (std::numbers::pi * r * r / (step * step) < 25) continue;
+      for (int t = 0; t < 30; ++t) {
+        TestImage img = background(120, 120, rng);
+        const double cx = 60 + 4 * u(rng), cy = 60 + 4 * u(rng);
+        attention_testing::render_ball(img, cx, cy, r);
+        const BlobMoments m = moments_around(img, 62, 62, static_cast<int>(2 * r) + 6, step);
+        SCOPED_TRACE(::testing::Message() << "r " << r << " step " << step << " ratio "
+                                          << moment_shape(m).ratio() << " samples " << m.bright_samples);
+        EXPECT_EQ(judge(m, limits, r), WindowVerdict::kValid);
+        // The radius may be off by 15 % (a predicted depth).
+        EXPECT_EQ(judge(m, limits, 1.15 * r), WindowVerdict::kValid);
+        EXPECT_EQ(judge(m, limits, r / 1.15), WindowVerdict::kValid);
+      }
+    }
+  }
+}
+
+TEST(Ballness, TwoMergedBallsAreNotABall) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const BallnessLimits limits;
+  const double r = 10.0;
+  // Centre distance from 0.8 r (heavily overlapping in the image: one ball
+  // behind the other) to well apart; below ~0.7 r two balls are one disc
+  // to any moment test, and the observer's two predictions say so instead.
+  for (double d = 0.8 * r; d <= 5 * r; d += 0.2 * r) {
+    for (int step = 1; step <= 3; ++step) {
+      TestImage img = background(160, 160, rng);
+      const double angle = std::numbers::pi * u(rng);
+      const double cx = 80 + u(rng), cy = 80 + u(rng);
+      attention_testing::render_ball(img, cx - 0.5 * d * std::cos(angle), cy - 0.5 * d * std::sin(angle), r);
+      attention_testing::render_ball(img, cx + 0.5 * d * std::cos(angle), cy + 0.5 * d * std::sin(angle), r);
+      const BlobMoments m = moments_around(img, 80, 80, 70, step);
+      SCOPED_TRACE(::testing::Message() << "d/r " << d / r << " step " << step);
+      EXPECT_EQ(judge(m, limits, r), WindowVerdict::kNotABall);
+      // Without an expected size the shape alone must still tell.
+      EXPECT_EQ(judge(m, limits, 0.0), WindowVerdict::kNotABall);
+    }
+  }
+}
+
+TEST(Ballness, FourBallsInASquareAreNotABall) {
+  std::mt19937 rng(13);
+  TestImage img = background(160, 160, rng);
+  for (int i = 0; i < 4; ++i) attention_testing::render_ball(img, 60 + 40 * (i % 2), 60 + 40 * (i / 2), 10);
+  const BlobMoments m = moments_around(img, 80, 80, 60, 1);
+  EXPECT_LT(moment_shape(m).ratio(), 1.1);  // isotropic: the ratio test alone would pass it
+  EXPECT_EQ(judge(m, BallnessLimits{}, 10.0), WindowVerdict::kNotABall);  // area
+  EXPECT_EQ(judge(m, BallnessLimits{}, 0.0), WindowVerdict::kNotABall);   // compactness
+}
+
+TEST(Ballness, BallCutByTheImageOrWindowEdgeIsTruncated) {
+  std::mt19937 rng(14);
+  TestImage img = background(200, 120, rng);
+  attention_testing::render_ball(img, 4.0, 60.0, 12);    // partly beyond the left edge
+  attention_testing::render_ball(img, 100.0, 60.0, 12);
+  const BallnessLimits limits;
+  EXPECT_EQ(judge(window_moments(img.view(), PixelRect{-30, 30, 30, 90}, 1, kThreshold), limits, 12.0),
+            WindowVerdict::kTruncated);
+  // Cut by the window: the prediction was off by more than the window allows.
+  EXPECT_EQ(judge(window_moments(img.view(), PixelRect{95, 30, 150, 90}, 1, kThreshold), limits, 12.0),
+            WindowVerdict::kTruncated);
+  EXPECT_EQ(judge(window_moments(img.view(), PixelRect{70, 30, 131, 91}, 1, kThreshold), limits, 12.0),
+            WindowVerdict::kValid);
+}
+
+TEST(Ballness, BallPartlyHiddenByAnOccluderFails) {
+  std::mt19937 rng(15);
+  const double r = 12.0;
+  for (double hidden = 0.25; hidden <= 0.8; hidden += 0.05) {
+    for (int step = 1; step <= 2; ++step) {
+      TestImage img = background(120, 120, rng);
+      attention_testing::render_ball(img, 60.3, 59.6, r);
+      // A dark object in front, its edge a chord hiding `hidden` of the disc's width.
+      const int edge = static_cast<int>(std::lround(60.3 + r - 2 * r * hidden));
+      attention_testing::paint_rect(img, PixelRect{edge, 0, 120, 120}, 30);
+      const BlobMoments m = moments_around(img, 60, 60, 30, step);
+      SCOPED_TRACE(::testing::Message() << "hidden " << hidden << " step " << step);
+      const WindowVerdict v = judge(m, BallnessLimits{}, r);
+      EXPECT_NE(v, WindowVerdict::kValid) << to_string(v);
+      if (hidden >= 0.6) EXPECT_EQ(v, WindowVerdict::kTruncated);
+    }
+  }
+}
+
+TEST(Ballness, MotionBlurredBallPassesOnlyWhenTheBlurIsExpected) {
+  std::mt19937 rng(16);
+  const double r = 10.0;
+  for (double blur : {12.0, 20.0, 30.0}) {
+    for (double angle : {0.0, 0.5, 1.2, 2.5}) {
+      TestImage img = background(160, 160, rng);
+      const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
+      attention_testing::render_ball(img, 80.2, 79.7, r, 250.0, blur * dir.x(), blur * dir.y());
+      const BlobMoments m = moments_around(img, 80, 80, 45, 1);
+      SCOPED_TRACE(::testing::Message() << "blur " << blur << " angle " << angle);
+      ExpectedBall e{r, blur, dir};
+      EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kValid);
+      // The blur's direction unknown: its length alone widens the band.
+      e.blur_direction = Eigen::Vector2d::Zero();
+      EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kValid);
+      // The thresholded smear is shorter than the blur (its ends are dim), so
+      // a short one still passes for a round ball; longer ones must match.
+      // Smeared across the expected direction: not this ball.
+      e.blur_direction = Eigen::Vector2d(-dir.y(), dir.x());
+      if (blur >= 20) EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kNotABall);
+      // Not expecting a blur: too elongated for a still ball.
+      if (blur >= 30) EXPECT_EQ(judge(m, BallnessLimits{}, r), WindowVerdict::kNotABall);
+      // The centroid is the mid-exposure position.
+      EXPECT_NEAR(m.cx_px, 80.2, 0.3);
+      EXPECT_NEAR(m.cy_px, 79.7, 0.3);
+    }
+  }
+}
+
+TEST(Ballness, NoiseAloneIsEmpty) {
+  std::mt19937 rng(17);
+  TestImage img = background(100, 100, rng);
+  img.at(50, 50) = 255;  // a glint
+  img.at(51, 50) = 255;
+  const BlobMoments m = window_moments(img.view(), PixelRect{20, 20, 80, 80}, 1, kThreshold);
+  EXPECT_EQ(m.bright_samples, 2);
+  EXPECT_EQ(judge(m, BallnessLimits{}, 10.0), WindowVerdict::kEmpty);
+  EXPECT_EQ(judge(BlobMoments{}, BallnessLimits{}, 10.0), WindowVerdict::kEmpty);
+}
+
+TEST(Ballness, VerdictNamesRoundTrip) {
+  for (WindowVerdict v : {WindowVerdict::kValid, WindowVerdict::kEmpty, WindowVerdict::kNotABall,
+                          WindowVerdict::kTruncated}) {
+    EXPECT_EQ(window_verdict_from_string(to_string(v)), v);
+  }
+  EXPECT_STREQ(to_string(WindowVerdict::kNotABall), "not_a_ball");
+  EXPECT_FALSE(window_verdict_from_string("Valid").has_value());
+}
+
+TEST(Ballness, CentroidSigmaGrowsWithTheStepAndFallsWithTheSize) {
+  BlobMoments m;
+  m.m00_px = std::numbers::pi * 100;  // radius 10
+  m.step = 1;
+  const CentroidNoise noise;
+  // sigma^2 = sigma0^2 + g^2 s^3 / (12 pi r), by hand at step 4.
+  m.step = 4;
+  EXPECT_NEAR(centroid_sigma_px(m, noise),
+              std::sqrt(0.05 * 0.05 + 1.25 * 1.25 * 64 / (12 * std::numbers::pi * 10)), 1e-12);
+  double previous = 0;
+  for (int step = 1; step <= 8; ++step) {
+    m.step = step;
+    EXPECT_GT(centroid_sigma_px(m, noise), previous);
+    previous = centroid_sigma_px(m, noise);
+  }
+  BlobMoments big = m;
+  big.m00_px *= 4;
+  EXPECT_NEAR(centroid_sigma_px(big, CentroidNoise{0.0, 1.25}), centroid_sigma_px(m, CentroidNoise{0.0, 1.25}) / std::sqrt(2.0), 1e-12);
+  EXPECT_DOUBLE_EQ(centroid_sigma_px(m, CentroidNoise{0.05, 0.0}), 0.05);
+  EXPECT_TRUE(std::isfinite(centroid_sigma_px(BlobMoments{})));
+}
+
+TEST(Ballness, MomentShapeOfAKnownMatrix) {
+  BlobMoments m;
+  // R(30 deg) diag(9, 4) R^T.
+  const double c = std::cos(std::numbers::pi / 6), s = std::sin(std::numbers::pi / 6);
+  m.mu20_px2 = 9 * c * c + 4 * s * s;
+  m.mu02_px2 = 9 * s * s + 4 * c * c;
+  m.mu11_px2 = (9 - 4) * c * s;
+  const MomentShape shape = moment_shape(m);
+  EXPECT_NEAR(shape.lambda_major_px2, 9.0, 1e-12);
+  EXPECT_NEAR(shape.lambda_minor_px2, 4.0, 1e-12);
+  EXPECT_NEAR(shape.major_axis_rad, std::numbers::pi / 6, 1e-12);
+  EXPECT_NEAR(shape.ratio(), 2.25, 1e-12);
+  // A filled ellipse with these moments has semi-axes 2 sqrt(lambda): area
+  // pi * 6 * 4, compactness 1.
+  EXPECT_NEAR(shape.compactness(std::numbers::pi * 24), 1.0, 1e-12);
+}
+
+TEST(Ballness, InvalidLimitsAreNamed) {
+  BallnessLimits limits;
+  std::string error;
+  EXPECT_TRUE(limits.IsValid(&error));
+  limits.max_area_ratio = 0.9;
+  EXPECT_FALSE(limits.IsValid(&error));
+  EXPECT_EQ(error, "ballness limit max_area_ratio = 0.9 is invalid: must be > 1");
+}
+
+}  // namespace
+}  // namespace vigil

@@ -1,0 +1,242 @@
+#include "vigil/attention/window_moments.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "vigil/attention/ballness.h"
+#include "vigil/attention/test_scene.h"
+
+namespace vigil {
+namespace {
+
+using attention_testing::TestImage;
+
+// The moments by definition, in doubles, pixel by pixel: every grid point
+// (x0g + i step, y0g + j step) of the window that is not excised. Shares no
+// code with window_moments; the grid origin is the one its header documents
+// (centred in the clipped window).
+BlobMoments brute_force(const TestImage& img, PixelRect w, int step, std::uint8_t threshold,
+                        const std::vector<PixelRect>& excised = {}) {
+  w = w.intersect(PixelRect{0, 0, img.width, img.height});
+  BlobMoments m;
+  m.step = step;
+  if (w.empty()) return m;
+  const int nx = (w.width() + step - 1) / step, ny = (w.height() + step - 1) / step;
+  const int gx = w.x0 + ((w.width() - 1) - (nx - 1) * step) / 2;
+  const int gy = w.y0 + ((w.height() - 1) - (ny - 1) * step) / 2;
+  double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int x = gx + i * step, y = gy + j * step;
+      bool cut = false;
+      for (const PixelRect& e : excised) cut = cut || e.contains(x, y);
+      if (cut) continue;
+      ++m.pixels_examined;
+      if (img.at(x, y) < threshold) continue;
+      n += 1;
+      sx += x;
+      sy += y;
+      sxx += double(x) * x;
+      syy += double(y) * y;
+      sxy += double(x) * y;
+    }
+  }
+  m.bright_samples = static_cast<long>(n);
+  if (n == 0) return m;
+  m.m00_px = n * step * step;
+  m.cx_px = sx / n;
+  m.cy_px = sy / n;
+  m.mu20_px2 = sxx / n - m.cx_px * m.cx_px;
+  m.mu02_px2 = syy / n - m.cy_px * m.cy_px;
+  m.mu11_px2 = sxy / n - m.cx_px * m.cy_px;
+  return m;
+}
+
+void expect_same_moments(const BlobMoments& got, const BlobMoments& want, const char* what) {
+  SCOPED_TRACE(what);
+  EXPECT_EQ(got.bright_samples, want.bright_samples);
+  EXPECT_EQ(got.pixels_examined, want.pixels_examined);
+  EXPECT_EQ(got.step, want.step);
+  EXPECT_DOUBLE_EQ(got.m00_px, want.m00_px);
+  EXPECT_NEAR(got.cx_px, want.cx_px, 1e-9);
+  EXPECT_NEAR(got.cy_px, want.cy_px, 1e-9);
+  EXPECT_NEAR(got.mu20_px2, want.mu20_px2, 1e-7);
+  EXPECT_NEAR(got.mu02_px2, want.mu02_px2, 1e-7);
+  EXPECT_NEAR(got.mu11_px2, want.mu11_px2, 1e-7);
+}
+
+// Random ellipses on a noisy background, random windows (odd sizes and
+// offsets, so the 16-pixel SIMD blocks start and end everywhere, some
+// clipped by the image), every step from 1 to 7, padded rows.
+TEST(WindowMoments, MatchesBruteForceOnRandomScenes) {
+  std::mt19937 rng(20240611);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int scene = 0; scene < 20; ++scene) {
+    TestImage img(181 + scene, 143, 0, /*padding=*/scene % 3 * 7);
+    attention_testing::fill_noise(img, 40.0, 30.0, rng);  // some noise crosses the threshold
+    for (int k = 0; k < 4; ++k) {
+      attention_testing::paint_ellipse(img, u(rng) * img.width, u(rng) * img.height, 3 + 15 * u(rng),
+                                       3 + 10 * u(rng), 3.0 * u(rng), 200);
+    }
+    for (int trial = 0; trial < 10; ++trial) {
+      const int x0 = static_cast<int>(u(rng) * img.width) - 20, y0 = static_cast<int>(u(rng) * img.height) - 20;
+      const PixelRect w{x0, y0, x0 + 1 + static_cast<int>(u(rng) * 90), y0 + 1 + static_cast<int>(u(rng) * 70)};
+      const int step = 1 + trial % 7;
+      expect_same_moments(window_moments(img.view(), w, step, 128), brute_force(img, w, step, 128), "window");
+    }
+  }
+}
+
+TEST(WindowMoments, DiscMatchesAnalyticMoments) {
+  TestImage img(100, 100);
+  const double cx = 47.3, cy = 52.8, r = 12.0;
+  attention_testing::paint_disc(img, cx, cy, r, 255);
+  const BlobMoments m = window_moments(img.view(), PixelRect{20, 20, 80, 80}, 1, 128);
+  // Pixel centres inside a disc of radius 12: the area is pi r^2 to a few
+  // tenths of a percent, the rest to the rim's quantisation.
+  EXPECT_NEAR(m.m00_px, std::numbers::pi * r * r, 0.02 * std::numbers::pi * r * r);
+  EXPECT_NEAR(m.cx_px, cx, 0.1);
+  EXPECT_NEAR(m.cy_px, cy, 0.1);
+  EXPECT_NEAR(m.mu20_px2, r * r / 4, 0.03 * r * r / 4);
+  EXPECT_NEAR(m.mu02_px2, r * r / 4, 0.03 * r * r / 4);
+  EXPECT_NEAR(m.mu11_px2, 0.0, 0.01 * r * r / 4);
+  EXPECT_FALSE(m.touches_window_edge);
+  EXPECT_EQ(m.pixels_examined, 60 * 60);
+  EXPECT_EQ(m.bright_bbox.x0, 36);  // ceil(47.3 - 12)
+  EXPECT_EQ(m.bright_bbox.x1, 60);  // floor(47.3 + 12) + 1
+}
+
+TEST(WindowMoments, EllipseMatchesAnalyticMoments) {
+  TestImage img(120, 120);
+  const double a = 16.0, b = 7.0, theta = 0.6;
+  attention_testing::paint_ellipse(img, 60.4, 59.7, a, b, theta, 255);
+  const BlobMoments m = window_moments(img.view(), PixelRect{30, 30, 90, 90}, 1, 128);
+  // A filled ellipse has covariance R diag(a^2/4, b^2/4) R^T.
+  const double c = std::cos(theta), s = std::sin(theta);
+  const double l1 = a * a / 4, l2 = b * b / 4;
+  EXPECT_NEAR(m.m00_px, std::numbers::pi * a * b, 0.02 * std::numbers::pi * a * b);
+  EXPECT_NEAR(m.mu20_px2, c * c * l1 + s * s * l2, 0.03 * l1);
+  EXPECT_NEAR(m.mu02_px2, s * s * l1 + c * c * l2, 0.03 * l1);
+  EXPECT_NEAR(m.mu11_px2, c * s * (l1 - l2), 0.03 * l1);
+  const MomentShape shape = moment_shape(m);
+  EXPECT_NEAR(shape.major_axis_rad, theta, 0.01);
+  EXPECT_NEAR(shape.ratio(), l1 / l2, 0.05 * l1 / l2);
+}
+
+// Subsampling keeps the centroid within a fraction of a pixel, and within
+// the noise model that the window manager reports (CentroidNoise), over
+// random positions of the ball relative to the sampling grid.
+TEST(WindowMoments, SubsampledCentroidStaysWithinTheNoiseModel) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (double r : {4.0, 6.0, 9.0, 12.0, 18.0}) {
+    for (int step = 1; step <= 8; ++step) {
+      if (std::numbers::pi * r * r / (step * step) < 10) continue;  // too few samples to judge a ball
+      double sum_sq = 0, worst = 0, sigma = 0;
+      const int trials = 300;
+      for (int t = 0; t < trials; ++t) {
+        TestImage img(120, 120);
+        attention_testing::fill_noise(img, 25.0, 8.0, rng);
+        const double cx = 55 + step * u(rng), cy = 55 + step * u(rng);  // every grid phase
+        attention_testing::render_ball(img, cx, cy, r);
+        const BlobMoments m = window_moments(img.view(), PixelRect{15, 15, 106, 106}, step, 128);
+        ASSERT_GT(m.bright_samples, 0);
+        const double e = std::hypot(m.cx_px - cx, m.cy_px - cy) / std::sqrt(2.0);  // per axis
+        sum_sq += e * e;
+        worst = std::max(worst, e);
+        sigma += centroid_sigma_px(m) / trials;
+      }
+      const double rms = std::sqrt(sum_sq / trials);
+      SCOPED_TRACE(::testing::Message() << "r " << r << " step " << step << " rms " << rms << " worst " << worst
+                                        << " model " << sigma);
+      EXPECT_LT(rms, sigma);
+      EXPECT_GT(rms, 0.4 * sigma);  // and the model is not uselessly loose
+      EXPECT_LT(worst, 3.5 * sigma);
+      if (step == 1) EXPECT_LT(worst, 0.15);
+    }
+  }
+}
+
+TEST(WindowMoments, ExcisedPixelsAreNeitherReadNorCounted) {
+  TestImage img(100, 80);
+  attention_testing::paint_disc(img, 30, 40, 8, 255);
+  attention_testing::paint_disc(img, 70, 40, 8, 255);
+  const PixelRect window{10, 20, 95, 60};
+  const std::vector<PixelRect> excised{{58, 25, 85, 55}};  // the right disc with a margin
+  const BlobMoments m = window_moments(img.view(), window, 1, 128, excised);
+
+  TestImage left_only(100, 80);
+  attention_testing::paint_disc(left_only, 30, 40, 8, 255);
+  const BlobMoments want = window_moments(left_only.view(), window, 1, 128);
+  EXPECT_EQ(m.bright_samples, want.bright_samples);
+  EXPECT_DOUBLE_EQ(m.cx_px, want.cx_px);
+  EXPECT_DOUBLE_EQ(m.mu20_px2, want.mu20_px2);
+  EXPECT_EQ(m.pixels_examined, window.area() - excised[0].area());
+  EXPECT_FALSE(m.touches_excised);
+  expect_same_moments(m, brute_force(img, window, 1, 128, excised), "excised");
+
+  // Several overlapping excisions, also beyond the window, and a step.
+  const std::vector<PixelRect> many{{58, 25, 85, 55}, {80, 0, 200, 45}, {0, 0, 15, 100}};
+  for (int step = 1; step <= 4; ++step) {
+    expect_same_moments(window_moments(img.view(), window, step, 128, many), brute_force(img, window, step, 128, many),
+                        "many");
+  }
+}
+
+TEST(WindowMoments, BlobCutByAnExcisionIsFlagged) {
+  TestImage img(100, 80);
+  attention_testing::paint_disc(img, 50, 40, 10, 255);
+  for (int step = 1; step <= 3; ++step) {
+    // The excised rectangle covers the disc's right part.
+    const std::vector<PixelRect> right{{55, 0, 100, 80}};
+    EXPECT_TRUE(window_moments(img.view(), PixelRect{20, 10, 80, 70}, step, 128, right).touches_excised);
+    // Cut from below: only the row under the rectangle is near it.
+    const std::vector<PixelRect> below{{0, 45, 100, 80}};
+    EXPECT_TRUE(window_moments(img.view(), PixelRect{20, 10, 80, 70}, step, 128, below).touches_excised);
+    // A gap of a few pixels: no contact.
+    const std::vector<PixelRect> apart{{64, 0, 100, 80}};
+    EXPECT_FALSE(window_moments(img.view(), PixelRect{20, 10, 80, 70}, step, 128, apart).touches_excised);
+  }
+}
+
+TEST(WindowMoments, BlobOnTheWindowOrImageEdgeIsFlagged) {
+  TestImage img(100, 80);
+  attention_testing::paint_disc(img, 50, 40, 10, 255);
+  attention_testing::paint_disc(img, 2, 40, 10, 255);  // cut by the image's left edge
+  EXPECT_FALSE(window_moments(img.view(), PixelRect{30, 20, 71, 61}, 1, 128).touches_window_edge);
+  EXPECT_TRUE(window_moments(img.view(), PixelRect{45, 20, 71, 61}, 1, 128).touches_window_edge);
+  EXPECT_TRUE(window_moments(img.view(), PixelRect{30, 35, 71, 61}, 2, 128).touches_window_edge);
+  // A window reaching beyond the image is clipped; the ball on the edge is cut.
+  const BlobMoments m = window_moments(img.view(), PixelRect{-20, 20, 20, 61}, 1, 128);
+  EXPECT_TRUE(m.touches_window_edge);
+  EXPECT_EQ(m.pixels_examined, 20 * 41);
+}
+
+TEST(WindowMoments, WindowOutsideTheImageReadsNothing) {
+  TestImage img(50, 50, 255);
+  for (const PixelRect& w : {PixelRect{-30, 0, -1, 50}, PixelRect{50, 0, 80, 50}, PixelRect{0, 60, 50, 90},
+                             PixelRect{10, 10, 10, 30}}) {
+    const BlobMoments m = window_moments(img.view(), w, 1, 128);
+    EXPECT_EQ(m.pixels_examined, 0);
+    EXPECT_EQ(m.bright_samples, 0);
+    EXPECT_EQ(m.m00_px, 0.0);
+  }
+  EXPECT_EQ(window_moments(ImageView{}, PixelRect{0, 0, 10, 10}, 1, 128).pixels_examined, 0);
+}
+
+TEST(WindowMoments, ThresholdIsInclusive) {
+  TestImage img(40, 20, 127);
+  img.at(5, 5) = 128;
+  img.at(30, 7) = 200;
+  const BlobMoments m = window_moments(img.view(), PixelRect{0, 0, 40, 20}, 1, 128);
+  EXPECT_EQ(m.bright_samples, 2);
+  EXPECT_DOUBLE_EQ(m.cx_px, 17.5);
+  EXPECT_DOUBLE_EQ(m.cy_px, 6.0);
+}
+
+}  // namespace
+}  // namespace vigil

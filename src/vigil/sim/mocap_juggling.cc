@@ -1,0 +1,523 @@
+#include "vigil/sim/mocap_juggling.h"
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string_view>
+
+namespace vigil::sim {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kSeenPhaseSamples = 5;
+// What describe() calls a throw rather than a hop (a bounce, a toss).
+constexpr double kThrowRise_m = 0.3;
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string_view> split_tabs(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t tab = line.find('\t', start);
+    out.push_back(line.substr(start, tab == std::string_view::npos ? std::string_view::npos : tab - start));
+    if (tab == std::string_view::npos) break;
+    start = tab + 1;
+  }
+  while (!out.empty() && trim(out.back()).empty()) out.pop_back();  // exports end rows with a tab
+  return out;
+}
+
+template <typename T>
+bool parse(std::string_view s, T* out) {
+  s = trim(s);
+  if (s.empty()) return false;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+// Least-squares parabola p(t) = p + v (t - t_ref) + a/2 (t - t_ref)^2 through
+// samples [i0, i1], per axis at once.
+struct Parabola {
+  double t_ref = 0.0;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d at(double t) const {
+    const double tau = t - t_ref;
+    return p + v * tau + 0.5 * a * tau * tau;
+  }
+  Eigen::Vector3d velocity(double t) const { return v + a * (t - t_ref); }
+};
+
+Parabola fit_parabola(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& p, int i0, int i1) {
+  Parabola f;
+  f.t_ref = 0.5 * (t[i0] + t[i1]);  // centred times keep the normal equations well conditioned
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d aty = Eigen::Matrix3d::Zero();
+  for (int i = i0; i <= i1; ++i) {
+    const double tau = t[i] - f.t_ref;
+    const Eigen::Vector3d row(1.0, tau, 0.5 * tau * tau);
+    ata += row * row.transpose();
+    aty += row * p[i].transpose();
+  }
+  const Eigen::Matrix3d c = ata.ldlt().solve(aty);  // rows: p, v, a
+  f.p = c.row(0).transpose();
+  f.v = c.row(1).transpose();
+  f.a = c.row(2).transpose();
+  return f;
+}
+
+// The free ball that was last seen nearest to where a new track starts.
+int pick_ball(const std::vector<MocapTrack>& tracks, const std::vector<int>& last_track_of_ball, const MocapTrack& fresh) {
+  int best = -1;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t b = 0; b < last_track_of_ball.size(); ++b) {
+    const MocapTrack& last = tracks[last_track_of_ball[b]];
+    if (last.t_s.back() >= fresh.t_s.front()) continue;  // still in use
+    const double d = (last.p_W.back() - fresh.p_W.front()).norm();
+    if (d < best_d) {
+      best_d = d;
+      best = static_cast<int>(b);
+    }
+  }
+  return best;
+}
+
+std::vector<MocapFlight> find_flights(const MocapTrack& tr, int track_index, const MocapOptions& o) {
+  const int n = static_cast<int>(tr.t_s.size());
+  std::vector<MocapFlight> out;
+  if (n < 9) return out;
+  const std::vector<double>& t = tr.t_s;
+  const std::vector<Eigen::Vector3d>& p = tr.p_W;
+  // 1. Seeds: samples whose local parabola accelerates like a free ball.
+  std::vector<char> seed(n, 0);
+  for (int i = 0, lo = 0, hi = 0; i < n; ++i) {
+    while (t[i] - t[lo] > o.seed_window_s) ++lo;
+    while (hi + 1 < n && t[hi + 1] - t[i] <= o.seed_window_s) ++hi;
+    if (hi - lo + 1 < 9 || i - lo < 3 || hi - i < 3) continue;
+    const Parabola f = fit_parabola(t, p, lo, hi);
+    const Eigen::Vector3d free_fall(0.0, 0.0, -o.gravity_m_s2);
+    seed[i] = (f.a - free_fall).cwiseAbs().maxCoeff() < o.seed_accel_tol_m_s2;
+  }
+  // 2. Grow each run of seeds while the parabola still fits.
+  std::vector<std::pair<int, int>> spans;
+  for (int i = 0; i < n;) {
+    if (!seed[i]) {
+      ++i;
+      continue;
+    }
+    int j = i;
+    while (j + 1 < n && seed[j + 1]) ++j;
+    if (t[j] - t[i] >= o.min_seed_s) spans.push_back({i, j});
+    i = j + 1;
+  }
+  // Each end grows by one-step-ahead prediction: a parabola through the
+  // last grow_window samples of the flight must predict the next sample.
+  // A local fit is blind to drag and to the marker circling a spinning
+  // ball (both slow), but a hand's push or catch (tens of m/s^2) leaves it
+  // within a few samples.
+  const int window = std::max(9, o.grow_window);
+  for (auto& [i0, i1] : spans) {
+    for (int j = i1 + 1, misses = 0; j < n && misses < 3; ++j) {
+      const Parabola f = fit_parabola(t, p, std::max(i0, i1 - window + 1), i1);
+      if ((p[j] - f.at(t[j])).norm() < o.grow_tol_m) {
+        i1 = j;
+        misses = 0;
+      } else {
+        ++misses;
+      }
+    }
+    for (int j = i0 - 1, misses = 0; j >= 0 && misses < 3; --j) {
+      const Parabola f = fit_parabola(t, p, i0, std::min(i1, i0 + window - 1));
+      if ((p[j] - f.at(t[j])).norm() < o.grow_tol_m) {
+        i0 = j;
+        misses = 0;
+      } else {
+        ++misses;
+      }
+    }
+  }
+  // 3. Seeds of one flight grow into each other: merge what overlaps.
+  std::sort(spans.begin(), spans.end());
+  std::vector<std::pair<int, int>> merged;
+  for (const auto& s : spans) {
+    if (!merged.empty() && s.first <= merged.back().second + 1)
+      merged.back().second = std::max(merged.back().second, s.second);
+    else
+      merged.push_back(s);
+  }
+  for (const auto& [i0, i1] : merged) {
+    if (t[i1] - t[i0] < o.min_flight_s) continue;
+    const Parabola f = fit_parabola(t, p, i0, i1);
+    MocapFlight fl;
+    fl.ball = tr.ball;
+    fl.track = track_index;
+    fl.t0_s = t[i0];
+    fl.t1_s = t[i1];
+    // A throw is seen when the hand phase before it is (a few samples of
+    // it at least); a flight that starts with its track was thrown unseen.
+    fl.start_seen = i0 >= kSeenPhaseSamples;
+    fl.end_seen = i1 < n - kSeenPhaseSamples;
+    fl.samples = i1 - i0 + 1;
+    fl.p0_W = f.at(fl.t0_s);
+    fl.v0_W = f.velocity(fl.t0_s);
+    fl.a_W = f.a;
+    double ss = 0.0;
+    for (int i = i0; i <= i1; ++i) {
+      const double r = (p[i] - f.at(t[i])).norm();
+      ss += r * r;
+      fl.max_residual_m = std::max(fl.max_residual_m, r);
+    }
+    fl.rms_residual_m = std::sqrt(ss / fl.samples);
+    // The apex: the parabola's vertex when it lies inside the flight.
+    double t_apex = f.a.z() < 0.0 ? f.t_ref - f.v.z() / f.a.z() : fl.t0_s;
+    t_apex = std::clamp(t_apex, fl.t0_s, fl.t1_s);
+    fl.apex_z_m = std::max({f.at(t_apex).z(), f.at(fl.t0_s).z(), f.at(fl.t1_s).z()});
+    out.push_back(fl);
+  }
+  return out;
+}
+
+// One ball's samples, merged from its tracks, with what phase each is in.
+struct BallSample {
+  double t;
+  Eigen::Vector3d p;
+  int track;
+  int flight;  // index into MocapJuggling::flights, -1 outside flights
+};
+
+std::vector<BallSample> ball_samples(const MocapJuggling& m, int ball) {
+  std::vector<BallSample> s;
+  for (std::size_t k = 0; k < m.tracks.size(); ++k) {
+    const MocapTrack& tr = m.tracks[k];
+    if (tr.ball != ball) continue;
+    for (std::size_t i = 0; i < tr.t_s.size(); ++i) {
+      int flight = -1;
+      for (std::size_t f = 0; f < m.flights.size(); ++f) {
+        const MocapFlight& fl = m.flights[f];
+        if (fl.track == static_cast<int>(k) && tr.t_s[i] >= fl.t0_s && tr.t_s[i] <= fl.t1_s) flight = static_cast<int>(f);
+      }
+      s.push_back({tr.t_s[i], tr.p_W[i], static_cast<int>(k), flight});
+    }
+  }
+  std::stable_sort(s.begin(), s.end(), [](const BallSample& a, const BallSample& b) { return a.t < b.t; });
+  return s;
+}
+
+bool same_phase(const BallSample& a, const BallSample& b) { return a.track == b.track && a.flight == b.flight; }
+
+}  // namespace
+
+QualisysReadResult read_qualisys_tsv(const std::filesystem::path& path) {
+  QualisysReadResult r;
+  std::ifstream in(path);
+  if (!in) {
+    r.error = fmt::format("{}: cannot open ({})", path.string(), std::strerror(errno));
+    return r;
+  }
+  auto fail = [&](int line, const std::string& why) {
+    r.error = fmt::format("{}:{}: {}", path.string(), line, why);
+    return r;
+  };
+  std::string line;
+  int line_no = 0;
+  int markers = -1;
+  bool columns = false;
+  QualisysTsv& d = r.data;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::vector<std::string_view> f = split_tabs(line);
+    if (f.empty() || trim(f[0]).empty()) continue;
+    if (!columns) {
+      const std::string_view key = trim(f[0]);
+      if (key == "FREQUENCY") {
+        if (f.size() < 2 || !parse(f[1], &d.frequency_hz) || !(d.frequency_hz > 0.0))
+          return fail(line_no, "FREQUENCY is not a positive number");
+      } else if (key == "Frame") {
+        if (f.size() < 2 || trim(f[1]) != "Time") return fail(line_no, "the column header does not start with Frame, Time");
+        if ((f.size() - 2) % 3 != 0)
+          return fail(line_no, fmt::format("{} marker columns are not X/Y/Z triples", f.size() - 2));
+        markers = static_cast<int>((f.size() - 2) / 3);
+        for (int m = 0; m < markers; ++m) {
+          auto ends_with = [](std::string_view s, char c) { return !s.empty() && s.back() == c; };
+          std::string_view name = trim(f[2 + 3 * m]);
+          if (!ends_with(name, 'X') || !ends_with(trim(f[3 + 3 * m]), 'Y') || !ends_with(trim(f[4 + 3 * m]), 'Z'))
+            return fail(line_no, fmt::format("marker {}'s columns are not named '<name> X', '<name> Y', '<name> Z'", m + 1));
+          name.remove_suffix(1);
+          d.marker_names.emplace_back(trim(name));
+        }
+        columns = true;
+      }
+      continue;  // other header keys are not needed
+    }
+    if (static_cast<int>(f.size()) < 2 + 3 * markers)
+      return fail(line_no, fmt::format("{} fields; {} markers need {}", f.size(), markers, 2 + 3 * markers));
+    std::int64_t frame = 0;
+    double t = 0.0;
+    if (!parse(f[0], &frame) || !parse(f[1], &t) || !std::isfinite(t)) return fail(line_no, "bad frame number or time");
+    if (!d.t_s.empty() && !(t > d.t_s.back()))
+      return fail(line_no, fmt::format("time {} s is not after the previous frame's {} s", t, d.t_s.back()));
+    std::vector<Eigen::Vector3d> row(markers);
+    for (int m = 0; m < markers; ++m) {
+      double xyz[3];
+      for (int k = 0; k < 3; ++k)
+        if (!parse(f[2 + 3 * m + k], &xyz[k]) || !std::isfinite(xyz[k]))
+          return fail(line_no, fmt::format("marker {} ('{}') coordinate {} is not a number", m + 1, d.marker_names[m], "XYZ"[k]));
+      // The export writes an unseen marker as exactly 0 0 0.
+      const bool unseen = xyz[0] == 0.0 && xyz[1] == 0.0 && xyz[2] == 0.0;
+      row[m] = unseen ? Eigen::Vector3d(kNaN, kNaN, kNaN) : Eigen::Vector3d(xyz[0] * 1e-3, xyz[1] * 1e-3, xyz[2] * 1e-3);
+    }
+    d.frame.push_back(frame);
+    d.t_s.push_back(t);
+    d.p_W.push_back(std::move(row));
+  }
+  if (!columns) return fail(line_no, "no column header (a line starting with Frame, Time)");
+  if (d.t_s.empty()) return fail(line_no, "no frames after the column header");
+  if (d.frequency_hz <= 0.0) {
+    // Old exports may lack FREQUENCY: the frame times tell it.
+    if (d.t_s.size() < 2) return fail(line_no, "no FREQUENCY and too few frames to infer it");
+    d.frequency_hz = (d.t_s.size() - 1) / (d.t_s.back() - d.t_s.front());
+  }
+  return r;
+}
+
+MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o) {
+  if (!(o.gate_m > 0.0 && o.gate_accel_m_s2 >= 0.0 && o.max_track_gap_s > 0.0 && o.seed_window_s > 0.0 &&
+        o.seed_accel_tol_m_s2 > 0.0 && o.grow_tol_m > 0.0 && o.gravity_m_s2 > 0.0 && o.max_bridge_s >= 0.0))
+    throw std::invalid_argument("analyse_mocap_juggling: gates, gaps, windows, tolerances and gravity must be positive");
+  if (d.t_s.empty() || d.frequency_hz <= 0.0) throw std::invalid_argument("analyse_mocap_juggling: no frames");
+  MocapJuggling m;
+  m.frequency_hz = d.frequency_hz;
+  m.frames = static_cast<std::int64_t>(d.t_s.size());
+  m.duration_s = d.t_s.back();
+  std::vector<int> ball_columns;
+  for (std::size_t c = 0; c < d.marker_names.size(); ++c) {
+    if (d.marker_names[c].empty())
+      ball_columns.push_back(static_cast<int>(c));
+    else
+      m.fixed_markers.push_back(d.marker_names[c]);
+  }
+  m.ball_markers = static_cast<int>(ball_columns.size());
+
+  // 1. Linking, frame by frame.
+  struct Live {
+    int track;
+    Eigen::Vector3d p, v;
+    double t;
+  };
+  std::vector<Live> live;
+  std::vector<Eigen::Vector3d> seen;
+  for (std::size_t f = 0; f < d.t_s.size(); ++f) {
+    const double t = d.t_s[f];
+    seen.clear();
+    for (int c : ball_columns)
+      if (!d.p_W[f][c].hasNaN()) seen.push_back(d.p_W[f][c]);
+    m.sightings += static_cast<std::int64_t>(seen.size());
+    if (seen.empty()) ++m.frames_without_ball;
+    m.max_balls_in_a_frame = std::max(m.max_balls_in_a_frame, static_cast<int>(seen.size()));
+    for (const auto& p : seen) m.ball_box_W.extend(p);
+    live.erase(std::remove_if(live.begin(), live.end(), [&](const Live& l) { return t - l.t > o.max_track_gap_s; }),
+               live.end());
+    struct Pair {
+      double d;
+      std::size_t live, seen;
+    };
+    std::vector<Pair> pairs;
+    for (std::size_t a = 0; a < live.size(); ++a) {
+      const double dt = t - live[a].t;
+      const Eigen::Vector3d predicted = live[a].p + live[a].v * dt;
+      const double gate = o.gate_m + 0.5 * o.gate_accel_m_s2 * dt * dt;
+      for (std::size_t s = 0; s < seen.size(); ++s) {
+        const double dist = (seen[s] - predicted).norm();
+        if (dist < gate) pairs.push_back({dist, a, s});
+      }
+    }
+    std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.d < y.d; });
+    std::vector<char> live_used(live.size(), 0), seen_used(seen.size(), 0);
+    for (const Pair& pr : pairs) {
+      if (live_used[pr.live] || seen_used[pr.seen]) continue;
+      live_used[pr.live] = seen_used[pr.seen] = 1;
+      Live& l = live[pr.live];
+      l.v = (seen[pr.seen] - l.p) / (t - l.t);
+      l.p = seen[pr.seen];
+      l.t = t;
+      m.tracks[l.track].t_s.push_back(t);
+      m.tracks[l.track].p_W.push_back(l.p);
+    }
+    for (std::size_t s = 0; s < seen.size(); ++s) {
+      if (seen_used[s]) continue;
+      MocapTrack tr;
+      tr.t_s.push_back(t);
+      tr.p_W.push_back(seen[s]);
+      m.tracks.push_back(std::move(tr));
+      live.push_back({static_cast<int>(m.tracks.size()) - 1, seen[s], Eigen::Vector3d::Zero(), t});
+    }
+  }
+
+  // 2. Ball identities: tracks in order of their start.
+  std::vector<int> last_track_of_ball;
+  for (std::size_t k = 0; k < m.tracks.size(); ++k) {
+    int b = pick_ball(m.tracks, last_track_of_ball, m.tracks[k]);
+    if (b < 0) {
+      b = static_cast<int>(last_track_of_ball.size());
+      last_track_of_ball.push_back(static_cast<int>(k));
+    }
+    last_track_of_ball[b] = static_cast<int>(k);
+    m.tracks[k].ball = b;
+  }
+  m.balls = static_cast<int>(last_track_of_ball.size());
+
+  // 3. Flights.
+  for (std::size_t k = 0; k < m.tracks.size(); ++k) {
+    const auto fl = find_flights(m.tracks[k], static_cast<int>(k), o);
+    m.flights.insert(m.flights.end(), fl.begin(), fl.end());
+  }
+  std::stable_sort(m.flights.begin(), m.flights.end(), [](const MocapFlight& a, const MocapFlight& b) { return a.t0_s < b.t0_s; });
+
+  // Gaps: what the truth will bridge and what it loses.
+  const double frame_s = 1.0 / d.frequency_hz;
+  for (int b = 0; b < m.balls; ++b) {
+    const std::vector<BallSample> s = ball_samples(m, b);
+    if (s.empty()) continue;
+    if (s.front().t - d.t_s.front() > 1.5 * frame_s) m.gaps.push_back({b, d.t_s.front(), s.front().t, false, false});
+    for (std::size_t i = 0; i + 1 < s.size(); ++i) {
+      const double dt = s[i + 1].t - s[i].t;
+      if (dt <= 1.5 * frame_s) continue;
+      const bool in_flight = s[i].flight >= 0 && s[i].flight == s[i + 1].flight;
+      m.gaps.push_back({b, s[i].t, s[i + 1].t, in_flight, in_flight || dt <= o.max_bridge_s});
+    }
+    if (d.t_s.back() - s.back().t > 1.5 * frame_s) m.gaps.push_back({b, s.back().t, d.t_s.back(), false, false});
+  }
+  return m;
+}
+
+JuggleScenario mocap_scenario(const MocapJuggling& m, const MocapOptions& o, double ball_radius_m, double duration_s) {
+  const double duration = duration_s > 0.0 ? std::min(duration_s, m.duration_s) : m.duration_s;
+  const double frame_s = 1.0 / m.frequency_hz;
+  const double t_begin = -1.0, t_end = m.duration_s + 1.0;  // covers exposures at both ends
+  std::vector<std::vector<TrajectorySegment>> segments(m.balls);
+  for (int b = 0; b < m.balls; ++b) {
+    const std::vector<BallSample> s = ball_samples(m, b);
+    std::vector<TrajectorySegment>& segs = segments[b];
+    auto lost = [&](double t0, double t1) {
+      TrajectorySegment g;
+      g.kind = SegmentKind::kLost;
+      g.t0_s = t0;
+      g.t1_s = t1;
+      segs.push_back(g);
+    };
+    if (s.empty()) {
+      lost(t_begin, t_end);
+      continue;
+    }
+    // Knot velocities: the derivative at the sample of a parabola through
+    // the samples of the same phase within 5.5 frames (18 ms at 300 Hz). It
+    // averages the marker noise without reaching across a throw or a catch,
+    // and is exact for a free flight even at a gap's edge, where the window
+    // is one-sided (a straight line's slope would be off by g times the
+    // window's mean offset). Too few samples: a line, or rest.
+    std::vector<Knot> knots(s.size());
+    std::vector<double> wt;
+    std::vector<Eigen::Vector3d> wp;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      wt.clear();
+      wp.clear();
+      for (std::size_t j = i > 5 ? i - 5 : 0; j < std::min(s.size(), i + 6); ++j) {
+        if (!same_phase(s[i], s[j]) || std::abs(s[j].t - s[i].t) > 5.5 * frame_s) continue;
+        wt.push_back(s[j].t);
+        wp.push_back(s[j].p);
+      }
+      knots[i].t_s = s[i].t;
+      knots[i].p_WB = s[i].p;
+      const int last = static_cast<int>(wt.size()) - 1;
+      if (wt.size() >= 5) {
+        knots[i].v_WB = fit_parabola(wt, wp, 0, last).velocity(s[i].t);
+      } else if (wt.size() >= 2) {
+        knots[i].v_WB = (wp[last] - wp[0]) / (wt[last] - wt[0]);
+      }
+    }
+    if (s.front().t > t_begin) lost(t_begin, s.front().t);
+    // Walk the sample intervals, grouping runs of one kind into a segment.
+    auto kind_of = [&](std::size_t i) {
+      const double dt = s[i + 1].t - s[i].t;
+      if (s[i].flight >= 0 && s[i].flight == s[i + 1].flight) return SegmentKind::kFlight;
+      if (dt <= 1.5 * frame_s || dt <= o.max_bridge_s) return SegmentKind::kHand;
+      return SegmentKind::kLost;
+    };
+    if (s.size() == 1) {
+      TrajectorySegment one;
+      one.kind = SegmentKind::kHand;
+      one.t0_s = s[0].t;
+      one.t1_s = s[0].t + frame_s;
+      one.knots = {knots[0], Knot{one.t1_s, knots[0].p_WB, Eigen::Vector3d::Zero()}};
+      segs.push_back(one);
+    }
+    for (std::size_t i = 0; i + 1 < s.size();) {
+      const SegmentKind kind = kind_of(i);
+      std::size_t j = i + 1;
+      while (j + 1 < s.size() && kind_of(j) == kind) ++j;
+      if (kind == SegmentKind::kLost) {
+        lost(s[i].t, s[j].t);
+      } else {
+        TrajectorySegment seg;
+        seg.kind = kind;
+        seg.t0_s = s[i].t;
+        seg.t1_s = s[j].t;
+        seg.knots.assign(knots.begin() + static_cast<std::ptrdiff_t>(i), knots.begin() + static_cast<std::ptrdiff_t>(j) + 1);
+        segs.push_back(std::move(seg));
+      }
+      i = j;
+    }
+    if (segs.back().t1_s < t_end) lost(segs.back().t1_s, t_end);
+  }
+  std::vector<HandEvent> events;
+  for (const MocapFlight& f : m.flights) {
+    const Eigen::Vector3d a = f.a_W;
+    const double T = f.t1_s - f.t0_s;
+    if (f.start_seen) events.push_back({f.t0_s, f.ball, -1, HandEventKind::kThrow, f.p0_W, f.v0_W});
+    if (f.end_seen)
+      events.push_back({f.t1_s, f.ball, -1, HandEventKind::kCatch, f.p0_W + f.v0_W * T + 0.5 * a * T * T, f.v0_W + a * T});
+  }
+  return JuggleScenario("mocap", duration, ball_radius_m, std::move(segments), {}, std::move(events));
+}
+
+std::string describe(const MocapJuggling& m) {
+  std::string out = fmt::format(
+      "motion capture: {:.0f} Hz, {} frames ({:.2f} s); {} unlabelled ball marker columns, {} fixed markers\n", m.frequency_hz,
+      m.frames, m.duration_s, m.ball_markers, m.fixed_markers.size());
+  out += fmt::format("  {} ball sightings; {} frames ({:.1f} %) see no ball; at most {} ball(s) in one frame\n", m.sightings,
+                     m.frames_without_ball, 100.0 * m.frames_without_ball / std::max<std::int64_t>(1, m.frames),
+                     m.max_balls_in_a_frame);
+  int throws = 0;
+  for (const MocapFlight& f : m.flights) throws += f.apex_z_m - f.p0_W.z() >= kThrowRise_m;
+  out += fmt::format("  {} tracks, explained by {} ball(s); {} free flights: {} throws (rising {} m or more), {} hops\n",
+                     m.tracks.size(), m.balls, m.flights.size(), throws, kThrowRise_m, m.flights.size() - throws);
+  for (const MocapFlight& f : m.flights)
+    out += fmt::format("    ball {}: {:7.3f}-{:7.3f} s ({:.3f} s), apex z {:.3f} m, fitted a_z {:.2f} m/s^2, rms {:.1f} mm, throw {}, catch {}\n",
+                       f.ball, f.t0_s, f.t1_s, f.t1_s - f.t0_s, f.apex_z_m, f.a_W.z(), 1e3 * f.rms_residual_m,
+                       f.start_seen ? "seen" : "not seen", f.end_seen ? "seen" : "not seen");
+  double lost_s = 0.0, bridged_s = 0.0;
+  int bridged = 0, in_flight = 0;
+  for (const MocapGap& g : m.gaps) {
+    (g.bridged ? bridged_s : lost_s) += g.t1_s - g.t0_s;
+    bridged += g.bridged;
+    in_flight += g.in_flight;
+  }
+  out += fmt::format("  {} gaps: {} bridged ({} in flight, {:.3f} s), {} lost ({:.2f} s)\n", m.gaps.size(), bridged, in_flight,
+                     bridged_s, m.gaps.size() - bridged, lost_s);
+  return out;
+}
+
+}  // namespace vigil::sim

@@ -1,0 +1,200 @@
+// Motion capture is the only real juggling the sensor will see, so the path
+// from a Qualisys export to rendered truth must not invent or drop balls:
+// linking must follow the physics, not the export's columns; flights must be
+// where gravity alone acts; losses must stay losses.
+#include "vigil/sim/mocap_juggling.h"
+
+#include "vigil/sim/juggle_rig.h"
+#include "vigil/testing/shared_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+namespace vigil::sim {
+namespace {
+
+constexpr double kG = 9.81;
+constexpr double kHz = 300.0;
+
+// Ball A: at rest, lifted by the hand (40 m/s^2 for 0.1 s), thrown at
+// t = 0.4 s with vz = 4 m/s, caught at z = 0.24 m on the way down, lowered to
+// rest. Ball B rests beside it. Metres.
+Eigen::Vector3d ball_a(double t) {
+  const double t_throw = 0.4, t_lift = 0.3, a_hand = 40.0, vz = 4.0, vx = 0.368;
+  const double T = 2.0 * vz / kG, t_catch = t_throw + T;
+  if (t < t_lift) return {0.1, 0.2, 0.04};
+  if (t < t_throw) return {0.1, 0.2, 0.04 + 0.5 * a_hand * (t - t_lift) * (t - t_lift)};
+  if (t < t_catch) {
+    const double tau = t - t_throw;
+    return {0.1 + vx * tau, 0.2, 0.24 + vz * tau - 0.5 * kG * tau * tau};
+  }
+  const double x = 0.1 + vx * T, tau = std::min(t - t_catch, 0.1);
+  return {x, 0.2, 0.24 - vz * tau + 0.5 * a_hand * tau * tau};
+}
+const Eigen::Vector3d kBallB(0.5, 0.0, 0.04);
+
+// Writes a Qualisys-style export of both balls over 2 s. Columns: base_1,
+// base_2, then three unnamed. A is in column 3 until 0.6 s, unseen for 40 ms
+// (in flight), then in column 5, and unseen from 1.5 to 1.8 s (at rest). B is
+// in column 4 until 1.0 s, then in column 3: the columns do not follow balls.
+std::filesystem::path write_export(const std::string& name, const std::string& corrupt_line = "") {
+  const auto path = vigil::testing::temp_dir("mocap") / name;
+  std::ofstream f(path);
+  const int frames = 600;
+  f << "NO_OF_FRAMES\t" << frames << "\nNO_OF_CAMERAS\t4\nNO_OF_MARKERS\t5\nFREQUENCY\t300\nNO_OF_ANALOG\t0\n"
+    << "DESCRIPTION\t--\nDATA_INCLUDED\t3D\nMARKER_NAMES\tbase_1\tbase_2\t\t\t\n"
+    << "Frame\tTime\tbase_1 X\tbase_1 Y\tbase_1 Z\tbase_2 X\tbase_2 Y\tbase_2 Z";
+  for (int m = 0; m < 3; ++m) f << "\t X\t Y\t Z";
+  f << "\t\n";
+  auto mm = [](const Eigen::Vector3d& p) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.3f\t%.3f\t%.3f", 1e3 * p.x(), 1e3 * p.y(), 1e3 * p.z());
+    return std::string(buf);
+  };
+  const std::string unseen = "0.000\t0.000\t0.000";
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / kHz;
+    std::string cols[3] = {unseen, unseen, unseen};
+    const bool a_seen = !(t >= 0.6 && t < 0.64) && !(t >= 1.5 && t < 1.8);
+    if (a_seen) cols[t < 0.6 ? 0 : 2] = mm(ball_a(t));
+    cols[t < 1.0 ? 1 : 0] = mm(kBallB);
+    char head[64];
+    std::snprintf(head, sizeof head, "%d\t%.5f\t", i + 1, t);
+    f << head << "458.418\t-659.049\t26.654\t-401.532\t-561.517\t28.583\t" << cols[0] << "\t" << cols[1] << "\t" << cols[2]
+      << "\n";
+    if (i == 100 && !corrupt_line.empty()) f << corrupt_line << "\n";
+  }
+  return path;
+}
+
+TEST(MocapJuggling, ReadsAQualisysExportInMetres) {
+  const QualisysReadResult r = read_qualisys_tsv(write_export("read.tsv"));
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(r.data.frequency_hz, 300.0);
+  ASSERT_EQ(r.data.marker_names.size(), 5u);
+  EXPECT_EQ(r.data.marker_names[0], "base_1");
+  EXPECT_EQ(r.data.marker_names[2], "");
+  ASSERT_EQ(r.data.t_s.size(), 600u);
+  EXPECT_NEAR(r.data.p_W[0][0].z(), 0.026654, 1e-12) << "millimetres become metres";
+  EXPECT_TRUE(r.data.p_W[0][4].hasNaN()) << "0.000 0.000 0.000 is 'not seen'";
+}
+
+TEST(MocapJuggling, ABadLineIsNamed) {
+  const QualisysReadResult r = read_qualisys_tsv(write_export("bad.tsv", "102\t0.34\t1.0\tnot-a-number"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error.find("bad.tsv:111:"), std::string::npos) << r.error;  // 9 header lines + 101 rows + 1
+  EXPECT_FALSE(read_qualisys_tsv("/nonexistent/x.tsv").ok());
+}
+
+TEST(MocapJuggling, LinksByPhysicsNotColumnsAndFindsTheFlight) {
+  const QualisysReadResult r = read_qualisys_tsv(write_export("link.tsv"));
+  ASSERT_TRUE(r.ok()) << r.error;
+  const MocapOptions o;
+  const MocapJuggling m = analyse_mocap_juggling(r.data, o);
+  EXPECT_EQ(m.ball_markers, 3);
+  EXPECT_EQ(m.fixed_markers.size(), 2u);
+  EXPECT_EQ(m.max_balls_in_a_frame, 2);
+  EXPECT_EQ(m.balls, 2) << describe(m);
+  // A: one track until the long loss, one after; B: one track throughout,
+  // although both changed columns.
+  ASSERT_EQ(m.tracks.size(), 3u) << describe(m);
+  for (const MocapTrack& tr : m.tracks) {
+    const bool is_b = (tr.p_W.front() - kBallB).norm() < 1e-3;
+    for (std::size_t i = 0; i < tr.t_s.size(); ++i) {
+      const Eigen::Vector3d truth = is_b ? kBallB : ball_a(tr.t_s[i]);
+      // (The export rounds times to 10 us: up to 30 um at the hand's speed.)
+      ASSERT_LT((tr.p_W[i] - truth).norm(), 1e-4) << "track switched balls at " << tr.t_s[i];
+    }
+  }
+  ASSERT_EQ(m.flights.size(), 1u) << describe(m);
+  const MocapFlight& f = m.flights[0];
+  EXPECT_NEAR(f.t0_s, 0.4, 0.03);
+  EXPECT_NEAR(f.t1_s, 0.4 + 8.0 / kG, 0.03);
+  EXPECT_TRUE(f.start_seen);
+  EXPECT_TRUE(f.end_seen);
+  EXPECT_NEAR(f.a_W.z(), -kG, 0.5);
+  EXPECT_NEAR(f.apex_z_m, 0.24 + 16.0 / (2 * kG), 0.005);
+
+  const JuggleScenario s = mocap_scenario(m, o, 0.035);
+  EXPECT_NEAR(s.duration_s(), 599 / kHz, 1e-5);
+  const int a = m.flights[0].ball, b = 1 - a;
+  // The 40 ms unseen in flight is bridged, on the parabola.
+  const BallState in_gap = s.state(a, 0.62);
+  EXPECT_TRUE(in_gap.present);
+  EXPECT_TRUE(in_gap.in_flight);
+  EXPECT_LT((in_gap.p_WB - ball_a(0.62)).norm(), 1e-4);
+  // Elsewhere the truth follows the samples.
+  for (double t : {0.1, 0.35, 0.9, 1.25, 1.9}) EXPECT_LT((s.state(a, t).p_WB - ball_a(t)).norm(), 2e-3) << t;
+  EXPECT_FALSE(s.state(a, 0.1).in_flight);
+  // The 0.3 s at rest is a real loss.
+  EXPECT_FALSE(s.state(a, 1.65).present);
+  EXPECT_TRUE(s.state(b, 1.65).present);
+  EXPECT_LT((s.state(b, 1.65).p_WB - kBallB).norm(), 1e-5);
+  int bridged = 0, lost = 0;
+  for (const MocapGap& g : m.gaps) (g.bridged ? bridged : lost)++;
+  EXPECT_EQ(bridged, 1);
+  EXPECT_EQ(lost, 1);
+  // Throw and catch are hand events.
+  ASSERT_EQ(s.hand_events().size(), 2u);
+  EXPECT_EQ(s.hand_events()[0].kind, HandEventKind::kThrow);
+  EXPECT_GT(s.hand_events()[0].v_WB.z(), 3.0);
+}
+
+TEST(MocapJuggling, TheSharedRecordingHoldsOneBallThrownSixTimes) {
+  VIGIL_REQUIRE_SHARED(path, "real/juggling/6_throws_minimal_tracking_loss.tsv");
+  const QualisysReadResult r = read_qualisys_tsv(path);
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(r.data.frequency_hz, 300.0);
+  const MocapJuggling m = analyse_mocap_juggling(r.data);
+  EXPECT_EQ(m.ball_markers, 5);
+  EXPECT_EQ(m.fixed_markers.size(), 6u);
+  for (const std::string& n : m.fixed_markers) EXPECT_EQ(n.rfind("base_", 0), 0u) << n;
+  EXPECT_EQ(m.max_balls_in_a_frame, 1);
+  EXPECT_EQ(m.balls, 1) << describe(m);
+  // Six throws, and one low hop (0.14 m, right after the second landing:
+  // the ball bounced off the surface it landed on).
+  int throws = 0;
+  for (const MocapFlight& f : m.flights) {
+    EXPECT_GT(f.a_W.z(), -10.5) << describe(m);
+    EXPECT_LT(f.a_W.z(), -9.0) << describe(m);
+    if (f.apex_z_m - f.p0_W.z() < 0.3) {
+      EXPECT_LT(f.apex_z_m, 0.3) << describe(m);
+      continue;
+    }
+    ++throws;
+    // Real flights: gravity, a little less from drag; mm-level residuals
+    // from the marker riding on a spinning ball.
+    EXPECT_GT(f.apex_z_m, 1.3);
+    EXPECT_LT(f.apex_z_m, 2.3);
+    EXPECT_GT(f.t1_s - f.t0_s, 0.6);
+    EXPECT_LT(f.rms_residual_m, 0.01);
+  }
+  EXPECT_EQ(throws, 6) << describe(m);
+  EXPECT_LE(m.flights.size(), 7u) << describe(m);
+  const JuggleScenario s = mocap_scenario(m, MocapOptions{}, 0.035);
+  // A rig placed around the recorded volume sees the ball whenever the
+  // truth knows where it is.
+  Eigen::AlignedBox3d box = m.ball_box_W;
+  const CameraRig rig = make_juggle_rig(juggle_rig_for_volume(box));
+  int present = 0, seen_by_both = 0;
+  for (double t = 0.0; t < s.duration_s(); t += 0.01) {
+    const BallState st = s.state(0, t);
+    if (!st.present) continue;
+    ++present;
+    bool both = true;
+    for (const PinholeCamera& c : rig.cameras()) {
+      const auto px = c.project(st.p_WB);
+      both = both && px && c.in_image(*px);
+    }
+    seen_by_both += both;
+  }
+  EXPECT_GT(present, 1000);
+  EXPECT_EQ(seen_by_both, present);
+  for (const MocapFlight& f : m.flights) EXPECT_TRUE(s.state(0, 0.5 * (f.t0_s + f.t1_s)).in_flight);
+}
+
+}  // namespace
+}  // namespace vigil::sim

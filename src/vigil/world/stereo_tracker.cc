@@ -1,0 +1,441 @@
+#include "vigil/world/stereo_tracker.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace vigil {
+
+bool StereoTrackerOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = "StereoTrackerOptions: " + what;
+    return false;
+  };
+  if (!(ball_radius_m > 0.0)) return fail("ball_radius_m must be > 0, got " + std::to_string(ball_radius_m));
+  if (!(exposure_s >= 0.0)) return fail("exposure_s must be >= 0, got " + std::to_string(exposure_s));
+  if (!(gate_chi2 > 0.0)) return fail("gate_chi2 must be > 0, got " + std::to_string(gate_chi2));
+  if (confirm_fields < 1) return fail("confirm_fields must be >= 1, got " + std::to_string(confirm_fields));
+  if (max_missed_fields < 1) return fail("max_missed_fields must be >= 1, got " + std::to_string(max_missed_fields));
+  if (search_interval_fields < 1)
+    return fail("search_interval_fields must be >= 1, got " + std::to_string(search_interval_fields));
+  if (expected_balls < 0) return fail("expected_balls must be >= 0, got " + std::to_string(expected_balls));
+  std::string sub;
+  if (!windows.IsValid(&sub)) return fail(sub);
+  if (!search.IsValid(&sub)) return fail(sub);
+  return true;
+}
+
+double BallEstimate::sigma_m() const { return std::sqrt(position_covariance_m2.trace() / 3.0); }
+
+namespace {
+
+double largest_sigma_m(const Eigen::Matrix3d& P) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(P, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, es.eigenvalues()(2)));
+}
+
+}  // namespace
+
+StereoTracker::StereoTracker(CameraRig rig, const StereoTrackerOptions& options)
+    : rig_(std::move(rig)), o_(options), windows_(options.windows) {
+  std::string error;
+  if (!o_.IsValid(&error)) throw std::invalid_argument(error);
+  if (rig_.size() < 2)
+    throw std::invalid_argument("StereoTracker: the rig needs at least two cameras, has " +
+                                std::to_string(rig_.size()));
+}
+
+double StereoTracker::expected_radius_px(const PinholeCamera& camera, const Eigen::Vector3d& p) const {
+  const double depth = camera.to_camera(p).z();
+  return depth > 1e-3 ? o_.ball_radius_m * camera.focal_px() / depth : 0.0;
+}
+
+
+void StereoTracker::report_impact(const ImpactReport& impact) {
+  auto it = std::upper_bound(pending_impacts_.begin(), pending_impacts_.end(), impact.t_s,
+                             [](double t, const ImpactReport& r) { return t < r.t_s; });
+  pending_impacts_.insert(it, impact);
+}
+
+StereoTracker::Track* StereoTracker::track_for_impact(const ImpactReport& impact,
+                                                      std::vector<Track>& tracks) const {
+  Track* best = nullptr;
+  double best_score = 1e300;
+  for (Track& t : tracks) {
+    if (t.status == Status::kCoasting) continue;
+    const BallisticState s = t.filter.peek(impact.t_s);
+    if (impact.body) {
+      const double d = (s.position() - impact.body->position_m).norm();
+      if (d < o_.impact_radius_m && d < best_score) best_score = d, best = &t;
+    } else if (s.velocity().z() < 0.0 && s.position().z() < best_score) {
+      // A bat meets a falling ball at the bottom of its flight.
+      best_score = s.position().z();
+      best = &t;
+    }
+  }
+  return best;
+}
+
+void StereoTracker::apply_impacts_until(double t_s, FieldReport& report) {
+  std::size_t n = 0;
+  for (; n < pending_impacts_.size() && pending_impacts_[n].t_s <= t_s; ++n) {
+    const ImpactReport& impact = pending_impacts_[n];
+    if (Track* track = track_for_impact(impact, tracks_)) {
+      track->filter.predict(impact.t_s);
+      track->filter.apply_impact(impact.body);
+      ++report.impacts_reported;
+    }
+  }
+  pending_impacts_.erase(pending_impacts_.begin(), pending_impacts_.begin() + static_cast<long>(n));
+}
+
+FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView> images) {
+  FieldReport report;
+  report.t_capture_s = t_capture_s;
+  if (!(t_capture_s > last_t_s_) || static_cast<int>(images.size()) != rig_.size()) {
+    ++out_of_order_;
+    return report;
+  }
+  last_t_s_ = t_capture_s;
+  ++fields_;
+  const double t_mid = t_capture_s;
+
+  // 1. impacts, 2. predict (inside measure_windows), 3.-4. place and measure
+  apply_impacts_until(t_mid, report);
+  std::vector<BallisticFilter> before;
+  before.reserve(tracks_.size());
+  for (const Track& t : tracks_) before.push_back(t.filter);
+  measure_windows(t_mid, images, report);
+
+  // 5. update each track from its own windows
+  std::vector<WindowRecord*> mine;
+  for (std::size_t k = 0; k < tracks_.size(); ++k) {
+    Track& track = tracks_[k];
+    if (track.status == Status::kCoasting) continue;
+    mine.clear();
+    for (WindowRecord& r : report.window_records)
+      if (r.track_id == track.id) mine.push_back(&r);
+    const bool flying = track.status == Status::kTracked;
+    const Track saved = track;
+    const int gated_before = report.gated_out;
+    update_track(track, t_mid, mine, report);
+    // Every valid centroid failed the gate of a confirmed ball: a hit nobody
+    // reported. Assume it halfway between the last field and this one, with
+    // the velocity unknown again, and try once more.
+    auto any_used = [&] {
+      return std::any_of(mine.begin(), mine.end(), [](const WindowRecord* r) { return r->used; });
+    };
+    const bool any_valid = std::any_of(mine.begin(), mine.end(), [](const WindowRecord* r) {
+      return r->verdict == WindowVerdict::kValid;
+    });
+    if (flying && o_.detect_impacts && any_valid && !any_used()) {
+      const Track first = track;
+      const int gated_first = report.gated_out;
+      track = saved;
+      report.gated_out = gated_before;
+      track.filter = before[k];
+      track.filter.predict(0.5 * (track.filter.time() + t_mid));
+      track.filter.apply_impact(std::nullopt);
+      track.filter.predict(t_mid);
+      update_track(track, t_mid, mine, report);
+      if (any_used()) {
+        ++report.impacts_detected;
+      } else {  // not an impact after all: keep the plain prediction
+        track = first;
+        report.gated_out = gated_first;
+      }
+    }
+  }
+
+  // 6. search, 7. prune
+  search(t_mid, images, report);
+  prune(t_mid, report);
+  for (const Track& t : tracks_) report.tracked += t.status == Status::kTracked ? 1 : 0;
+  return report;
+}
+
+void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> images,
+                                    FieldReport& report) {
+  std::vector<WindowRequest> requests;
+  std::vector<int> request_track;
+  std::vector<Window> windows;
+  std::vector<WindowMeasurement> measurements;
+  for (Track& track : tracks_) {
+    if (track.status != Status::kCoasting) track.filter.predict(t_mid_s);
+    track.camera_failures.resize(rig_.size(), 0);
+  }
+  for (int c = 0; c < rig_.size(); ++c) {
+    const PinholeCamera& camera = rig_.camera(c);
+    requests.clear();
+    request_track.clear();
+    for (const Track& track : tracks_) {
+      if (track.status == Status::kCoasting) continue;
+      const BallisticState& s = track.filter.state();
+      const auto px = camera.project(s.position());
+      if (!px) continue;  // behind this camera: nothing to look at
+      const Eigen::Matrix<double, 2, 3> J = camera.projection_jacobian(s.position());
+      WindowRequest r;
+      r.ball_id = track.id;
+      r.predicted_px = *px;
+      r.covariance_px2 = J * s.position_covariance() * J.transpose();
+      r.ball_radius_px = expected_radius_px(camera, s.position());
+      const Eigen::Vector2d image_velocity = J * s.velocity();
+      r.blur_px = image_velocity.norm() * o_.exposure_s;
+      if (image_velocity.norm() > 1e-9) r.blur_direction = image_velocity.normalized();
+      r.consecutive_failures = track.camera_failures[c];
+      requests.push_back(r);
+      request_track.push_back(track.id);
+    }
+    if (requests.empty()) continue;
+    windows_.place_into(requests, images[c].width, images[c].height, windows);
+    windows_.measure_into(images[c], windows, measurements);
+    for (std::size_t i = 0; i < windows.size(); ++i) {
+      WindowRecord rec;
+      rec.track_id = request_track[i];
+      rec.camera = c;
+      rec.window = windows[i];
+      rec.verdict = measurements[i].verdict;
+      rec.predicted_px = requests[i].predicted_px;
+      rec.centroid_px = measurements[i].centroid_px;
+      rec.covariance_px2 = measurements[i].covariance_px2;
+      rec.out_of_frame = measurements[i].out_of_frame;
+      rec.pixels_examined = measurements[i].moments.pixels_examined;
+      report.window_pixels += rec.pixels_examined;
+      ++report.windows;
+      if (rec.out_of_frame) {
+        ++report.out_of_frame;
+      } else {
+        switch (rec.verdict) {
+          case WindowVerdict::kValid: ++report.valid; break;
+          case WindowVerdict::kEmpty: ++report.empty; break;
+          case WindowVerdict::kNotABall: ++report.not_a_ball; break;
+          case WindowVerdict::kTruncated: ++report.truncated; break;
+        }
+      }
+      report.window_records.push_back(rec);
+    }
+  }
+}
+
+void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,
+                                 FieldReport& report) {
+  bool measured = false;
+  bool any_in_frame = false;
+  const Eigen::Vector3d predicted_m = track.filter.state().position();
+  std::vector<PixelObservation> raw;
+  for (WindowRecord* r : records) {
+    r->used = false;
+    // A window of a ball predicted outside the image may still overlap it;
+    // failing to see a ball that is (probably) not there is no miss.
+    if (r->window.predicted_in_frame) any_in_frame = true;
+    if (r->verdict != WindowVerdict::kValid) continue;
+    const PinholeCamera& camera = rig_.camera(r->camera);
+    const auto in = track.filter.pixel_innovation(camera, r->centroid_px, r->covariance_px2);
+    if (!in || in->nis > o_.gate_chi2) {
+      ++report.gated_out;
+      continue;
+    }
+    track.filter.apply_pixel_update(camera, r->covariance_px2, *in);
+    r->used = true;
+    measured = true;
+    raw.push_back({r->camera, r->centroid_px, std::sqrt(r->covariance_px2(0, 0))});
+  }
+  for (WindowRecord* r : records) {
+    if (!r->window.predicted_in_frame && !r->used) continue;
+    int& failures = track.camera_failures[r->camera];
+    failures = r->used ? 0 : failures + 1;
+  }
+  // The latest attempt for this track replaces an earlier one (the impact
+  // retry runs this twice).
+  std::erase_if(report.track_points, [&](const FieldReport::TrackPoint& p) { return p.track_id == track.id; });
+  FieldReport::TrackPoint point;
+  point.track_id = track.id;
+  point.confirmed = track.status == Status::kTracked;
+  point.cameras_used = static_cast<int>(raw.size());
+  point.predicted_m = predicted_m;
+  point.filtered_m = track.filter.state().position();
+  if (raw.size() >= 2) {
+    if (auto tri = rig_.triangulate(raw)) point.raw_m = tri->position_m;
+  }
+  report.track_points.push_back(point);
+  track.seen_last_field = measured;
+  if (measured) {
+    ++track.valid_fields;
+    track.missed_fields = 0;
+    track.last_seen_t_s = t_mid_s;
+    if (track.status == Status::kTentative && track.valid_fields >= o_.confirm_fields)
+      track.status = Status::kTracked;
+  } else if (any_in_frame) {
+    ++track.missed_fields;
+  }
+  track.last_update_t_s = t_mid_s;
+}
+
+void StereoTracker::search(double t_mid_s, std::span<const ImageView> images, FieldReport& report) {
+  int live = 0;
+  bool coasting = false;
+  for (const Track& t : tracks_) {
+    if (t.status == Status::kCoasting) coasting = true;
+    else ++live;
+  }
+  ++fields_since_search_;
+  const bool missing = o_.expected_balls > 0 ? live < o_.expected_balls : false;
+  const bool due = fields_since_search_ >= o_.search_interval_fields;
+  if (!(missing || coasting || due || live == 0)) return;
+  fields_since_search_ = 0;
+  report.searched = 1;
+
+  // Blobs outside every window of this field, per camera.
+  std::vector<std::vector<Blob>> blobs(rig_.size());
+  std::vector<PixelRect> skip;
+  for (int c = 0; c < rig_.size(); ++c) {
+    skip.clear();
+    for (const WindowRecord& r : report.window_records)
+      if (r.camera == c && !r.window.rect.empty()) skip.push_back(r.window.rect);
+    SearchStats stats;
+    find_blobs(images[c], o_.search, skip, search_scratch_, blobs[c], &stats);
+    report.search_pixels += stats.pixels_examined;
+  }
+
+  // Pair blobs across cameras: triangulate, check the rays agree, the point
+  // lies in the volume and each blob is as large as a ball at that depth.
+  struct Candidate {
+    Triangulation tri;
+    int cam_a, blob_a, cam_b, blob_b;
+  };
+  std::vector<Candidate> candidates;
+  for (int a = 0; a < rig_.size(); ++a) {
+    for (int b = a + 1; b < rig_.size(); ++b) {
+      for (std::size_t i = 0; i < blobs[a].size(); ++i) {
+        for (std::size_t j = 0; j < blobs[b].size(); ++j) {
+          const PixelObservation obs[2] = {{a, {blobs[a][i].cx_px, blobs[a][i].cy_px}, 0.5},
+                                           {b, {blobs[b][j].cx_px, blobs[b][j].cy_px}, 0.5}};
+          const auto tri = rig_.triangulate(obs);
+          if (!tri || tri->rms_reprojection_px > o_.max_pair_reprojection_px) continue;
+          if (!o_.volume.contains(tri->position_m)) continue;
+          // Each blob must be as large as a ball at that depth. The ballness
+          // test proper needs the blur, which a ball nobody tracks has no
+          // estimate of: here only the size decides, the windows that
+          // follow judge the shape.
+          bool sized = true;
+          for (const auto& [cam, blob] : {std::pair{a, &blobs[a][i]}, std::pair{b, &blobs[b][j]}}) {
+            const double expected = expected_radius_px(rig_.camera(cam), tri->position_m);
+            const double radius = std::sqrt(blob->area_px / std::numbers::pi);
+            if (!(radius >= o_.min_radius_ratio * expected && radius <= o_.max_radius_ratio * expected))
+              sized = false;
+          }
+          if (sized) candidates.push_back({*tri, a, static_cast<int>(i), b, static_cast<int>(j)});
+        }
+      }
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+    return x.tri.rms_reprojection_px < y.tri.rms_reprojection_px;
+  });
+  std::vector<std::vector<bool>> used(rig_.size());
+  for (int c = 0; c < rig_.size(); ++c) used[c].assign(blobs[c].size(), false);
+  std::vector<Eigen::Vector3d> accepted;
+  for (const Candidate& cand : candidates) {
+    if (used[cand.cam_a][cand.blob_a] || used[cand.cam_b][cand.blob_b]) continue;
+    const Eigen::Vector3d p = cand.tri.position_m;
+    // Already tracked (its window failed this field, or it is still
+    // tentative): no second track for the same ball.
+    bool known = false;
+    for (const Track& t : tracks_) {
+      if (t.status == Status::kCoasting) continue;
+      const double gate = 3.0 * largest_sigma_m(t.filter.state().position_covariance()) +
+                          4.0 * o_.ball_radius_m;
+      if ((t.filter.state().position() - p).norm() < gate) known = true;
+    }
+    for (const Eigen::Vector3d& q : accepted)
+      if ((q - p).norm() < 4.0 * o_.ball_radius_m) known = true;
+    used[cand.cam_a][cand.blob_a] = used[cand.cam_b][cand.blob_b] = true;
+    if (known) continue;
+    accepted.push_back(p);
+
+    // A lost ball found again keeps its identity: the coasting track whose
+    // prediction explains the point best.
+    Track* best = nullptr;
+    double best_d2 = o_.reacquire_chi2;
+    for (Track& t : tracks_) {
+      if (t.status != Status::kCoasting) continue;
+      t.filter.predict(t_mid_s);
+      const auto in = t.filter.position_innovation(p, cand.tri.covariance_m2);
+      if (in.nis < best_d2) best_d2 = in.nis, best = &t;
+    }
+    if (best) {
+      const auto in = best->filter.position_innovation(p, cand.tri.covariance_m2);
+      best->filter.apply_position_update(cand.tri.covariance_m2, in);
+      best->status = Status::kTracked;
+      best->missed_fields = 0;
+      best->last_seen_t_s = t_mid_s;
+      best->seen_last_field = true;
+      std::fill(best->camera_failures.begin(), best->camera_failures.end(), 0);
+      ++report.reacquired;
+      continue;
+    }
+    Track t;
+    t.id = next_id_++;
+    t.filter = BallisticFilter(o_.flight);
+    t.filter.init(t_mid_s, p, cand.tri.covariance_m2, Eigen::Vector3d::Zero(),
+                  o_.flight.init_velocity_sigma_m_s);
+    t.valid_fields = 1;
+    t.last_seen_t_s = t_mid_s;
+    t.last_update_t_s = t_mid_s;
+    t.seen_last_field = true;
+    t.camera_failures.assign(rig_.size(), 0);
+    if (t.valid_fields >= o_.confirm_fields) t.status = Status::kTracked;
+    tracks_.push_back(std::move(t));
+    ++report.acquired;
+  }
+}
+
+void StereoTracker::prune(double t_mid_s, FieldReport& report) {
+  for (Track& t : tracks_) {
+    if (t.status == Status::kCoasting) continue;
+    const Eigen::Vector3d p = t.filter.state().position();
+    const bool lost = t.missed_fields > o_.max_missed_fields ||
+                      largest_sigma_m(t.filter.state().position_covariance()) > o_.max_position_sigma_m ||
+                      p.z() < o_.volume.min().z();
+    if (t.status == Status::kTentative && (t.missed_fields >= 2 || lost)) {
+      t.status = Status::kCoasting;
+      t.last_seen_t_s = -1e300;  // never seen for real: dropped below
+      ++report.dropped;
+    } else if (t.status == Status::kTracked && lost) {
+      t.status = Status::kCoasting;
+      ++report.lost;
+    }
+  }
+  std::erase_if(tracks_, [&](const Track& t) {
+    return t.status == Status::kCoasting && t_mid_s - t.last_seen_t_s > o_.coast_s;
+  });
+}
+
+std::vector<BallEstimate> StereoTracker::state_at(double t_s) const {
+  std::vector<Track> tracks = tracks_;
+  for (const ImpactReport& impact : pending_impacts_) {
+    if (impact.t_s > t_s) break;
+    if (Track* track = track_for_impact(impact, tracks)) {
+      track->filter.predict(impact.t_s);
+      track->filter.apply_impact(impact.body);
+    }
+  }
+  std::vector<BallEstimate> out;
+  for (const Track& t : tracks) {
+    if (t.status != Status::kTracked) continue;
+    const BallisticState s = t.filter.peek(t_s);
+    BallEstimate e;
+    e.id = t.id;
+    e.t_s = std::max(t_s, s.t_s);
+    e.position_m = s.position();
+    e.velocity_m_s = s.velocity();
+    e.position_covariance_m2 = s.position_covariance();
+    e.seen_last_field = t.seen_last_field;
+    out.push_back(e);
+  }
+  return out;
+}
+
+}  // namespace vigil

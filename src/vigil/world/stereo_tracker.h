@@ -1,0 +1,205 @@
+// The juggling sensor's world: every ball seen by a calibrated rig, tracked
+// through attention windows (paper 000, sections 3 and 4).
+//
+// One field (a set of images captured together) goes through named stages:
+//   1. impacts   reported impacts up to the field's time change velocities
+//   2. predict   each track's state at the field's (mid-exposure) time
+//   3. place     one window per track and camera, centred on the projection
+//                of the prediction, sized by its covariance (window_manager)
+//   4. measure   moments and ballness inside the windows only
+//   5. update    an extended Kalman update per camera with a valid centroid,
+//                behind a chi-squared gate; a flying ball whose every
+//                measurement fails the gate has been hit: an impact is
+//                assumed halfway since the last field and the update retried
+//   6. search    a full-frame search for blobs outside all windows, when a
+//                ball is missing or lost, and every search_interval fields;
+//                blobs are paired across cameras by triangulation, re-identify
+//                lost tracks first, else start tentative tracks
+//   7. prune     tracks lost in view go to "coasting" (kept for re-
+//                identification, not output); old coasting tracks end
+// The world can be asked for its state at any time: state_at(t) extrapolates
+// every output track (the paper's latency compensation to 1 kHz).
+//
+// No I/O and no clock: images come in as views, times as numbers.
+#pragma once
+
+#include "vigil/attention/full_frame_search.h"
+#include "vigil/attention/window_manager.h"
+#include "vigil/cameras/camera_rig.h"
+#include "vigil/filters/ballistic_filter.h"
+
+#include <Eigen/Geometry>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace vigil {
+
+struct StereoTrackerOptions {
+  BallisticFilterOptions flight;
+  /// Thresholds sit between the background and the ball's unlit side: a
+  /// higher one cuts the shaded rim and biases the centroid towards the light.
+  WindowOptions windows = [] {
+    WindowOptions w;
+    w.threshold = 40;
+    return w;
+  }();
+  BlobSearchOptions search = [] {
+    BlobSearchOptions b;
+    b.threshold = 40;
+    b.min_area_px = 10.0;
+    return b;
+  }();
+  double ball_radius_m = 0.035;
+  /// Exposure time: a moving ball smears over |image velocity| * exposure
+  /// pixels, which the window size and the ballness test allow for. Image
+  /// times are mid-exposure, where the centroid of the smear is.
+  double exposure_s = 0.0;
+  /// Chi-squared gate for one centroid (2 dof): 99.9 %.
+  double gate_chi2 = 13.8;
+  /// Balls expected in the scene; 0: unknown. While fewer are tracked, every
+  /// field gets a full-frame search.
+  int expected_balls = 0;
+  /// A full-frame search for new balls every this many fields regardless.
+  int search_interval_fields = 30;
+  /// A tentative track becomes an output after this many valid fields.
+  int confirm_fields = 3;
+  /// A track predicted in view of some camera but measured in none for this
+  /// many fields in a row is lost (coasting).
+  int max_missed_fields = 8;
+  /// ...or when its position is this uncertain (1-sigma, largest axis).
+  double max_position_sigma_m = 0.6;
+  /// Coasting tracks are re-identified by the search within this time.
+  double coast_s = 2.0;
+  /// Stereo pairing: largest RMS reprojection error of a triangulated pair.
+  double max_pair_reprojection_px = 2.5;
+  /// Image radius of a paired blob against the one its depth predicts.
+  double min_radius_ratio = 0.6, max_radius_ratio = 1.6;
+  /// Balls live in this box (world, metres); pairs outside it are ghosts.
+  Eigen::AlignedBox3d volume{Eigen::Vector3d(-3, -3, -0.5), Eigen::Vector3d(3, 3, 5)};
+  /// Re-identification gate of a coasting track (3 dof Mahalanobis^2).
+  double reacquire_chi2 = 16.3;
+  /// Impact detection from the innovations is on unless impacts come from a
+  /// file that is known to be complete.
+  bool detect_impacts = true;
+  /// A reported impact applies to the track within this distance of the
+  /// striking body (or, without its position, to the lowest falling ball).
+  double impact_radius_m = 0.3;
+
+  bool IsValid(std::string* error) const;
+};
+
+/// One ball as the world reports it.
+struct BallEstimate {
+  int id = 0;
+  double t_s = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_m_s = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d position_covariance_m2 = Eigen::Matrix3d::Zero();
+  /// RMS 1-sigma position uncertainty per axis: sqrt(trace(P_pp) / 3).
+  double sigma_m() const;
+  bool seen_last_field = false;  // measured in the latest field (else predicted)
+};
+
+/// What one camera's window did in one field (for statistics and figures).
+struct WindowRecord {
+  int track_id = 0;
+  int camera = 0;
+  Window window;
+  WindowVerdict verdict = WindowVerdict::kEmpty;
+  Eigen::Vector2d predicted_px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d centroid_px = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d covariance_px2 = Eigen::Matrix2d::Identity();  // of the centroid
+  bool out_of_frame = false;  // the window lies wholly outside the image
+  long pixels_examined = 0;
+  bool used = false;  // passed the gate and updated the track
+};
+
+struct FieldReport {
+  double t_capture_s = 0.0;
+  long window_pixels = 0;   // pixels read by windows, all cameras
+  long search_pixels = 0;   // pixels read by the full-frame search
+  int windows = 0;
+  int valid = 0, empty = 0, not_a_ball = 0, truncated = 0, out_of_frame = 0;
+  int gated_out = 0;        // valid centroids that failed the gate
+  int impacts_reported = 0, impacts_detected = 0;
+  int searched = 0;         // 1 when a full-frame search ran
+  int acquired = 0, reacquired = 0, lost = 0, dropped = 0;
+  int tracked = 0;          // output tracks after this field
+  std::vector<WindowRecord> window_records;
+  /// Each live track at this field: its prediction (what placed the
+  /// windows), its estimate after the update, and the raw triangulation of
+  /// its used centroids when two or more cameras measured it: the reference
+  /// against which the observer's accuracy is judged.
+  struct TrackPoint {
+    int track_id = 0;
+    bool confirmed = false;
+    int cameras_used = 0;
+    Eigen::Vector3d predicted_m = Eigen::Vector3d::Zero();
+    Eigen::Vector3d filtered_m = Eigen::Vector3d::Zero();
+    std::optional<Eigen::Vector3d> raw_m;
+  };
+  std::vector<TrackPoint> track_points;
+};
+
+class StereoTracker {
+ public:
+  /// Throws std::invalid_argument when the options are invalid or the rig
+  /// has fewer than two cameras.
+  StereoTracker(CameraRig rig, const StereoTrackerOptions& options);
+
+  /// One field: one image per rig camera (in rig order), all captured at
+  /// t_capture_s (mid-exposure). Fields must come in capture order; an
+  /// older field is counted and ignored.
+  FieldReport process(double t_capture_s, std::span<const ImageView> images);
+
+  /// Impacts must be reported before the first field captured after them.
+  void report_impact(const ImpactReport& impact);
+
+  /// Every output track predicted to t_s (latency compensation); pending
+  /// impacts up to t_s are applied in the prediction.
+  std::vector<BallEstimate> state_at(double t_s) const;
+
+  const CameraRig& rig() const { return rig_; }
+  const StereoTrackerOptions& options() const { return o_; }
+  long fields() const { return fields_; }
+  long fields_out_of_order() const { return out_of_order_; }
+
+ private:
+  enum class Status { kTentative, kTracked, kCoasting };
+  struct Track {
+    int id = 0;
+    Status status = Status::kTentative;
+    BallisticFilter filter;
+    int valid_fields = 0;
+    int missed_fields = 0;            // in view but not measured, in a row
+    std::vector<int> camera_failures; // per camera, in a row
+    double last_seen_t_s = 0.0;
+    double last_update_t_s = 0.0;
+    bool seen_last_field = false;
+  };
+
+  void apply_impacts_until(double t_s, FieldReport& report);
+  Track* track_for_impact(const ImpactReport& impact, std::vector<Track>& tracks) const;
+  void measure_windows(double t_mid_s, std::span<const ImageView> images, FieldReport& report);
+  void update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,
+                    FieldReport& report);
+  void search(double t_mid_s, std::span<const ImageView> images, FieldReport& report);
+  void prune(double t_mid_s, FieldReport& report);
+  double expected_radius_px(const PinholeCamera& camera, const Eigen::Vector3d& p) const;
+
+  CameraRig rig_;
+  StereoTrackerOptions o_;
+  WindowManager windows_;
+  std::vector<Track> tracks_;
+  std::vector<ImpactReport> pending_impacts_;  // sorted by time
+  int next_id_ = 1;
+  long fields_ = 0;
+  long out_of_order_ = 0;
+  double last_t_s_ = -1e300;
+  long fields_since_search_ = 1 << 20;
+  BlobSearchScratch search_scratch_;
+};
+
+}  // namespace vigil
