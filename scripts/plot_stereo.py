@@ -39,6 +39,20 @@ def num(text):
     return float(text) if text not in ("", None) else math.nan
 
 
+def shaded_spans(points):
+    """(start, end) of runs of fields in which the track was not measured."""
+    spans, start = [], None
+    for p in points:
+        if p[1] == 0 and start is None:
+            start = p[0]
+        elif p[1] > 0 and start is not None:
+            spans.append((start, p[0]))
+            start = None
+    if start is not None:
+        spans.append((start, points[-1][0]))
+    return spans
+
+
 def height(args):
     truth = {}
     for r in rows(args.truth):
@@ -64,7 +78,8 @@ def height(args):
         return math.dist((near[1], near[2], near[3]), (z0, x0, y0))
     ball = min(truth, key=dist)
 
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True,
+                                     gridspec_kw={"height_ratios": [2.2, 1]})
     tt = [p for p in truth[ball] if lo <= p[0] <= hi]
     ax.plot([p[0] for p in tt], [p[1] for p in tt], color="black", lw=1.0, label="truth")
     oo = [p for p in out[track] if lo <= p[0] <= hi]
@@ -75,16 +90,18 @@ def height(args):
     ax.plot([p[0] for p in raw], [p[2] for p in raw], ".", color="tab:red", ms=4,
             label="raw triangulation (fields)")
     # Shade runs of fields without a measurement (out of view or occluded).
-    start = None
-    for p in pp:
-        if p[1] == 0 and start is None:
-            start = p[0]
-        elif p[1] > 0 and start is not None:
-            ax.axvspan(start, p[0], color="0.85", lw=0)
-            start = None
-    if start is not None:
-        ax.axvspan(start, pp[-1][0], color="0.85", lw=0)
-    ax.set_xlabel("time, s")
+    for a, b in shaded_spans(pp):
+        ax.axvspan(a, b, color="0.85", lw=0)
+    for a, b in shaded_spans(pp):
+        ax_err.axvspan(a, b, color="0.85", lw=0)
+    # 3D error of the output against the truth at the same instant (ms grid).
+    truth_at = {round(p[0], 4): p for p in truth[ball]}
+    err = [(p[0], 1e3 * math.dist((p[1], p[2], p[3]), (truth_at[round(p[0], 4)][1:])))
+           for p in oo if round(p[0], 4) in truth_at]
+    ax_err.plot([e[0] for e in err], [e[1] for e in err], color="tab:blue", lw=0.8)
+    ax_err.set_ylabel("3D error, mm")
+    ax_err.set_xlabel("time, s")
+    ax_err.grid(alpha=0.3)
     ax.set_ylabel("height z, m")
     ax.set_title(args.title or "Height through flights out of view (shaded: no measurement)")
     ax.legend(loc="upper right", fontsize=8)
@@ -98,6 +115,7 @@ def windows(args):
     lo = args.t_from if args.t_from is not None else -math.inf
     hi = args.t_to if args.t_to is not None else math.inf
     seen_tracks = {}
+    extent = [math.inf, math.inf, -math.inf, -math.inf]
     marks = {"valid": "o", "not_a_ball": "x", "truncated": "^", "empty": "s"}
     for r in rows(args.windows):
         t = float(r["t_s"])
@@ -107,6 +125,7 @@ def windows(args):
         colour = COLOURS[(track - 1) % len(COLOURS)]
         x0, y0, x1, y1 = (int(r[k]) for k in ("x0", "y0", "x1", "y1"))
         if x1 > x0 and y1 > y0:
+            extent = [min(extent[0], x0), min(extent[1], y0), max(extent[2], x1), max(extent[3], y1)]
             ax.add_patch(patches.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=0.6,
                                            ec=colour, alpha=0.6))
         verdict = r["verdict"]
@@ -121,8 +140,12 @@ def windows(args):
     ax.plot([], [], "o", color="0.3", ms=3, label="centroid (valid)")
     ax.plot([], [], "x", color="0.3", label="not a ball (merged): prediction")
     ax.plot([], [], "^", color="0.3", mfc="none", label="truncated: prediction")
-    ax.set_xlim(0, args.width)
-    ax.set_ylim(args.height, 0)  # image rows grow downwards
+    if args.full or not math.isfinite(extent[0]):
+        ax.set_xlim(0, args.width)
+        ax.set_ylim(args.height, 0)  # image rows grow downwards
+    else:  # zoom on the windows
+        ax.set_xlim(max(0, extent[0] - 40), min(args.width, extent[2] + 40))
+        ax.set_ylim(min(args.height, extent[3] + 40), max(0, extent[1] - 40))
     ax.set_aspect("equal")
     ax.set_xlabel("u, px")
     ax.set_ylabel("v, px")
@@ -145,6 +168,7 @@ def main():
     w.add_argument("--camera", type=int, default=0)
     w.add_argument("--width", type=int, default=1280)
     w.add_argument("--height", type=int, default=1024)
+    w.add_argument("--full", action="store_true", help="the whole image, not the windows' extent")
     for s in (h, w):
         s.add_argument("--from", dest="t_from", type=float)
         s.add_argument("--to", dest="t_to", type=float)

@@ -13,6 +13,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "vigil/attention/full_frame_search.h"
 #include "vigil/attention/test_scene.h"
 #include "vigil/attention/window_manager.h"
@@ -128,8 +132,10 @@ void BM_FullFrameSearch(benchmark::State& state) {
 }
 BENCHMARK(BM_FullFrameSearch);
 
-// (d) The floor: read every byte of both frames once (sum of 64-bit words,
-// which the compiler vectorises), doing nothing with them.
+// (d) The floor: read every byte of both frames once and do nothing with
+// them but a 64-bit add (four independent SSE2 accumulators, 64 bytes per
+// round, so the adds never wait on each other and the loads set the pace).
+// The scalar loop is the fallback without SSE2.
 void BM_MemoryRead(benchmark::State& state) {
   for (auto _ : state) {
     std::uint64_t sum = 0;
@@ -137,7 +143,20 @@ void BM_MemoryRead(benchmark::State& state) {
       const auto& img = scene().image[c];
       for (int y = 0; y < img.height; ++y) {
         const std::uint8_t* row = img.pixels.data() + y * img.stride;
-        for (int x = 0; x + 8 <= img.width; x += 8) {
+        int x = 0;
+#if defined(__SSE2__)
+        __m128i a0 = _mm_setzero_si128(), a1 = a0, a2 = a0, a3 = a0;
+        for (; x + 64 <= img.width; x += 64) {
+          a0 = _mm_add_epi64(a0, _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x)));
+          a1 = _mm_add_epi64(a1, _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x + 16)));
+          a2 = _mm_add_epi64(a2, _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x + 32)));
+          a3 = _mm_add_epi64(a3, _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x + 48)));
+        }
+        const __m128i a = _mm_add_epi64(_mm_add_epi64(a0, a1), _mm_add_epi64(a2, a3));
+        sum += static_cast<std::uint64_t>(_mm_cvtsi128_si64(a)) +
+               static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(a, a)));
+#endif
+        for (; x + 8 <= img.width; x += 8) {
           std::uint64_t word;
           std::memcpy(&word, row + x, 8);
           sum += word;

@@ -36,43 +36,75 @@ inline void runs_from_mask(std::uint64_t mask, int base, bool& open, int& start,
   }
 }
 
-// Emits the runs [x0, x1) of pixels >= threshold in row[a, b), in order.
-template <typename Emit>
-inline void scan_segment(const std::uint8_t* row, int a, int b, std::uint8_t threshold, Emit&& emit) {
+#if defined(__SSE2__)
+// Bit i of the result: p[i] >= t, for 16 pixels (v >= t <=> max(v, t) == v
+// for unsigned bytes; SSE2 has an unsigned max but no unsigned compare).
+inline std::uint64_t bright16(__m128i v, __m128i t) {
+  return static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(v, t), v)));
+}
+inline __m128i load16(const std::uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
+
+// Any of the n = 64 k pixels at p bright <=> their maximum is: one compare
+// per 64 or 128 pixels, the rest are byte maxima that pipeline freely.
+inline bool any_bright128(const std::uint8_t* p, __m128i t) {
+  const __m128i a = _mm_max_epu8(_mm_max_epu8(load16(p), load16(p + 16)), _mm_max_epu8(load16(p + 32), load16(p + 48)));
+  const __m128i b =
+      _mm_max_epu8(_mm_max_epu8(load16(p + 64), load16(p + 80)), _mm_max_epu8(load16(p + 96), load16(p + 112)));
+  return bright16(_mm_max_epu8(a, b), t) != 0;
+}
+inline bool any_bright64(const std::uint8_t* p, __m128i t) {
+  return bright16(_mm_max_epu8(_mm_max_epu8(load16(p), load16(p + 16)), _mm_max_epu8(load16(p + 32), load16(p + 48))),
+                  t) != 0;
+}
+inline std::uint64_t bright64(const std::uint8_t* p, __m128i t) {
+  return bright16(load16(p), t) | (bright16(load16(p + 16), t) << 16) | (bright16(load16(p + 32), t) << 32) |
+         (bright16(load16(p + 48), t) << 48);
+}
+#endif
+
+// The threshold, also broadcast to a vector once per search: building the
+// vector per row costs a store-forwarding stall (a byte stored, a word
+// loaded) that showed as a sixth of the search's time.
+struct Threshold {
+  explicit Threshold(std::uint8_t v)
+      : value(v)
+#if defined(__SSE2__)
+        ,
+        vector(_mm_set1_epi8(static_cast<char>(v)))
+#endif
+  {
+  }
+  std::uint8_t value;
+#if defined(__SSE2__)
+  __m128i vector;
+#endif
+};
+
+// Appends the runs [x0, x1) of pixels >= threshold in row[a, b), in order.
+void scan_segment(const std::uint8_t* row, int a, int b, const Threshold& thr, std::vector<BlobSearchRun>& runs) {
   bool open = false;
   int start = 0;
   int x = a;
+  const std::uint8_t threshold = thr.value;
+  auto emit = [&](int x0, int x1) { runs.push_back({x0, x1, -1}); };
 #if defined(__SSE2__)
-  // v >= t <=> max(v, t) == v for unsigned bytes.
-  const __m128i t = _mm_set1_epi8(static_cast<char>(threshold));
-  auto bright16 = [&](__m128i v) -> std::uint64_t {
-    return static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(v, t), v)));
-  };
-  for (; x + 64 <= b; x += 64) {
-    const std::uint8_t* p = row + x;
-    const __m128i v0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-    const __m128i v1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16));
-    const __m128i v2 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 32));
-    const __m128i v3 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 48));
-    // Any of the 64 bright <=> their maximum is: one compare for 64 pixels.
-    const __m128i hi = _mm_max_epu8(_mm_max_epu8(v0, v1), _mm_max_epu8(v2, v3));
-    if (bright16(hi) == 0) {
-      if (open) {
-        emit(start, x);
-        open = false;
-      }
-      continue;
+  const __m128i t = thr.vector;
+  for (;;) {
+    if (!open) {
+      // Background: nothing to carry, so skip dark stretches as fast as the
+      // bytes arrive. This loop is nearly all of the search's time.
+      while (x + 128 <= b && !any_bright128(row + x, t)) x += 128;
+      if (x + 64 <= b && !any_bright64(row + x, t)) x += 64;
     }
-    const std::uint64_t mask = bright16(v0) | (bright16(v1) << 16) | (bright16(v2) << 32) | (bright16(v3) << 48);
-    runs_from_mask(mask, x, open, start, emit);
+    if (x + 64 > b) break;
+    runs_from_mask(bright64(row + x, t), x, open, start, emit);
+    x += 64;
   }
   if (x < b) {
     const int n = b - x;
     std::uint64_t mask = 0;
     int i = 0;
-    for (; i + 16 <= n; i += 16) {
-      mask |= bright16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x + i))) << i;
-    }
+    for (; i + 16 <= n; i += 16) mask |= bright16(load16(row + x + i), t) << i;
     for (; i < n; ++i) mask |= static_cast<std::uint64_t>(row[x + i] >= threshold) << i;
     runs_from_mask(mask, x, open, start, emit);
     x = b;
@@ -141,17 +173,17 @@ void find_blobs(const ImageView& image, const BlobSearchOptions& options, std::s
   // A run on row y touches one on row y - 1 when their x ranges, widened by
   // one pixel for 8-connectivity (diagonal neighbours), overlap.
   const int reach = options.connectivity == 8 ? 1 : 0;
+  const Threshold threshold(options.threshold);
   for (int y = 0; y < image.height; ++y) {
     const std::uint8_t* row = image.row(y);
     current.clear();
-    auto emit = [&](int x0, int x1) { current.push_back({x0, x1, -1}); };
     attention_detail::for_each_free_segment(y, 0, image.width, skip, [&](int a, int b) {
       st.pixels_examined += b - a;
-      scan_segment(row, a, b, options.threshold, emit);
+      scan_segment(row, a, b, threshold, current);
     });
 
     std::size_t k = 0;  // first run of the previous row that may still touch
-    for (BlobSearchScratch::Run& r : current) {
+    for (BlobSearchRun& r : current) {
       while (k < previous.size() && previous[k].x1 + reach <= r.x0) ++k;
       int label = -1;
       // Do not advance k past runs that may also touch the next run.

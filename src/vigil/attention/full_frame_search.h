@@ -66,6 +66,14 @@ struct SearchStats {
   long dropped_over_max = 0;  // passed the area filter but beyond max_blobs
 };
 
+/// A horizontal run of bright pixels [x0, x1) on one row, and its label
+/// (internal to find_blobs; public only so that the scan can be a free
+/// function).
+struct BlobSearchRun {
+  int x0, x1;
+  int label;
+};
+
 /// Scratch reused between calls so that a warm search does not allocate.
 class BlobSearchScratch {
  public:
@@ -74,10 +82,6 @@ class BlobSearchScratch {
  private:
   friend void find_blobs(const ImageView&, const BlobSearchOptions&, std::span<const PixelRect>,
                          BlobSearchScratch&, std::vector<Blob>&, SearchStats*);
-  struct Run {
-    int x0, x1;  // half-open
-    int label;
-  };
   struct Sums {
     // Integer sums of x, y, x^2, y^2, x y over the component's pixels, with
     // x and y measured from the component's first pixel so that they stay
@@ -86,7 +90,7 @@ class BlobSearchScratch {
     int ox, oy;  // origin of the sums
     int x0, y0, x1, y1;
   };
-  std::vector<Run> previous_, current_;
+  std::vector<BlobSearchRun> previous_, current_;
   std::vector<int> parent_;
   std::vector<Sums> sums_;
   std::vector<int> order_;

@@ -50,13 +50,13 @@ int WindowManager::step_for_budget(int width, int height, long budget) {
   if (width <= 0 || height <= 0) return 1;
   budget = std::max(budget, 1L);
   // ceil(w/s) ceil(h/s) >= w h / s^2, so no s below sqrt(w h / budget)
-  // qualifies: start just under it and walk up (one or two steps).
+  // qualifies: start at its floor (rounding cannot move a square root by a
+  // whole unit) and walk up, one or two steps.
   const double area = static_cast<double>(width) * height;
-  int s = std::max(1, static_cast<int>(std::floor(std::sqrt(area / budget))));
+  int s = std::max(1, static_cast<int>(std::sqrt(area / static_cast<double>(budget))));
   auto samples = [&](int step) {
     return static_cast<long>((width + step - 1) / step) * ((height + step - 1) / step);
   };
-  while (s > 1 && samples(s - 1) <= budget) --s;
   while (samples(s) > budget) ++s;
   return s;
 }

@@ -61,57 +61,63 @@ inline void add_byte(RowSums& s, unsigned bits, std::int64_t k0) {
 }
 #endif
 
-// Samples k in [k0, k1) of a row at full resolution: the pixel of sample k
-// is p[k].
-inline RowSums row_sums_step1(const std::uint8_t* p, int k0, int k1, std::uint8_t threshold) {
-  RowSums s;
-  int k = k0;
+#if defined(__SSE2__)
+using ThresholdVector = __m128i;
+#else
+struct ThresholdVector {};
+#endif
+
+// Adds n contiguous samples p[0, n), of indices k_base + i, to the sums.
+// `t` is the threshold broadcast to 16 bytes, built once per window (per
+// row it would cost a store-forwarding stall each time).
+inline void add_contiguous(const std::uint8_t* p, int n, int k_base, std::uint8_t threshold,
+                           [[maybe_unused]] const ThresholdVector& t, RowSums& s) {
+  int i = 0;
 #if defined(__SSE2__)
   // v >= t  <=>  max(v, t) == v, for unsigned bytes (SSE2 has no unsigned
   // compare, but has an unsigned max).
-  const __m128i t = _mm_set1_epi8(static_cast<char>(threshold));
-  for (; k + 16 <= k1; k += 16) {
-    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + k));
+  for (; i + 16 <= n; i += 16) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + i));
     const unsigned mask = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(v, t), v)));
     if (mask == 0) continue;  // the common case: background
+    const int k = k_base + i;
     add_byte(s, mask & 0xffu, k);
     add_byte(s, mask >> 8, k + 8);
     if (s.k_first < 0) s.k_first = k + std::countr_zero(mask);
     s.k_last = k + 31 - std::countl_zero(mask);
   }
 #endif
-  for (; k < k1; ++k) {
-    if (p[k] >= threshold) {
+  for (; i < n; ++i) {
+    if (p[i] >= threshold) {
+      const std::int64_t k = k_base + i;
       ++s.n;
       s.sk += k;
-      s.skk += static_cast<std::int64_t>(k) * k;
-      if (s.k_first < 0) s.k_first = k;
-      s.k_last = k;
+      s.skk += k * k;
+      if (s.k_first < 0) s.k_first = static_cast<int>(k);
+      s.k_last = static_cast<int>(k);
     }
   }
-  return s;
 }
 
-// Samples k in [k0, k1) of a subsampled row: the pixel of sample k is
-// p[k * step]. Branch-free accumulation (bright pixels inside a ball would
-// otherwise mispredict at every edge); the first and last bright samples are
-// found afterwards by short scans from the two ends.
-inline RowSums row_sums_strided(const std::uint8_t* p, int k0, int k1, int step, std::uint8_t threshold) {
+// Samples k in [k0, k1) of a row; the pixel of sample k is row[k * step].
+// At full resolution the samples are contiguous. Subsampled, they are first
+// gathered into a small buffer (a load and a store each), so that the same
+// 16-at-a-time kernel counts them: three times faster than accumulating
+// strided samples one by one.
+inline RowSums row_sums(const std::uint8_t* row, int k0, int k1, int step, std::uint8_t threshold,
+                        const ThresholdVector& t) {
   RowSums s;
-  const std::uint8_t* q = p + static_cast<std::ptrdiff_t>(k0) * step;
-  for (int k = k0; k < k1; ++k, q += step) {
-    const std::int64_t b = *q >= threshold;
-    s.n += b;
-    s.sk += b * k;
-    s.skk += b * k * k;
+  if (step == 1) {
+    add_contiguous(row + k0, k1 - k0, k0, threshold, t, s);
+    return s;
   }
-  if (s.n > 0) {
-    int a = k0;
-    while (p[static_cast<std::ptrdiff_t>(a) * step] < threshold) ++a;
-    int z = k1 - 1;
-    while (p[static_cast<std::ptrdiff_t>(z) * step] < threshold) --z;
-    s.k_first = a;
-    s.k_last = z;
+  constexpr int kChunk = 256;
+  std::uint8_t buffer[kChunk];
+  for (int k = k0; k < k1; k += kChunk) {
+    const int n = std::min(kChunk, k1 - k);
+    const std::uint8_t* q = row + static_cast<std::ptrdiff_t>(k) * step;
+    for (int i = 0; i < n; ++i, q += step) buffer[i] = *q;
+    add_contiguous(buffer, n, k, threshold, t, s);
   }
   return s;
 }
@@ -146,6 +152,11 @@ BlobMoments window_moments(const ImageView& image, const PixelRect& window, int 
 
   // Window sums in sample indices (k, j). Products of indices stay far
   // below 2^63 for any image that fits in memory.
+#if defined(__SSE2__)
+  const ThresholdVector tv = _mm_set1_epi8(static_cast<char>(threshold));
+#else
+  const ThresholdVector tv;
+#endif
   std::int64_t n = 0, sk = 0, sj = 0, skk = 0, sjj = 0, skj = 0;
   long examined = 0;
   int k_min = nx, k_max = -1, j_min = ny, j_max = -1;
@@ -158,8 +169,7 @@ BlobMoments window_moments(const ImageView& image, const PixelRect& window, int 
       const int k1 = std::min(nx, first_sample_at_or_after(b, gx0, step));
       if (k1 <= k0) return;
       examined += k1 - k0;
-      const RowSums r = step == 1 ? row_sums_step1(row, k0, k1, threshold)
-                                  : row_sums_strided(row, k0, k1, step, threshold);
+      const RowSums r = row_sums(row, k0, k1, step, threshold, tv);
       if (r.n == 0) return;
       n += r.n;
       sk += r.sk;

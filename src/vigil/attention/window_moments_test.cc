@@ -139,8 +139,7 @@ TEST(WindowMoments, SubsampledCentroidStaysWithinTheNoiseModel) {
       double sum_sq = 0, worst = 0, sigma = 0;
       const int trials = 300;
       for (int t = 0; t < trials; ++t) {
-        TestImage img(120, 120);
-        attention_testing::fill_noise(img, 25.0, 8.0, rng);
+        TestImage img(120, 120, 25);  // dark: noise would not reach the threshold anyway
         const double cx = 55 + step * u(rng), cy = 55 + step * u(rng);  // every grid phase
         attention_testing::render_ball(img, cx, cy, r);
         const BlobMoments m = window_moments(img.view(), PixelRect{15, 15, 106, 106}, step, 128);

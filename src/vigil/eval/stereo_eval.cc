@@ -151,7 +151,12 @@ StereoEvalResult evaluate_stereo(const CameraRig& rig, const std::filesystem::pa
   // Field by field: each true ball's nearest track point.
   std::map<long long, std::vector<std::size_t>> rows_at;
   std::vector<long long> field_keys;
-  for (std::size_t i = 0; i < points.rows(); ++i) rows_at[instant_key(points.column("t_s")[i])].push_back(i);
+  // Only confirmed tracks: a tentative one (a ghost pairing, a ball being
+  // acquired) is not an output.
+  const bool has_confirmed = points.has("confirmed");
+  for (std::size_t i = 0; i < points.rows(); ++i)
+    if (!has_confirmed || points.column("confirmed")[i] > 0.5)
+      rows_at[instant_key(points.column("t_s")[i])].push_back(i);
   std::vector<double> e_raw, e_est, e_pred;
   auto vec = [&](const char* x, const char* y, const char* z, std::size_t i) {
     return Eigen::Vector3d(points.column(x)[i], points.column(y)[i], points.column(z)[i]);

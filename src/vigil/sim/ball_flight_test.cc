@@ -69,7 +69,9 @@ TEST(BallFlight, HopsGetLowerUntilTheBallRolls) {
     t += 1e-3;
     apex = std::max(apex, b.p_m.z());
     if (b.hops != hops) {  // a new hop: each is lower by damping_z^2
-      if (hops > 0) EXPECT_LT(apex, last_apex);
+      if (hops > 0) {
+        EXPECT_LT(apex, last_apex);
+      }
       last_apex = apex;
       apex = 0.0;
       hops = b.hops;

@@ -74,14 +74,7 @@ constexpr std::array<std::array<double, 2>, 4> kSubPixel{{{-0.375, -0.125}, {0.1
 struct Rect {
   int x0, y0, x1, y1;  // half-open
   bool empty() const { return x1 <= x0 || y1 <= y0; }
-  long area() const { return empty() ? 0L : static_cast<long>(x1 - x0) * (y1 - y0); }
-  bool overlaps(const Rect& o) const { return x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1; }
-  void unite(const Rect& o) {
-    x0 = std::min(x0, o.x0);
-    y0 = std::min(y0, o.y0);
-    x1 = std::max(x1, o.x1);
-    y1 = std::max(y1, o.y1);
-  }
+  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
 };
 
 // Bounds of real pixel coordinates as a pixel rectangle, grown by margin and
@@ -181,6 +174,7 @@ BallRenderer::BallRenderer(CameraRig rig, RenderOptions o, std::uint64_t seed)
     }
     d.corner_xy.assign(static_cast<std::size_t>(cam.width_px + 1) * (cam.height_px + 1) * 2, 0.0f);
     d.corner_row_done.assign(cam.height_px + 1, 0);
+    d.stamp.assign(static_cast<std::size_t>(cam.width_px) * cam.height_px, 0u);
     cameras_.push_back(std::move(d));
   }
 }
@@ -273,19 +267,16 @@ RenderStats BallRenderer::render(const JuggleScenario& scene, int camera, std::i
     spot_rect[i] = to_rect(lo.x(), lo.y(), hi.x(), hi.y(), 4.0 * spots[i].sigma_px + 1.0, w, h);
     if (!spot_rect[i].empty()) rects.push_back(spot_rect[i]);
   }
-  // Overlapping rectangles become one, so that every pixel is cast once.
-  for (bool merged = true; merged;) {
-    merged = false;
-    for (std::size_t i = 0; i < rects.size() && !merged; ++i)
-      for (std::size_t j = i + 1; j < rects.size(); ++j)
-        if (rects[i].overlaps(rects[j])) {
-          rects[i].unite(rects[j]);
-          rects.erase(rects.begin() + static_cast<std::ptrdiff_t>(j));
-          merged = true;
-          break;
-        }
-  }
   stats.rects = static_cast<int>(rects.size());
+  // Rectangles may overlap (two balls, a ball and a glint): each pixel is
+  // cast once, with every object whose rectangle holds it, and stamped so
+  // that the next rectangle skips it. (Merging overlapping rectangles into
+  // their union would cast the empty corners of a five-ball cascade too.)
+  CameraData& cd = cameras_[camera];
+  if (++cd.stamp_now == 0) {  // wrapped after 4e9 renders: start afresh
+    std::fill(cd.stamp.begin(), cd.stamp.end(), 0u);
+    cd.stamp_now = 1;
+  }
 
   // 4. Cast the rays of those pixels.
   const Eigen::Vector3d light_C = cam.R * o.light_W;
@@ -297,17 +288,21 @@ RenderStats BallRenderer::render(const JuggleScenario& scene, int camera, std::i
   for (std::size_t i = 0; i < spots.size(); ++i)
     for (int k = 0; k < n; ++k) spot_at[i * n + k] = spots[i].at(t_k[k]);
   for (const Rect& rc : rects) {
-    balls_here.clear();
-    spots_here.clear();
-    for (int b = 0; b < nb; ++b)
-      if (!ball_rect[b].empty() && ball_rect[b].overlaps(rc)) balls_here.push_back(b);
-    for (std::size_t i = 0; i < spots.size(); ++i)
-      if (!spot_rect[i].empty() && spot_rect[i].overlaps(rc)) spots_here.push_back(i);
     ensure_corner_rows(camera, rc.y0, rc.y1);
-    const std::vector<float>& g = cameras_[camera].corner_xy;
+    const std::vector<float>& g = cd.corner_xy;
     for (int y = rc.y0; y < rc.y1; ++y) {
       std::uint8_t* row = image.ptr<std::uint8_t>(y);
+      std::uint32_t* stamp = cd.stamp.data() + static_cast<std::size_t>(y) * w;
       for (int x = rc.x0; x < rc.x1; ++x) {
+        if (stamp[x] == cd.stamp_now) continue;
+        stamp[x] = cd.stamp_now;
+        ++stats.pixels_cast;
+        balls_here.clear();
+        spots_here.clear();
+        for (int b = 0; b < nb; ++b)
+          if (ball_rect[b].contains(x, y)) balls_here.push_back(b);
+        for (std::size_t i = 0; i < spots.size(); ++i)
+          if (spot_rect[i].contains(x, y)) spots_here.push_back(i);
         // The ray direction over the pixel, bilinear in its four corners.
         const std::size_t i00 = 2 * (static_cast<std::size_t>(y) * stride + x), i10 = i00 + 2;
         const std::size_t i01 = i00 + 2 * stride, i11 = i01 + 2;
@@ -350,7 +345,6 @@ RenderStats BallRenderer::render(const JuggleScenario& scene, int camera, std::i
         row[x] = static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
       }
     }
-    stats.pixels_cast += rc.area();
   }
   stats.pixels_cast *= n;
   return stats;

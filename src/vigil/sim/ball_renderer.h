@@ -82,8 +82,8 @@ struct BallProjection {
 /// What render() did, for speed reports.
 struct RenderStats {
   int samples = 0;          // per pixel near balls
-  long pixels_cast = 0;     // pixels ray-cast (all samples)
-  int rects = 0;
+  long pixels_cast = 0;     // rays cast: pixels near objects x samples
+  int rects = 0;            // object rectangles (balls and glints)
 };
 
 class BallRenderer {
@@ -114,6 +114,9 @@ class BallRenderer {
     // (width + 1) x (height + 1) grid, filled a row at a time when needed.
     std::vector<float> corner_xy;
     std::vector<char> corner_row_done;
+    // Which render last cast each pixel (render() counts in stamp_now).
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t stamp_now = 0;
   };
   void ensure_corner_rows(int camera, int y0, int y1);
 

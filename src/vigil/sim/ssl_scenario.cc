@@ -17,6 +17,7 @@ namespace {
 constexpr double kBallRadius_m = 0.0215;
 constexpr double kFloorMargin_m = 0.7;  // around the field (ssl-wire.md, 4)
 constexpr double kOverlap_m = 0.2;      // grSim's overlap between cameras
+constexpr double kWallHeight_m = 0.1;   // the boundary wall at the floor's edge
 
 struct SimRobot {
   Team team;
@@ -49,9 +50,8 @@ bool hidden(const Eigen::Vector3d& ball_m, const Eigen::Vector3d& camera_m, cons
   if (rise <= 0.0 || ball_m.z() >= o.robot_height_m) return false;
   const double f = std::clamp((o.robot_height_m - ball_m.z()) / rise, 0.0, 1.0);
   const Eigen::Vector2d a = ball_m.head<2>();
-  const Eigen::Vector2d b = a + f * (camera_m.head<2>() - a);
+  const Eigen::Vector2d ab = f * (camera_m.head<2>() - a);
   for (const RobotBody& r : robots) {
-    const Eigen::Vector2d ab = b - a;
     const double s = ab.squaredNorm() > 0 ? std::clamp((r.p_F_m - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
     if ((a + s * ab - r.p_F_m).norm() < o.robot_radius_m) return true;
   }
@@ -61,7 +61,11 @@ bool hidden(const Eigen::Vector3d& ball_m, const Eigen::Vector3d& camera_m, cons
 class World {
  public:
   explicit World(const ScenarioOptions& o)
-      : o_(o), rng_(o.seed), loss_rng_(loss_seed(o.seed)), half_length_m_(o.field_length_m / 2), half_width_m_(o.field_width_m / 2) {
+      : o_(o),
+        rng_(o.seed),
+        loss_rng_(loss_seed(o.seed)),
+        half_length_m_(o.field_length_m / 2),
+        half_width_m_(o.field_width_m / 2) {
     const bool unsynced = o.name == "match";
     int index = 0;
     for (const RigCamera& rc : scenario_cameras(o)) {
@@ -135,6 +139,7 @@ class World {
     FieldGeometry g;
     g.field_length_m = o_.field_length_m;
     g.field_width_m = o_.field_width_m;
+    g.boundary_width_m = kFloorMargin_m;  // where the wall stands
     for (const SimCamera& c : cameras_)
       g.cameras.push_back(CameraCalibration{c.id, c.model.centre_F_m(), c.model.parameters()});
     g.straight = o_.published_ball;
@@ -219,6 +224,19 @@ class World {
           if (vn < 0) ball_.v_m_s.head<2>() = v - (1.0 + o_.robot_restitution) * vn * d.normalized();
           if (!ball_.airborne) ball_s_kick_ = std::max(ball_s_kick_, ball_.v_m_s.head<2>().norm());
         }
+      }
+    }
+    // The boundary wall keeps a low ball on the floor, in the cameras' view,
+    // until the referee fetches it.
+    if (ball_.p_m.z() - kBallRadius_m < kWallHeight_m) {
+      const double wall[2] = {half_length_m_ + kFloorMargin_m - kBallRadius_m,
+                              half_width_m_ + kFloorMargin_m - kBallRadius_m};
+      for (int a = 0; a < 2; ++a) {
+        if (std::abs(ball_.p_m[a]) <= wall[a]) continue;
+        const double side = ball_.p_m[a] > 0 ? 1.0 : -1.0;
+        ball_.p_m[a] = side * wall[a];
+        if (ball_.v_m_s[a] * side > 0) ball_.v_m_s[a] *= -o_.wall_restitution;
+        if (!ball_.airborne) ball_s_kick_ = ball_.v_m_s.head<2>().norm();
       }
     }
     if (out_of_field()) {

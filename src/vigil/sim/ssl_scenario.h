@@ -1,12 +1,12 @@
 // A deterministic Small Size League world for tests, demos and experiments:
 // robots driving to random waypoints, a ball that is kicked or chipped
 // between them, flies, bounces and rolls under the two-phase model, bounces
-// off robots, leaves the field and is placed back; seen by a grid of
-// calibrated overhead cameras with overlapping views (SSL-Vision's camera
-// model, sim/ssl_camera_model.h), pixel noise, per-camera latency and
-// jitter, detections that vanish, bursts of false balls and packets
-// duplicated by a second sender. The same seed gives the same world, frame
-// for frame.
+// off robots and the boundary wall, leaves the field and is placed back;
+// seen by a grid of calibrated overhead cameras with overlapping views
+// (SSL-Vision's camera model, sim/ssl_camera_model.h), pixel noise,
+// per-camera latency and jitter, detections that vanish, bursts of false
+// balls and packets duplicated by a second sender. The same seed gives the
+// same world, frame for frame.
 //
 // Detections are made the way SSL-Vision makes them: the true 3D centre is
 // projected into each camera, noise is added to the pixel, the object is
@@ -77,6 +77,7 @@ struct ScenarioOptions {
   double capture_jitter_s = 0.0005;
   double unix_epoch_s = 1.7e9;      // t_capture is Unix time, as in real vision
   double robot_restitution = 0.5;
+  double wall_restitution = 0.4;    // the boundary wall at the edge of the 0.7 m margins
 };
 
 /// Applies a named scenario's settings (match, passes, chips, false-balls,

@@ -133,6 +133,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
     if (flying && o_.detect_impacts && any_valid && !any_used()) {
       const Track first = track;
       const int gated_first = report.gated_out;
+      const FieldReport::TrackPoint first_point = report.track_points.back();
       track = saved;
       report.gated_out = gated_before;
       track.filter = before[k];
@@ -140,11 +141,19 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
       track.filter.apply_impact(std::nullopt);
       track.filter.predict(t_mid);
       update_track(track, t_mid, mine, report);
-      if (any_used()) {
+      // A real hit shows in every camera: with the velocity unknown, one
+      // camera's centroid alone is as likely another ball passing through
+      // the window (a crossing) as this ball hit.
+      const long used = std::count_if(mine.begin(), mine.end(), [](const WindowRecord* r) { return r->used; });
+      if (used >= 2) {
         ++report.impacts_detected;
       } else {  // not an impact after all: keep the plain prediction
         track = first;
         report.gated_out = gated_first;
+        for (WindowRecord* r : mine) r->used = false;
+        // update_track replaced this track's point with the retry's.
+        std::erase_if(report.track_points, [&](const FieldReport::TrackPoint& p) { return p.track_id == track.id; });
+        report.track_points.push_back(first_point);
       }
     }
   }
@@ -282,7 +291,9 @@ void StereoTracker::search(double t_mid_s, std::span<const ImageView> images, Fi
   }
   ++fields_since_search_;
   const bool missing = o_.expected_balls > 0 ? live < o_.expected_balls : false;
-  const bool due = fields_since_search_ >= o_.search_interval_fields;
+  // With the number of balls known and all of them tracked there is nothing
+  // to look for; otherwise new balls may enter at any time.
+  const bool due = o_.expected_balls == 0 && fields_since_search_ >= o_.search_interval_fields;
   if (!(missing || coasting || due || live == 0)) return;
   fields_since_search_ = 0;
   report.searched = 1;

@@ -61,7 +61,8 @@ struct StereoTrackerOptions {
   /// Balls expected in the scene; 0: unknown. While fewer are tracked, every
   /// field gets a full-frame search.
   int expected_balls = 0;
-  /// A full-frame search for new balls every this many fields regardless.
+  /// With expected_balls = 0, a full-frame search for new balls every this
+  /// many fields.
   int search_interval_fields = 30;
   /// A tentative track becomes an output after this many valid fields.
   int confirm_fields = 3;

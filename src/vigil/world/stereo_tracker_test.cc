@@ -1,0 +1,122 @@
+#include "vigil/world/stereo_tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace vigil {
+namespace {
+
+PinholeCamera camera_at(const std::string& name, const Eigen::Vector3d& position) {
+  PinholeCamera c;
+  c.name = name;
+  c.width_px = 640;
+  c.height_px = 512;
+  c.K << 550, 0, 320, 0, 550, 256, 0, 0, 1;
+  const Eigen::Vector3d target(0, 0, 1.2);
+  const Eigen::Vector3d z = (target - position).normalized();
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d y = z.cross(x);
+  c.R.row(0) = x.transpose();
+  c.R.row(1) = y.transpose();
+  c.R.row(2) = z.transpose();
+  c.t = -c.R * position;
+  return c;
+}
+
+// A dark image with a filled white disc where the ball projects (its image
+// radius from the depth), as a thresholded camera would see a lit ball.
+std::vector<std::uint8_t> draw(const PinholeCamera& c, const Eigen::Vector3d& ball, double radius_m) {
+  std::vector<std::uint8_t> img(static_cast<std::size_t>(c.width_px * c.height_px), 10);
+  const auto px = c.project(ball);
+  if (!px) return img;
+  const double r = radius_m * c.focal_px() / c.to_camera(ball).z();
+  for (int y = std::max(0, int(px->y() - r - 2)); y < std::min(c.height_px, int(px->y() + r + 2)); ++y)
+    for (int x = std::max(0, int(px->x() - r - 2)); x < std::min(c.width_px, int(px->x() + r + 2)); ++x)
+      if (std::hypot(x - px->x(), y - px->y()) <= r) img[static_cast<std::size_t>(y * c.width_px + x)] = 230;
+  return img;
+}
+
+Eigen::Vector3d flight(double t) {
+  const Eigen::Vector3d p0(-0.2, 0.05, 0.8), v0(0.4, 0.0, 4.5);
+  return p0 + v0 * t + 0.5 * t * t * Eigen::Vector3d(0, 0, -9.81);
+}
+
+TEST(StereoTracker, AcquiresTracksAndExtrapolatesAFlyingBall) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  StereoTrackerOptions o;
+  o.expected_balls = 1;
+  StereoTracker tracker(rig, o);
+  int first_output_field = -1;
+  long window_pixels_tracked = 0, fields_tracked = 0;
+  for (int k = 0; k < 40; ++k) {
+    const double t = k / 60.0;
+    std::vector<std::vector<std::uint8_t>> images;
+    std::vector<ImageView> views;
+    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, flight(t), o.ball_radius_m));
+    for (std::size_t i = 0; i < images.size(); ++i)
+      views.push_back({images[i].data(), 640, 512, 640});
+    const FieldReport r = tracker.process(t, views);
+    if (r.tracked == 1 && first_output_field < 0) first_output_field = k;
+    if (k >= 10) {
+      window_pixels_tracked += r.window_pixels;
+      ++fields_tracked;
+      EXPECT_EQ(r.searched, 0) << k;  // the one expected ball is tracked: no search
+    }
+  }
+  EXPECT_EQ(first_output_field, o.confirm_fields - 1);
+  // Windows read a small part of the two images.
+  EXPECT_LT(window_pixels_tracked / fields_tracked, 2 * 640 * 512 / 20);
+  // The state at any time is the ballistic extrapolation, a few ms ahead.
+  const double t_last = 39 / 60.0;
+  for (double ahead : {0.0, 0.005, 0.02}) {
+    const std::vector<BallEstimate> balls = tracker.state_at(t_last + ahead);
+    ASSERT_EQ(balls.size(), 1u);
+    EXPECT_LT((balls[0].position_m - flight(t_last + ahead)).norm(), 0.004) << ahead;
+    EXPECT_GT(balls[0].sigma_m(), 0.0);
+  }
+  // A field from the past is counted and ignored.
+  std::vector<std::uint8_t> dark(640 * 512, 10);
+  const ImageView views[2] = {{dark.data(), 640, 512, 640}, {dark.data(), 640, 512, 640}};
+  const FieldReport late = tracker.process(0.1, views);
+  EXPECT_EQ(tracker.fields_out_of_order(), 1);
+  EXPECT_EQ(late.windows, 0);
+}
+
+TEST(StereoTracker, ReportedImpactsChangeThePredictionFromTheirTime) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  StereoTrackerOptions o;
+  StereoTracker tracker(rig, o);
+  for (int k = 0; k < 20; ++k) {
+    const double t = k / 60.0;
+    std::vector<std::vector<std::uint8_t>> images;
+    std::vector<ImageView> views;
+    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, flight(t), o.ball_radius_m));
+    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+    tracker.process(t, views);
+  }
+  const double t_hit = 19 / 60.0 + 0.004;
+  const auto before = tracker.state_at(t_hit + 0.01);
+  ASSERT_EQ(before.size(), 1u);
+  // A paddle moving up at 2 m/s meets the ball (its position is the ball's).
+  tracker.report_impact({t_hit, StrikingBody{flight(t_hit), Eigen::Vector3d(0, 0, 2.0)}});
+  const auto early = tracker.state_at(t_hit - 0.001);
+  const auto after = tracker.state_at(t_hit + 0.01);
+  ASSERT_EQ(after.size(), 1u);
+  EXPECT_LT((early[0].position_m - flight(t_hit - 0.001)).norm(), 0.004);  // not yet hit
+  // The ball was rising slower than the paddle: it is pushed upwards.
+  EXPECT_GT(after[0].velocity_m_s.z(), before[0].velocity_m_s.z() + 0.5);
+}
+
+TEST(StereoTracker, RejectsBadOptionsAndRigs) {
+  StereoTrackerOptions o;
+  o.ball_radius_m = -1;
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  EXPECT_THROW(StereoTracker(rig, o), std::invalid_argument);
+  EXPECT_THROW(StereoTracker(CameraRig({camera_at("one", {0, -2.5, 1.3})}), StereoTrackerOptions{}),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vigil
