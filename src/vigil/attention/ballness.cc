@@ -33,6 +33,8 @@ bool BallnessLimits::IsValid(std::string* error) const {
   };
   if (!(min_area_px >= 0)) return fail("min_area_px", min_area_px, "must be >= 0");
   if (!(min_area_ratio >= 0 && min_area_ratio < 1)) return fail("min_area_ratio", min_area_ratio, "must be in [0, 1)");
+  if (!(empty_area_ratio >= 0 && empty_area_ratio <= min_area_ratio))
+    return fail("empty_area_ratio", empty_area_ratio, "must be in [0, min_area_ratio]");
   if (!(max_area_ratio > 1)) return fail("max_area_ratio", max_area_ratio, "must be > 1");
   if (!(max_eigen_ratio >= 1)) return fail("max_eigen_ratio", max_eigen_ratio, "must be >= 1");
   if (!(ratio_slack_per_sample >= 0)) return fail("ratio_slack_per_sample", ratio_slack_per_sample, "must be >= 0");
@@ -79,6 +81,7 @@ WindowVerdict judge(const BlobMoments& m, const BallnessLimits& limits, const Ex
   const double blur = std::max(0.0, expected.blur_px);
   if (r > 0) {
     const double disc = std::numbers::pi * r * r;
+    if (m.m00_px < limits.empty_area_ratio * disc) return WindowVerdict::kEmpty;
     if (m.m00_px > limits.max_area_ratio * (disc + 2.0 * r * blur)) return WindowVerdict::kNotABall;
     // A smear can threshold shorter than its full length (its ends are
     // dimmer), so the lower bound is on the disc alone.

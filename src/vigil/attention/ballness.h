@@ -50,6 +50,10 @@ struct BallnessLimits {
   /// isolated noise pixels and specular glints stay below it. A ball of
   /// radius 2 px already has ~12 px.
   double min_area_px = 10.0;
+  /// Less than this fraction of the expected ball's area is empty too: a
+  /// speck of noise or a glint, not a hidden ball (a hidden ball leaves more
+  /// or is gone). Keeps "empty" meaning "not here" for the window manager.
+  double empty_area_ratio = 0.1;
   /// Band for the area relative to the expected ball image A (formula above).
   /// Below: part of the ball is hidden (an occluder, a shadow). Above: more
   /// than one ball, or something bigger. The band is wide because the
@@ -104,8 +108,9 @@ MomentShape moment_shape(const BlobMoments& m);
 
 /// The verdict on one window's moments, testing in this order: empty
 /// (area < min_area_px); truncated (touches the window, image or an excised
-/// window); area above the band: not a ball; area below the band:
-/// truncated (a ball partly hidden); then the shape tests: not a ball.
+/// window); empty (area < empty_area_ratio of the expected ball); area above
+/// the band: not a ball; area below the band: truncated (a ball partly
+/// hidden); then the shape tests: not a ball.
 WindowVerdict judge(const BlobMoments& moments, const BallnessLimits& limits, const ExpectedBall& expected);
 /// Shorthand for a still ball of known radius.
 WindowVerdict judge(const BlobMoments& moments, const BallnessLimits& limits, double expected_radius_px);

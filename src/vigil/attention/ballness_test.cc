@@ -157,6 +157,13 @@ TEST(Ballness, NoiseAloneIsEmpty) {
   EXPECT_EQ(m.bright_samples, 2);
   EXPECT_EQ(judge(m, BallnessLimits{}, 10.0), WindowVerdict::kEmpty);
   EXPECT_EQ(judge(BlobMoments{}, BallnessLimits{}, 10.0), WindowVerdict::kEmpty);
+  // A larger glint: above the absolute minimum, but far too small to be
+  // what is left of the expected ball.
+  attention_testing::paint_rect(img, PixelRect{30, 30, 34, 34}, 255);
+  const BlobMoments glint = window_moments(img.view(), PixelRect{20, 20, 45, 45}, 1, kThreshold);
+  EXPECT_EQ(glint.m00_px, 16.0);
+  EXPECT_EQ(judge(glint, BallnessLimits{}, 12.0), WindowVerdict::kEmpty);
+  EXPECT_EQ(judge(glint, BallnessLimits{}, 2.5), WindowVerdict::kValid);  // a far ball of that size
 }
 
 TEST(Ballness, VerdictNamesRoundTrip) {

@@ -174,13 +174,13 @@ void find_blobs(const ImageView& image, const BlobSearchOptions& options, std::s
   // one pixel for 8-connectivity (diagonal neighbours), overlap.
   const int reach = options.connectivity == 8 ? 1 : 0;
   const Threshold threshold(options.threshold);
-  for (int y = 0; y < image.height; ++y) {
+  // One row: its runs, connected to those of the row above (`previous`,
+  // which must hold row y - 1's runs, or nothing when that row is dark).
+  auto process_row = [&](int y) {
     const std::uint8_t* row = image.row(y);
     current.clear();
-    attention_detail::for_each_free_segment(y, 0, image.width, skip, [&](int a, int b) {
-      st.pixels_examined += b - a;
-      scan_segment(row, a, b, threshold, current);
-    });
+    attention_detail::for_each_free_segment(y, 0, image.width, skip,
+                                            [&](int a, int b) { scan_segment(row, a, b, threshold, current); });
 
     std::size_t k = 0;  // first run of the previous row that may still touch
     for (BlobSearchRun& r : current) {
@@ -223,6 +223,47 @@ void find_blobs(const ImageView& image, const BlobSearchOptions& options, std::s
     }
     st.runs += static_cast<long>(current.size());
     std::swap(previous, current);
+  };
+
+  // Pixels read: all but the skipped ones.
+  if (skip.empty()) {
+    st.pixels_examined = static_cast<long>(image.width) * image.height;
+  } else {
+    for (int y = 0; y < image.height; ++y) {
+      attention_detail::for_each_free_segment(y, 0, image.width, skip, [&](int a, int b) { st.pixels_examined += b - a; });
+    }
+  }
+
+#if defined(__SSE2__)
+  if (image.stride_bytes >= image.width) {
+    // Most rows are dark. Rather than visit them one by one (the per-row
+    // bookkeeping cost a fifth of the search), skip dark memory across rows,
+    // 128 bytes at a time, from the start of the next unprocessed row to the
+    // first block with a bright byte; every row before that block's row is
+    // dark, and that row is processed in full. Row padding is read too (it
+    // lies inside the allocation); a bright byte there only costs a visit to
+    // its row. Rows with bright pixels are read twice, a small price.
+    const std::uint8_t* base = image.data;
+    const std::ptrdiff_t stride = image.stride_bytes;
+    const std::ptrdiff_t end = (image.height - 1) * stride + image.width;
+    int y = 0;
+    while (y < image.height) {
+      std::ptrdiff_t p = y * stride;
+      while (p + 128 <= end && !any_bright128(base + p, threshold.vector)) p += 128;
+      const bool found = p + 128 <= end;
+      const int yb = std::min(image.height - 1, static_cast<int>(p / stride));
+      if (yb > y) previous.clear();  // rows y .. yb - 1 are dark
+      if (!found) {
+        for (int r = yb; r < image.height; ++r) process_row(r);  // the last < 128 bytes
+        break;
+      }
+      process_row(yb);
+      y = yb + 1;
+    }
+  } else
+#endif
+  {
+    for (int y = 0; y < image.height; ++y) process_row(y);
   }
 
   // Fold every label into its root. The root is the smallest label of its

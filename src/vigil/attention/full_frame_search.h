@@ -6,11 +6,13 @@
 // a slow schedule beside the windows.
 //
 // Method:
-//  1. Scan each row 64 pixels at a time: four 16-byte compares folded by an
-//     unsigned max tell whether any pixel of the 64 is bright. On a dark
-//     background that is nearly all the work, and it runs at memory speed.
-//     Blocks with bright pixels become a 64-bit mask, from which the runs of
-//     bright pixels (start, end) follow by bit scans.
+//  1. Skip dark memory 128 bytes at a time: the unsigned byte maximum of
+//     eight 16-byte loads, compared once with the threshold, tells whether
+//     any of the 128 pixels is bright. On a dark background that is nearly
+//     all the work, and it runs at memory speed. The skip runs across row
+//     ends, so dark rows cost no per-row bookkeeping; a row with a bright
+//     block is then scanned 64 pixels at a time into a 64-bit mask, from
+//     which the runs of bright pixels (start, end) follow by bit scans.
 //  2. Connect runs with the previous row's (8- or 4-connectivity) and merge
 //     their labels with a union-find (union by lower label, path halving).
 //  3. Add each run's moments to its label in closed form (sums of x and x^2

@@ -165,6 +165,23 @@ TEST(BlobSearch, RunsAcrossScanBlockBoundaries) {
   EXPECT_DOUBLE_EQ(one[0].cx_px, 99.5);
 }
 
+// The dark skip runs through row padding; bright padding bytes must not
+// make blobs (nor hide any).
+TEST(BlobSearch, BrightRowPaddingIsIgnored) {
+  std::mt19937 rng(104);
+  for (int padding : {1, 13, 200}) {
+    TestImage img(300, 90, 255, padding);  // padding stays 255
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) img.at(x, y) = 20;
+    attention_testing::render_ball(img, 296, 45, 8);  // cut by the right edge, next to the padding
+    attention_testing::render_ball(img, 3, 20, 6);
+    img.at(299, 89) = 255;  // the last pixel
+    for (int connectivity : {8, 4}) {
+      expect_same_blobs(find_blobs(img.view(), keep_all(connectivity)), opencv_blobs(img, 128, connectivity));
+    }
+  }
+}
+
 TEST(BlobSearch, SkippedRectanglesAreNotRead) {
   std::mt19937 rng(103);
   std::uniform_real_distribution<double> u(0.0, 1.0);

@@ -44,7 +44,7 @@ class SslCameraModel {
   /// ray does not reach it in front of the camera.
   std::optional<Eigen::Vector3d> back_project(const Eigen::Vector2d& pixel, double z_F_m) const;
   /// Inside the sensor: pixel centres run from 0 to width - 1, so the image
-  /// spans [-0.5, width - 0.5).
+  /// spans [-0.5, width - 0.5). Without an image size, every pixel is.
   bool in_image(const Eigen::Vector2d& pixel) const;
 
   /// The radial model and its inverse (normalised coordinates).

@@ -202,6 +202,10 @@ void select_primary(StepContext& c) {
   const bool handover = p.miss_streak >= needed && r.seen_streak >= ob.handover_miss_streak &&
                         r.score >= ob.handover_min_score && fresh_rival;
   if (outscored || handover) {
+    // A quick hand-over passes the old primary's score on (as
+    // clean_handover does), or the old spot wins straight back on score
+    // while the ball rests where it stopped until it is placed.
+    if (handover) d.balls[rival].score = std::max(r.score, p.score);
     d.previous_primary_track = p.track_id;
     d.primary = rival;
     ++d.counters.primary_switches;
