@@ -117,12 +117,12 @@ void WindowManager::place_into(std::span<const WindowRequest> requests, int widt
       w.unclipped = PixelRect{static_cast<int>(std::ceil(cx - hx)), static_cast<int>(std::ceil(cy - hy)),
                               static_cast<int>(std::floor(cx + hx)) + 1, static_cast<int>(std::floor(cy + hy)) + 1};
       w.rect = w.unclipped.intersect(image);
-      const int next = step_for_budget(w.rect.width(), w.rect.height(), options_.pixel_budget);
-      if (next <= step) break;
-      step = next;
+      const int needed = step_for_budget(w.rect.width(), w.rect.height(), options_.pixel_budget);
+      const bool settled = needed <= step;  // the margin already covers this step
+      step = needed;
+      if (settled) break;
     }
-    // The last rectangle was sized for `step`; the budget may allow a finer one.
-    w.step = step_for_budget(w.rect.width(), w.rect.height(), options_.pixel_budget);
+    w.step = step;
   }
 
   // Ranks: n is a handful of balls, so counting predecessors (O(n^2)) beats

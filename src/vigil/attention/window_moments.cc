@@ -150,12 +150,12 @@ BlobMoments window_moments(const ImageView& image, const PixelRect& window, int 
   const int gx0 = c.x0 + ((c.width() - 1) - (nx - 1) * step) / 2;
   const int gy0 = c.y0 + ((c.height() - 1) - (ny - 1) * step) / 2;
 
-  // Window sums in sample indices (k, j). Products of indices stay far
-  // below 2^63 for any image that fits in memory.
+  // Window sums in sample indices (k, j): at most nx^3 ny, far below 2^63
+  // for any window under 40 000 samples a side.
 #if defined(__SSE2__)
   const ThresholdVector tv = _mm_set1_epi8(static_cast<char>(threshold));
 #else
-  const ThresholdVector tv;
+  const ThresholdVector tv{};
 #endif
   std::int64_t n = 0, sk = 0, sj = 0, skk = 0, sjj = 0, skj = 0;
   long examined = 0;

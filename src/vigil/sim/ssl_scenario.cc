@@ -3,6 +3,7 @@
 #include "vigil/common/units.h"
 #include "vigil/filters/ball_motion.h"
 #include "vigil/sim/ball_flight.h"
+#include "vigil/sim/sim_random.h"
 #include "vigil/world/ball_robot_contact.h"
 
 #include <algorithm>
@@ -32,6 +33,7 @@ struct SimCamera {
   SslCameraModel model;
   double ball_noise_px, robot_noise_px;
   int phase;  // which sub-step of a frame it captures at
+  double clock_offset_s = 0.0;  // its clock minus the true time
 };
 
 struct FalseBurst {
@@ -70,8 +72,10 @@ class World {
     int index = 0;
     for (const RigCamera& rc : scenario_cameras(o)) {
       const SslCameraModel model(rc.parameters);
+      SplitMix64 clock(mix_seed(o.seed, 0xC10C0000u + static_cast<std::uint64_t>(rc.camera_id)));
       cameras_.push_back(SimCamera{rc.camera_id, model, pixel_noise_px(o, model, kBallRadius_m),
-                                   pixel_noise_px(o, model, o.robot_height_m), unsynced ? index % kSubsteps : 0});
+                                   pixel_noise_px(o, model, o.robot_height_m), unsynced ? index % kSubsteps : 0,
+                                   o.camera_clock_offset_s * clock.uniform(-1.0, 1.0)});
       ++index;
     }
     flight_.ball_radius_m = kBallRadius_m;
@@ -274,7 +278,8 @@ class World {
     CameraFrame& f = pkt.frame;
     f.camera_id = cam.id;
     f.frame_number = frame;
-    f.t_capture_s = o_.unix_epoch_s + t + normal(o_.capture_jitter_s);
+    const double true_capture_s = o_.unix_epoch_s + t + normal(o_.capture_jitter_s);
+    f.t_capture_s = true_capture_s + cam.clock_offset_s;
     f.t_sent_s = f.t_capture_s + 0.002;
     for (const SimRobot& r : robots_) {
       const Eigen::Vector3d centre(r.body.p_F_m.x(), r.body.p_F_m.y(), o_.robot_height_m);
@@ -322,7 +327,7 @@ class World {
       f.balls.push_back(d);
     }
     std::erase_if(bursts_, [](const FalseBurst& fb) { return fb.frames_left <= 0; });
-    const double arrival = f.t_capture_s + o_.latency_s + uniform(0.0, o_.latency_jitter_s);
+    const double arrival = true_capture_s + o_.latency_s + uniform(0.0, o_.latency_jitter_s);
     pkt.receive_time_ns = static_cast<TimeNs>(std::llround(arrival * 1e9));
     out.packets.push_back(pkt);
     if (chance(o_.duplicate_packet_p)) {

@@ -75,6 +75,10 @@ struct ScenarioOptions {
   double duplicate_packet_p = 0.0;  // a second sender repeats a packet
   double latency_s = 0.030, latency_jitter_s = 0.004;
   double capture_jitter_s = 0.0005;
+  /// Each camera's clock is off by a fixed amount, uniform in [-x, x] per
+  /// camera (drawn from its own stream: the world is the same with or
+  /// without): t_capture is stamped on that clock, receive times are not.
+  double camera_clock_offset_s = 0.0;
   double unix_epoch_s = 1.7e9;      // t_capture is Unix time, as in real vision
   double robot_restitution = 0.5;
   double wall_restitution = 0.4;    // the boundary wall at the edge of the 0.7 m margins

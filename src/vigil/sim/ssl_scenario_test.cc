@@ -192,6 +192,32 @@ TEST(SslScenario, BallDetectionsVanishAtTheRequestedRate) {
   EXPECT_NEAR(kept, 1.0 - with_loss.ball_vanish_p, 0.02);
 }
 
+TEST(SslScenario, CameraClocksAreOffByAFixedAmountEach) {
+  ScenarioOptions synced = scenario("passes", 6, 5.0);
+  ScenarioOptions offset = synced;
+  offset.camera_clock_offset_s = 0.004;
+  const SimOutput a = run_scenario(synced), b = run_scenario(offset);
+  ASSERT_EQ(a.packets.size(), b.packets.size());
+  // The same world and arrivals; only each camera's stamps move, by one
+  // constant per camera within the bound, and not all by the same.
+  std::map<int, double> shift;
+  for (std::size_t i = 0; i < a.packets.size(); ++i) {
+    const CameraFrame& fa = a.packets[i].frame;
+    const CameraFrame& fb = b.packets[i].frame;
+    ASSERT_EQ(fa.camera_id, fb.camera_id);
+    ASSERT_EQ(a.packets[i].receive_time_ns, b.packets[i].receive_time_ns);
+    ASSERT_EQ(fa.balls.size(), fb.balls.size());
+    const double d = fb.t_capture_s - fa.t_capture_s;
+    if (!shift.count(fa.camera_id)) shift[fa.camera_id] = d;
+    EXPECT_NEAR(d, shift[fa.camera_id], 1e-6) << "camera " << fa.camera_id;
+    EXPECT_LE(std::abs(d), 0.004 + 1e-6);
+  }
+  ASSERT_GE(shift.size(), 2u);
+  double lo = 1, hi = -1;
+  for (const auto& [cam, d] : shift) lo = std::min(lo, d), hi = std::max(hi, d);
+  EXPECT_GT(hi - lo, 1e-4);
+}
+
 TEST(SslScenario, UnknownScenarioNamesAreRejectedWithTheKnownOnes) {
   try {
     scenario("penalty-shootout", 1, 1.0);
