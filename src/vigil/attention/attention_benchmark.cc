@@ -5,8 +5,9 @@
 // method). All on the same synthetic 1280 x 1024 scene in one run, so the
 // ratios between them are what to read, not the absolute times.
 //
-// OpenCV runs single-threaded by default here (like the rest), and
-// additionally with its own thread pool (/threads:default).
+// OpenCV runs single-threaded (like the rest) and with its own thread pool
+// (threads:-1; CPU time then counts only the calling thread, so read the
+// wall time).
 #include <benchmark/benchmark.h>
 
 #include <cstring>
@@ -86,10 +87,15 @@ void BM_WindowWork(benchmark::State& state) {
 }
 BENCHMARK(BM_WindowWork)->Args({1200, 1})->Args({4096, 1})->Args({4096, 4});
 
-// (b) What a conventional pipeline does every field.
+// (b) What a conventional pipeline does every field. Args: OpenCV threads
+// (1, or -1 for its default pool) and the labelling algorithm: the default
+// (Spaghetti in OpenCV 4.6) and BBDT, which is the faster of the two with
+// statistics on this build (about 3x), so that the comparison is with
+// OpenCV at its best as well as as called by default.
 void BM_OpenCvThresholdAndComponents(benchmark::State& state) {
   const int previous_threads = cv::getNumThreads();
-  cv::setNumThreads(static_cast<int>(state.range(0)));  // 1: single-threaded; -1: OpenCV's default pool
+  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const int algorithm = static_cast<int>(state.range(1));
   cv::Mat frames[2], binary, labels, stats, centroids;
   for (int c = 0; c < 2; ++c) {
     const auto& img = scene().image[c];
@@ -101,7 +107,7 @@ void BM_OpenCvThresholdAndComponents(benchmark::State& state) {
     components = 0;
     for (const cv::Mat& f : frames) {
       cv::threshold(f, binary, 127, 255, cv::THRESH_BINARY);
-      components += cv::connectedComponentsWithStats(binary, labels, stats, centroids, 8, CV_32S) - 1;
+      components += cv::connectedComponentsWithStats(binary, labels, stats, centroids, 8, CV_32S, algorithm) - 1;
     }
     benchmark::DoNotOptimize(centroids.data);
   }
@@ -110,7 +116,12 @@ void BM_OpenCvThresholdAndComponents(benchmark::State& state) {
   state.counters["bytes/s"] = benchmark::Counter(kFieldBytes * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["fields/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_OpenCvThresholdAndComponents)->ArgName("threads")->Arg(1)->Arg(-1);
+BENCHMARK(BM_OpenCvThresholdAndComponents)
+    ->ArgNames({"threads", "ccl"})
+    ->Args({1, cv::CCL_DEFAULT})
+    ->Args({1, cv::CCL_BBDT})
+    ->Args({-1, cv::CCL_DEFAULT})
+    ->Args({-1, cv::CCL_BBDT});
 
 // (c) vigil's full-frame search on both frames.
 void BM_FullFrameSearch(benchmark::State& state) {

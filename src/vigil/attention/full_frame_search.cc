@@ -235,7 +235,10 @@ void find_blobs(const ImageView& image, const BlobSearchOptions& options, std::s
   }
 
 #if defined(__SSE2__)
-  if (image.stride_bytes >= image.width) {
+  // Across rows only when the padding is small: a view into a wider image
+  // (a region of interest) would read all the pixels beside it.
+  const std::ptrdiff_t padding = image.stride_bytes - image.width;
+  if (padding >= 0 && padding <= std::max<std::ptrdiff_t>(64, image.width / 8)) {
     // Most rows are dark. Rather than visit them one by one (the per-row
     // bookkeeping cost a fifth of the search), skip dark memory across rows,
     // 128 bytes at a time, from the start of the next unprocessed row to the

@@ -1,10 +1,13 @@
 // vigil eval: run the tracker on a log and score it against ground truth.
 //   vigil eval --capture DIR/NAME        (NAME.log, NAME.sim_ball.csv, NAME.sim_robots.csv)
 //   vigil eval LOG --truth-ball CSV [--truth-robots CSV]
+//   vigil eval --scenario NAME [--seed N] [--duration S]   (simulated first, into --work)
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/tracker_cli.h"
 #include "vigil/eval/tracking_eval.h"
 #include "vigil/pipeline/log_replay.h"
+#include "vigil/pipeline/sim_capture.h"
+#include "vigil/sim/ssl_scenario.h"
 
 #include <filesystem>
 #include <fstream>
@@ -12,14 +15,36 @@
 #include <iostream>
 #include <memory>
 
+#include <unistd.h>
+
 namespace vigil::cli {
 namespace {
 
 struct EvalArgs {
   std::string capture, log, truth_ball, truth_robots, json, series, config;
+  std::string scenario, work;
+  std::uint64_t seed = 1;
+  double duration_s = 60.0;
 };
 
 int run_eval(EvalArgs a) {
+  if (!a.scenario.empty()) {
+    // A scenario is simulated into a capture first, exactly as `vigil sim`
+    // writes it, so that what is scored is what a log replay would see.
+    sim::ScenarioOptions o;
+    try {
+      o = sim::scenario(a.scenario, a.seed, a.duration_s);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "vigil eval: " << e.what() << "\n";
+      return 1;
+    }
+    const std::filesystem::path work =
+        a.work.empty() ? std::filesystem::temp_directory_path() / ("vigil_eval_" + std::to_string(::getpid()))
+                       : std::filesystem::path(a.work);
+    std::filesystem::create_directories(work);
+    a.capture = (work / a.scenario).string();
+    write_sim_capture(sim::run_scenario(o), a.capture + ".log", a.capture);
+  }
   if (!a.capture.empty()) {
     a.log = a.capture + ".log";
     a.truth_ball = a.capture + ".sim_ball.csv";
@@ -27,7 +52,7 @@ int run_eval(EvalArgs a) {
       a.truth_robots = a.capture + ".sim_robots.csv";
   }
   if (a.log.empty() || a.truth_ball.empty()) {
-    std::cerr << "vigil eval: give --capture DIR/NAME, or a LOG with --truth-ball CSV\n";
+    std::cerr << "vigil eval: give --capture DIR/NAME, --scenario NAME, or a LOG with --truth-ball CSV\n";
     return 1;
   }
   const GroundTruth truth = read_ground_truth(a.truth_ball, a.truth_robots);
@@ -63,6 +88,10 @@ void setup_eval(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Score the tracker against ground truth: errors, takeovers, ball track breaks, time to re-acquire, robot identity switches");
   cmd->add_option("log", args->log, "SSL log to track");
   cmd->add_option("--capture", args->capture, "capture prefix: PREFIX.log, PREFIX.sim_ball.csv, PREFIX.sim_robots.csv");
+  cmd->add_option("--scenario", args->scenario, "simulate this scenario first (see vigil sim)");
+  cmd->add_option("--seed", args->seed, "scenario seed")->capture_default_str();
+  cmd->add_option("--duration", args->duration_s, "scenario length, s")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+  cmd->add_option("--work", args->work, "where the simulated capture goes (default: a temporary folder)");
   cmd->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
   cmd->add_option("--truth-robots", args->truth_robots, "robot truth CSV");
   cmd->add_option("--json", args->json, "write the metrics as JSON here (docs/outputs.md defines them)");

@@ -6,10 +6,7 @@
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/sim_juggle.h"
 #include "vigil/sim/ssl_scenario.h"
-#include "vigil/sources/log/log_writer.h"
-#include "vigil/sources/ssl/vision_convert.h"
-
-#include "ssl_vision_wrapper.pb.h"
+#include "vigil/pipeline/sim_capture.h"
 
 #include <fmt/format.h>
 
@@ -44,28 +41,9 @@ int run_sim(const SimArgs& a) {
   };
   const sim::SimOutput s = sim::run_scenario(o, progress);
 
-  log::LogWriter writer(a.out);
-  SSL_WrapperPacket geometry_packet;
-  ssl::to_geometry_data(s.geometry, *geometry_packet.mutable_geometry());
-  const std::string geometry_bytes = geometry_packet.SerializeAsString();
-  SSL_WrapperPacket packet;
-  std::string bytes;
-  double next_geometry_s = -1e300;
-  std::size_t geometries = 0;
-  for (const sim::SimPacket& p : s.packets) {
-    if (p.frame.t_capture_s >= next_geometry_s) {  // SSL-Vision sends geometry about every 3 s
-      writer.write(p.receive_time_ns, log::MessageType::kVision2014, geometry_bytes);
-      next_geometry_s = p.frame.t_capture_s + 3.0;
-      ++geometries;
-    }
-    packet.Clear();
-    ssl::to_detection_frame(p.frame, *packet.mutable_detection());
-    packet.SerializeToString(&bytes);
-    writer.write(p.receive_time_ns, log::MessageType::kVision2014, bytes);
-  }
-  writer.close();
   const std::string prefix = a.truth.empty() ? strip_log_suffix(a.out) : a.truth;
-  write_ground_truth(s.truth, prefix + ".sim_ball.csv", prefix + ".sim_robots.csv");
+  const SimCaptureSummary written = write_sim_capture(s, a.out, prefix);
+  const std::size_t geometries = written.geometry_packets;
   if (!a.quiet)
     std::cout << fmt::format("sim {} (seed {}): {:.1f} s, {} detection packets and {} geometry packets -> {}; "
                              "truth -> {}.sim_ball.csv, {}.sim_robots.csv\n",
