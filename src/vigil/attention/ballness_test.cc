@@ -114,7 +114,9 @@ TEST(Ballness, BallPartlyHiddenByAnOccluderFails) {
       SCOPED_TRACE(::testing::Message() << "hidden " << hidden << " step " << step);
       const WindowVerdict v = judge(m, BallnessLimits{}, r);
       EXPECT_NE(v, WindowVerdict::kValid) << to_string(v);
-      if (hidden >= 0.6) EXPECT_EQ(v, WindowVerdict::kTruncated);
+      if (hidden >= 0.6) {
+        EXPECT_EQ(v, WindowVerdict::kTruncated);
+      }
     }
   }
 }
@@ -138,9 +140,13 @@ TEST(Ballness, MotionBlurredBallPassesOnlyWhenTheBlurIsExpected) {
       // a short one still passes for a round ball; longer ones must match.
       // Smeared across the expected direction: not this ball.
       e.blur_direction = Eigen::Vector2d(-dir.y(), dir.x());
-      if (blur >= 20) EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kNotABall);
+      if (blur >= 20) {
+        EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kNotABall);
+      }
       // Not expecting a blur: too elongated for a still ball.
-      if (blur >= 30) EXPECT_EQ(judge(m, BallnessLimits{}, r), WindowVerdict::kNotABall);
+      if (blur >= 30) {
+        EXPECT_EQ(judge(m, BallnessLimits{}, r), WindowVerdict::kNotABall);
+      }
       // The centroid is the mid-exposure position.
       EXPECT_NEAR(m.cx_px, 80.2, 0.3);
       EXPECT_NEAR(m.cy_px, 79.7, 0.3);

@@ -155,7 +155,9 @@ TEST(WindowMoments, SubsampledCentroidStaysWithinTheNoiseModel) {
       EXPECT_LT(rms, sigma);
       EXPECT_GT(rms, 0.4 * sigma);  // and the model is not uselessly loose
       EXPECT_LT(worst, 3.5 * sigma);
-      if (step == 1) EXPECT_LT(worst, 0.15);
+      if (step == 1) {
+        EXPECT_LT(worst, 0.15);
+      }
     }
   }
 }

@@ -22,7 +22,7 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
   auto emit_until = [&](double t_end) {
     // Outputs on the grid strictly before t_end, from the current estimate.
     while (next_output < t_end) {
-      const std::vector<BallEstimate> balls = tracker.state_at(next_output);
+      const std::vector<StereoBallEstimate> balls = tracker.state_at(next_output);
       out.write_tracks(next_output, balls);
       ++s.outputs;
       s.output_rows += static_cast<long>(balls.size());

@@ -41,9 +41,9 @@ void StereoCsvWriter::close() {
   }
 }
 
-void StereoCsvWriter::write_tracks(double t_s, std::span<const BallEstimate> balls) {
+void StereoCsvWriter::write_tracks(double t_s, std::span<const StereoBallEstimate> balls) {
   if (!tracks_) return;
-  for (const BallEstimate& b : balls) {
+  for (const StereoBallEstimate& b : balls) {
     std::fprintf(tracks_, "%.6f,%d,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.6f\n", t_s, b.id, b.position_m.x(),
                  b.position_m.y(), b.position_m.z(), b.velocity_m_s.x(), b.velocity_m_s.y(),
                  b.velocity_m_s.z(), b.sigma_m());

@@ -26,7 +26,7 @@ class StereoCsvWriter {
   StereoCsvWriter(const StereoCsvWriter&) = delete;
   StereoCsvWriter& operator=(const StereoCsvWriter&) = delete;
 
-  void write_tracks(double t_s, std::span<const BallEstimate> balls);
+  void write_tracks(double t_s, std::span<const StereoBallEstimate> balls);
   void write_field(const FieldReport& report);
   void close();
 

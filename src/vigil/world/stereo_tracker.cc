@@ -27,7 +27,7 @@ bool StereoTrackerOptions::IsValid(std::string* error) const {
   return true;
 }
 
-double BallEstimate::sigma_m() const { return std::sqrt(position_covariance_m2.trace() / 3.0); }
+double StereoBallEstimate::sigma_m() const { return std::sqrt(position_covariance_m2.trace() / 3.0); }
 
 namespace {
 
@@ -424,7 +424,7 @@ void StereoTracker::prune(double t_mid_s, FieldReport& report) {
   });
 }
 
-std::vector<BallEstimate> StereoTracker::state_at(double t_s) const {
+std::vector<StereoBallEstimate> StereoTracker::state_at(double t_s) const {
   std::vector<Track> tracks = tracks_;
   for (const ImpactReport& impact : pending_impacts_) {
     if (impact.t_s > t_s) break;
@@ -433,11 +433,11 @@ std::vector<BallEstimate> StereoTracker::state_at(double t_s) const {
       track->filter.apply_impact(impact.body);
     }
   }
-  std::vector<BallEstimate> out;
+  std::vector<StereoBallEstimate> out;
   for (const Track& t : tracks) {
     if (t.status != Status::kTracked) continue;
     const BallisticState s = t.filter.peek(t_s);
-    BallEstimate e;
+    StereoBallEstimate e;
     e.id = t.id;
     e.t_s = std::max(t_s, s.t_s);
     e.position_m = s.position();

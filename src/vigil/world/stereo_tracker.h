@@ -92,7 +92,7 @@ struct StereoTrackerOptions {
 };
 
 /// One ball as the world reports it.
-struct BallEstimate {
+struct StereoBallEstimate {
   int id = 0;
   double t_s = 0.0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
@@ -160,7 +160,7 @@ class StereoTracker {
 
   /// Every output track predicted to t_s (latency compensation); pending
   /// impacts up to t_s are applied in the prediction.
-  std::vector<BallEstimate> state_at(double t_s) const;
+  std::vector<StereoBallEstimate> state_at(double t_s) const;
 
   const CameraRig& rig() const { return rig_; }
   const StereoTrackerOptions& options() const { return o_; }

@@ -71,7 +71,7 @@ TEST(StereoTracker, AcquiresTracksAndExtrapolatesAFlyingBall) {
   // The state at any time is the ballistic extrapolation, a few ms ahead.
   const double t_last = 39 / 60.0;
   for (double ahead : {0.0, 0.005, 0.02}) {
-    const std::vector<BallEstimate> balls = tracker.state_at(t_last + ahead);
+    const std::vector<StereoBallEstimate> balls = tracker.state_at(t_last + ahead);
     ASSERT_EQ(balls.size(), 1u);
     EXPECT_LT((balls[0].position_m - flight(t_last + ahead)).norm(), 0.004) << ahead;
     EXPECT_GT(balls[0].sigma_m(), 0.0);
