@@ -1,27 +1,13 @@
 #include "vigil/eval/csv_table.h"
 
+#include "vigil/common/csv_line.h"
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 namespace vigil {
-namespace {
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::stringstream ss(line);
-  while (std::getline(ss, cell, ',')) {
-    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
-    out.push_back(cell);
-  }
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-}  // namespace
-
 CsvTable CsvTable::read(const std::filesystem::path& path, const std::vector<std::string>& required) {
   CsvTable t;
   t.path_ = path.string();
@@ -29,7 +15,7 @@ CsvTable CsvTable::read(const std::filesystem::path& path, const std::vector<std
   if (!in) throw std::runtime_error("cannot open " + t.path_);
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(t.path_ + ": empty file, expected a header");
-  t.names_ = split(line);
+  t.names_ = split_csv_line(line);
   for (const std::string& r : required)
     if (!t.has(r)) throw std::runtime_error(t.path_ + ": line 1: no column '" + r + "'");
   t.columns_.assign(t.names_.size(), {});
@@ -40,7 +26,7 @@ CsvTable CsvTable::read(const std::filesystem::path& path, const std::vector<std
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> cells = split(line);
+    const std::vector<std::string> cells = split_csv_line(line);
     for (std::size_t i = 0; i < t.names_.size(); ++i) {
       double v = NAN;
       if (i < cells.size() && !cells[i].empty()) {

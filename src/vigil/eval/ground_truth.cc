@@ -1,5 +1,7 @@
 #include "vigil/eval/ground_truth.h"
 
+#include "vigil/common/csv_line.h"
+
 #include "vigil/common/units.h"
 
 #include <algorithm>
@@ -13,14 +15,6 @@
 namespace vigil {
 namespace {
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
 
 // Reads a CSV whose header must contain `columns`; calls row(values) with
 // the cells in the order of `columns`.
@@ -30,7 +24,7 @@ void read_csv(const std::string& path, const std::vector<std::string>& columns, 
   if (!in) throw std::runtime_error("cannot open " + path);
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(path + ": empty file, expected a header");
-  const std::vector<std::string> header = split(line);
+  const std::vector<std::string> header = split_csv_line(line);
   std::vector<std::size_t> idx;
   for (const std::string& c : columns) {
     const auto it = std::find(header.begin(), header.end(), c);
@@ -42,7 +36,7 @@ void read_csv(const std::string& path, const std::vector<std::string>& columns, 
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty()) continue;
-    const std::vector<std::string> all = split(line);
+    const std::vector<std::string> all = split_csv_line(line);
     for (std::size_t k = 0; k < idx.size(); ++k) {
       if (idx[k] >= all.size())
         throw std::runtime_error(path + ":" + std::to_string(line_no) + ": missing column '" + columns[k] + "'");

@@ -10,7 +10,6 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
   // Impacts are instantaneous events (a microphone's click): the tracker
   // holds them until the first field or output after their time.
   for (const ImpactReport& impact : impacts) tracker.report_impact(impact);
-  s.impacts_reported = 0;
 
   const double dt_out = 1.0 / options.rate_hz;
   double latency = options.latency_s;

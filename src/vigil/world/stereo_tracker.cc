@@ -279,7 +279,6 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   } else if (any_in_frame) {
     ++track.missed_fields;
   }
-  track.last_update_t_s = t_mid_s;
 }
 
 void StereoTracker::search(double t_mid_s, std::span<const ImageView> images, FieldReport& report) {
@@ -394,7 +393,6 @@ void StereoTracker::search(double t_mid_s, std::span<const ImageView> images, Fi
                   o_.flight.init_velocity_sigma_m_s);
     t.valid_fields = 1;
     t.last_seen_t_s = t_mid_s;
-    t.last_update_t_s = t_mid_s;
     t.seen_last_field = true;
     t.camera_failures.assign(rig_.size(), 0);
     if (t.valid_fields >= o_.confirm_fields) t.status = Status::kTracked;

@@ -177,7 +177,6 @@ class StereoTracker {
     int missed_fields = 0;            // in view but not measured, in a row
     std::vector<int> camera_failures; // per camera, in a row
     double last_seen_t_s = 0.0;
-    double last_update_t_s = 0.0;
     bool seen_last_field = false;
   };
 

@@ -1,5 +1,7 @@
 #include "vigil/sources/events/impacts_file.h"
 
+#include "vigil/common/csv_line.h"
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -8,17 +10,6 @@
 namespace vigil {
 namespace {
 
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) {
-    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
-    while (!cell.empty() && cell.front() == ' ') cell.erase(cell.begin());
-    out.push_back(cell);
-  }
-  return out;
-}
 
 bool parse_double(const std::string& s, double* out) {
   if (s.empty()) return false;
@@ -41,7 +32,7 @@ ImpactsFile read_impacts_file(const std::filesystem::path& path) {
     f.error = path.string() + ": empty file (expected a header starting with t_s)";
     return f;
   }
-  const std::vector<std::string> header = split_csv(line);
+  const std::vector<std::string> header = split_csv_line(line);
   auto column = [&](const std::string& name) {
     for (std::size_t i = 0; i < header.size(); ++i)
       if (header[i] == name) return static_cast<int>(i);
@@ -68,7 +59,7 @@ ImpactsFile read_impacts_file(const std::filesystem::path& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> cells = split_csv(line);
+    const std::vector<std::string> cells = split_csv_line(line);
     ImpactReport r;
     if (t_col >= static_cast<int>(cells.size()) || !parse_double(cells[t_col], &r.t_s)) {
       problem(line_no, "t_s is not a finite number in '" + line + "'");
