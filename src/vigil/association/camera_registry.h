@@ -87,6 +87,17 @@ class CameraRegistry {
   /// Bit mask of the slots active at now_s.
   std::uint32_t active_mask(TimeS now_s) const;
 
+  /// Where camera slot hangs: its calibrated centre, else the middle of what
+  /// it has seen at the assumed height (good enough for the ray geometry of
+  /// occlusion and ground projections; it is metres above the field).
+  Eigen::Vector3d centre(int slot) const {
+    const CameraState& c = cameras_[slot];
+    if (c.calibrated) return c.p_FC_m;
+    if (c.detections == 0) return Eigen::Vector3d(0.0, 0.0, options_.assumed_height_m);
+    const Eigen::Vector2d mid = (c.seen_min_m + c.seen_max_m) / 2.0;
+    return Eigen::Vector3d(mid.x(), mid.y(), options_.assumed_height_m);
+  }
+
   const CameraState& camera(int slot) const { return cameras_[slot]; }
   const CameraRegistryOptions& options() const { return options_; }
 

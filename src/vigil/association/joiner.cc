@@ -7,7 +7,7 @@ namespace {
 
 // Adds one detection to the observation it joins, or starts a new one.
 template <typename Joined, typename SameObject, typename Merge>
-void join_into(std::vector<Joined>& joined, std::uint32_t camera_bit, const Joined& candidate,
+std::size_t join_into(std::vector<Joined>& joined, std::uint32_t camera_bit, const Joined& candidate,
                double radius_m, SameObject same_object, Merge merge) {
   Joined* best = nullptr;
   double best_d = radius_m;
@@ -21,9 +21,10 @@ void join_into(std::vector<Joined>& joined, std::uint32_t camera_bit, const Join
   }
   if (best == nullptr) {
     joined.push_back(candidate);
-  } else {
-    merge(*best, candidate);
+    return joined.size() - 1;
   }
+  merge(*best, candidate);
+  return static_cast<std::size_t>(best - joined.data());
 }
 
 }  // namespace
@@ -44,7 +45,7 @@ void join_frames(std::span<const SlottedFrame> frames, const CameraRegistry& cam
       c.weight = cameras.duty_confidence(sf.slot, b.p_F_m, t_s);
       c.z_m = b.z_m;
       c.camera_mask = bit;
-      join_into(
+      const std::size_t into = join_into(
           out.balls, bit, c, options.ball_join_radius_m, [](const JoinedBall&) { return true; },
           [&](JoinedBall& into, const JoinedBall& add) {
             if (options.fuse) {
@@ -58,6 +59,7 @@ void join_frames(std::span<const SlottedFrame> frames, const CameraRegistry& cam
             if (std::isnan(into.z_m)) into.z_m = add.z_m;
             into.camera_mask |= add.camera_mask;
           });
+      out.ball_sightings.push_back(BallSighting{b.p_F_m, sf.slot, static_cast<int>(into), b.z_m});
     }
     for (const RobotDetection& r : sf.frame->robots) {
       JoinedRobot c;

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -36,6 +37,18 @@ struct JoinedBall {
   std::uint32_t camera_mask = 0;
 };
 
+/// One camera's ball detection as it came, before joining: a flying ball is
+/// seen by each camera at a different ground projection, so the chip
+/// detector and filter need the cameras' own reports.
+struct BallSighting {
+  Eigen::Vector2d p_F_m = Eigen::Vector2d::Zero();
+  int camera_slot = -1;
+  int joined = -1;  // index of the JoinedBall it went into
+  /// The source reported the height (NaN otherwise, as SSL-Vision): then
+  /// p_F_m is the ball's own position, not a ground projection.
+  double z_m = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct JoinedRobot {
   Team team = Team::kYellow;
   int id = 0;
@@ -50,11 +63,13 @@ struct JoinedStep {
   TimeS t_s = 0.0;
   std::uint32_t camera_mask = 0;  // registry slots that reported at t_s
   std::vector<JoinedBall> balls;
+  std::vector<BallSighting> ball_sightings;
   std::vector<JoinedRobot> robots;
 
   void clear() {
     camera_mask = 0;
     balls.clear();
+    ball_sightings.clear();
     robots.clear();
   }
 };

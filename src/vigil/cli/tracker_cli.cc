@@ -18,6 +18,8 @@ std::string tracker_summary(const Tracker& t) {
   s += fmt::format("tracker: {} camera frames in {} instants; {} ball tracks started, {} kicks, {} predicted bounces, "
                    "{} primary switches\n",
                    c.frames, c.steps, c.ball_tracks_created, c.kicks, c.bounces_predicted, c.primary_switches);
+  s += fmt::format("chips: {} detected, {} landed, {} lost in the air\n", c.chips_detected, c.chip_landings,
+                   c.chip_flights_aborted);
   s += fmt::format("input problems: {} duplicate frames, {} late frames folded in, {} too late (dropped), "
                    "{} time-jump resets, {} invalid detections, {} frames from cameras beyond {}, "
                    "{} duplicate robot ids, {} ball observations dropped\n",

@@ -83,6 +83,14 @@ void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const Ball
   s_kick_m_s_ = v_guess_m_s.norm();
 }
 
+void BallFilter::take_over(const Vec4& x, const Mat4& P, TimeS t, double kick_speed_m_s) {
+  x_ = x;
+  P_ = 0.5 * (P + P.transpose());
+  t_ = t;
+  s_kick_m_s_ = kick_speed_m_s;
+  nis_ = {};
+}
+
 void BallFilter::set_motion(const Eigen::Vector2d& p_m, const Eigen::Vector2d& v_m_s,
                             double extra_pos_sigma_m, double extra_vel_sigma_m_s) {
   x_ << p_m, v_m_s;

@@ -60,6 +60,11 @@ class BallFilter {
   /// two-phase model from the new speed.
   void restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o);
 
+  /// Takes over a ball from another filter (the chip filter, on landing):
+  /// state, covariance and time as given; the ball slides from speed
+  /// kick_speed on.
+  void take_over(const Vec4& x, const Mat4& P, TimeS t, double kick_speed_m_s);
+
   /// Overrides the mean (contact model: bounce, dribbling), inflating P.
   void set_motion(const Eigen::Vector2d& p_m, const Eigen::Vector2d& v_m_s, double extra_pos_sigma_m,
                   double extra_vel_sigma_m_s);

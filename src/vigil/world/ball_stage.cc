@@ -2,6 +2,7 @@
 
 #include "vigil/association/assignment.h"
 #include "vigil/filters/ball_motion.h"
+#include "vigil/world/chip_stage.h"
 #include "vigil/world/robot_stage.h"
 
 #include <cmath>
@@ -22,7 +23,13 @@ struct StepContext {
   const JoinedStep& step;
   TrackerData& d;
   BallStageScratch& s;
+  ChipContext chip;
 };
+
+// Where the ball is on the field: the chip filter's while it flies.
+Eigen::Vector2d slot_position(const BallSlot& slot) {
+  return slot.flight.active ? Eigen::Vector2d(slot.flight.filter.position().head<2>()) : slot.filter.position();
+}
 
 void finish_rolling_fit(StepContext& c, BallSlot& slot) {
   if (!slot.rolling_fit.active()) return;
@@ -51,6 +58,7 @@ void predict_slot(StepContext& c, BallSlot& slot) {
     slot.filter.set_motion(bounce->p_m, bounce->v_m_s, 0.01, 0.3);
     ++c.d.counters.bounces_predicted;
     finish_rolling_fit(c, slot);
+    start_chip_watch(c.chip, slot);  // a ball that hits a robot may hop off it
   }
 }
 
@@ -123,15 +131,9 @@ bool expected_and_hidden(StepContext& c, const BallSlot& slot, bool& hidden) {
   bool all_hidden = true;
   for (int cam = 0; cam < kMaxCameras; ++cam) {
     if (!(c.step.camera_mask >> cam & 1u)) continue;
-    if (!c.cameras.covers(cam, slot.filter.position(), c.step.t_s)) continue;
+    if (!c.cameras.covers(cam, slot_position(slot), c.step.t_s)) continue;
     expected = true;
-    const CameraState& cs = c.cameras.camera(cam);
-    Eigen::Vector3d p_FC = cs.p_FC_m;
-    if (!cs.calibrated) {
-      p_FC.head<2>() = (cs.seen_min_m + cs.seen_max_m) / 2.0;
-      p_FC.z() = c.cameras.options().assumed_height_m;
-    }
-    if (!hidden_by_robot(slot.filter.position(), p_FC, c.s.bodies, c.o.contact)) all_hidden = false;
+    if (!hidden_by_robot(slot_position(slot), c.cameras.centre(cam), c.s.bodies, c.o.contact)) all_hidden = false;
   }
   hidden = expected && all_hidden;
   return expected;
@@ -216,7 +218,7 @@ void select_primary(StepContext& c) {
 
 void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const JoinedStep& step,
                  TrackerData& d, BallStageScratch& scratch) {
-  StepContext c{o, cameras, step, d, scratch};
+  StepContext c{o, cameras, step, d, scratch, ChipContext{o, cameras, step, d}};
   scratch.bodies.clear();
   scratch.body_track.clear();
   robot_bodies_at(d, step.t_s, scratch.bodies, &scratch.body_track);
@@ -224,19 +226,25 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
   for (BallSlot& slot : d.balls) {
     if (!slot.active) continue;
     slot.seen_this_step = false;
+    if (predict_flight(c.chip, slot)) continue;  // in the air: the chip filter's
     predict_slot(c, slot);
   }
 
-  // 2. associate
+  // 2. associate: flying balls take their cameras' sightings first, then the
+  // rolling hypotheses share the joined observations left.
   const int n_obs = std::min<int>(static_cast<int>(step.balls.size()), kMaxObservations);
   d.counters.ball_observations_dropped += step.balls.size() - n_obs;
+  std::array<bool, kMaxObservations> claimed{};
+  associate_flights(c.chip, std::span(claimed.data(), n_obs));
+  const std::array<bool, kMaxObservations> flight_claimed = claimed;
   CandidatePairs<kMaxObservations * kMaxBallSlots> pairs;
   for (int i = 0; i < n_obs; ++i) {
+    if (claimed[i]) continue;
     const JoinedBall& z = step.balls[i];
     const double w = z.weight / cameras.options().max_confidence;
     for (int j = 0; j < kMaxBallSlots; ++j) {
       const BallSlot& slot = d.balls[j];
-      if (!slot.active) continue;
+      if (!slot.active || slot.flight.active) continue;
       const auto in = slot.filter.innovation(z.p_F_m, w, o.ball_filter);
       if (in.nis < o.balls.gate_chi2) {
         // -2 log-likelihood up to a constant: the NIS plus the log of how
@@ -254,7 +262,6 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
   }
 
   // 3. update
-  std::array<bool, kMaxObservations> claimed{};
   pairs.assign_greedy([&](const Pair& p) {
     const JoinedBall& z = step.balls[p.observation];
     const double w = z.weight / cameras.options().max_confidence;
@@ -267,11 +274,20 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       finish_rolling_fit(c, slot);
       ++d.counters.kicks;
       slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), w, o.ball_filter);
-      if (p.track == d.primary) record_kick(c, slot);
+      if (p.track == d.primary) {
+        record_kick(c, slot);
+        start_kick_watch(c.chip, slot);
+      }
+      start_chip_watch(c.chip, slot);  // the new motion may be a chip
     } else {
       slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), w, o.ball_filter);
     }
     slot.seen_this_step = true;
+    watch_for_chip(c.chip, slot, p.observation);
+    if (slot.flight.active) {  // it took off
+      finish_rolling_fit(c, slot);
+      return;
+    }
     // Feed the deceleration fit with the raw measurement while rolling freely.
     const double speed = slot.filter.velocity().norm();
     const bool rolling = speed <= d.ball_model.k_switch * slot.filter.kick_speed() + 1e-9 &&
@@ -321,6 +337,8 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     slot.t_created_s = step.t_s;
     slot.seen_this_step = true;
     ++d.counters.ball_tracks_created;
+    start_chip_watch(c.chip, slot);
+    watch_for_chip(c.chip, slot, i);
   }
 
   // 5. score
@@ -332,10 +350,10 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       ++slot.seen_streak;
       slot.miss_streak = 0;
       slot.t_last_seen_s = step.t_s;
-      slot.p_last_seen_m = slot.filter.position();
+      slot.p_last_seen_m = slot_position(slot);
       slot.visibility += 0.3 * (1.0 - slot.visibility);
       slot.hidden = false;
-      if (slot.dribbler_robot < 0 || slot.filter.velocity().norm() > 0.05) {
+      if (!slot.flight.active && (slot.dribbler_robot < 0 || slot.filter.velocity().norm() > 0.05)) {
         const auto dribble = find_dribbler_contact(slot.filter.position(), slot.filter.velocity(), scratch.bodies, o.contact);
         slot.dribbler_robot = dribble ? scratch.body_track[dribble->robot] : -1;
         if (dribble) slot.dribble_offset_R_m = dribble->offset_R_m;
@@ -353,7 +371,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         slot.visibility -= 0.3 * slot.visibility;
         slot.seen_streak = 0;
         ++slot.miss_streak;
-      } else if (!c.cameras.covered_by_any(slot.filter.position(), step.t_s)) {
+      } else if (!c.cameras.covered_by_any(slot_position(slot), step.t_s)) {
         // Out of every camera's view (off the field): nobody can confirm it,
         // so it fades slowly and a ball seen on the field can win.
         slot.score -= o.balls.miss_penalty * o.balls.out_of_view_penalty_factor;
@@ -366,6 +384,8 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     }
   }
 
+  watch_kick(c.chip, std::span(flight_claimed.data(), n_obs));
+
   // 6. merge hypotheses that describe one ball (e.g. after a kick that
   // spawned a second one): the stronger keeps it.
   for (int a = 0; a < kMaxBallSlots; ++a) {
@@ -373,6 +393,19 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       BallSlot& A = d.balls[a];
       BallSlot& B = d.balls[b];
       if (!A.active || !B.active) continue;
+      if (A.flight.active || B.flight.active) {
+        // A hypothesis started on one camera's view of a flying ball before
+        // the chip was recognised is the flying ball.
+        if (A.flight.active && B.flight.active) continue;
+        BallSlot& flying = A.flight.active ? A : B;
+        BallSlot& other = A.flight.active ? B : A;
+        if (!near_flight_projection(c.chip, flying, other.filter.position(), 0.1)) continue;
+        flying.score = std::max(flying.score, other.score);
+        flying.seen_count = std::max(flying.seen_count, other.seen_count);
+        if (&other == &d.balls[std::max(d.primary, 0)] && d.primary >= 0) d.primary = static_cast<int>(&flying - d.balls.data());
+        other.active = false;
+        continue;
+      }
       if ((A.filter.position() - B.filter.position()).norm() > o.balls.merge_distance_m) continue;
       if ((A.filter.velocity() - B.filter.velocity()).norm() > 0.5) continue;
       const bool keep_a = a == d.primary || (b != d.primary && A.score >= B.score);

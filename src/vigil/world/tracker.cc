@@ -2,6 +2,7 @@
 
 #include "vigil/world/robot_stage.h"
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -24,6 +25,7 @@ Tracker::Tracker(TrackerOptions options) : options_(options), cameras_(options.c
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument(error);
   data_.ball_model = geometry_.straight;
+  data_.chip_model = geometry_.chip;
   history_.resize(options_.history_s > 0 ? kHistoryCapacity : 0);
 }
 
@@ -34,6 +36,7 @@ void Tracker::set_geometry(const FieldGeometry& geometry) {
   // Published parameters stand until the ball has shown what it really does.
   const double learned_roll = data_.ball_model.acc_roll_m_s2;
   data_.ball_model = geometry.straight;
+  data_.chip_model = geometry.chip;
   if (options_.learn_deceleration && data_.deceleration.ready(options_.deceleration))
     data_.ball_model.acc_roll_m_s2 = learned_roll;
 }
@@ -76,6 +79,7 @@ void Tracker::reset() {
   TrackerData fresh;
   fresh.counters = data_.counters;
   fresh.ball_model = data_.ball_model;
+  fresh.chip_model = data_.chip_model;
   fresh.deceleration = data_.deceleration;  // the floor did not change
   fresh.next_ball_track_id = data_.next_ball_track_id;
   data_ = fresh;
@@ -275,6 +279,19 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
   auto emit_ball = [&](const BallSlot& s) {
     BallEstimate b;
     b.track_id = s.track_id;
+    if (s.flight.active) {  // in the air: 3D from the chip filter
+      const ChipFilter::Vec6 x6 = s.flight.filter.peek(t, data_.chip_model, options_.chips.filter);
+      b.p_F_m = x6.head<3>();
+      b.v_F_m_s = x6.tail<3>();
+      constexpr std::array<int, 4> kIdx{0, 1, 3, 4};
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) b.covariance(i, j) = s.flight.filter.covariance()(kIdx[i], kIdx[j]);
+      const double unseen = t - s.t_last_seen_s;
+      b.visibility = s.visibility * (unseen <= 0.02 ? 1.0 : std::exp(-(unseen - 0.02) / 0.2));
+      b.score = s.score;
+      out.balls.push_back(b);
+      return;
+    }
     BallFilter::Vec4 x = s.filter.peek(t, data_.ball_model);
     if (s.dribbler_robot >= 0 && data_.robots[s.dribbler_robot].active) {
       const RobotFilter::Vec6 r = data_.robots[s.dribbler_robot].filter.peek(t);

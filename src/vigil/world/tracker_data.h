@@ -7,16 +7,79 @@
 #include "vigil/common/time.h"
 #include "vigil/filters/ball_deceleration_estimator.h"
 #include "vigil/filters/ball_filter.h"
+#include "vigil/filters/chip_filter.h"
 #include "vigil/filters/robot_filter.h"
 #include "vigil/world/tracker_options.h"
 #include "vigil/world/world_state.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
 
 namespace vigil {
+
+/// The cameras' own sightings of a ball, kept to tell a chip from a ball on
+/// the floor (filters/chip_fit.h). The newest kCapacity sightings, and the
+/// instants at which the ball's motion last changed (kicks, bounces off
+/// robots, a new hypothesis): a chip starts at one of them, and a chip's
+/// first frames often fail the rolling gate more than once, so every recent
+/// anchor is tried, not only the newest. Fixed size: the tracker's data is
+/// copied into its history every step.
+struct ChipWatch {
+  struct Entry {
+    TimeS t_s;
+    float x_m, y_m;  // ground projection; float holds a 12 m field to 1 um
+    int camera_slot;
+  };
+  static constexpr int kCapacity = 24;
+  static constexpr int kAnchors = 3;
+  std::array<Entry, kCapacity> entries{};
+  int n = 0;
+  std::array<TimeS, kAnchors> anchors{};  // newest first
+  int n_anchors = 0;
+
+  /// Whether some anchor is younger than watch_s at t.
+  bool watching(TimeS t, double watch_s) const { return n_anchors > 0 && t - anchors[0] <= watch_s; }
+  void anchor(TimeS t) {
+    for (int k = kAnchors - 1; k > 0; --k) anchors[k] = anchors[k - 1];
+    anchors[0] = t;
+    n_anchors = std::min(n_anchors + 1, kAnchors);
+  }
+  void add(TimeS t, const Eigen::Vector2d& p, int camera_slot) {
+    if (n == kCapacity) {  // drop the oldest
+      for (int k = 1; k < kCapacity; ++k) entries[k - 1] = entries[k];
+      --n;
+    }
+    entries[n++] = Entry{t, static_cast<float>(p.x()), static_cast<float>(p.y()), camera_slot};
+  }
+  void clear() {
+    n = 0;
+    n_anchors = 0;
+  }
+};
+
+/// The primary ball's latest kick, watched for a chip with every camera's
+/// sightings in reach of the kick point, whichever hypothesis they went to:
+/// a chip's ground projections run away from the rolling model, so the
+/// kicked hypothesis often loses them to new ones before the chip is clear.
+struct KickWatch {
+  bool active = false;
+  std::uint32_t track_id = 0;  // the kicked hypothesis
+  Eigen::Vector2d p_kick_m = Eigen::Vector2d::Zero();
+  TimeS t_kick_s = 0.0;  // last seen before the kick
+  ChipWatch watch;
+};
+
+/// A ball in the air, followed by the chip filter until it rolls again.
+struct FlightState {
+  bool active = false;
+  ChipFilter filter;
+  TimeS t_kick_s = 0.0;
+  int missed_frames = 0;  // expected sightings missed in a row
+  bool seen_this_step = false;
+};
 
 struct BallSlot {
   bool active = false;
@@ -35,6 +98,8 @@ struct BallSlot {
   Eigen::Vector2d dribble_offset_R_m = Eigen::Vector2d::Zero();
   bool seen_this_step = false;
   RollingSegmentFit rolling_fit;  // feeds the deceleration estimator
+  ChipWatch chip_watch;
+  FlightState flight;
 };
 
 struct RobotTrack {
@@ -62,6 +127,9 @@ struct TrackerCounters {
   std::uint64_t ball_tracks_created = 0;
   std::uint64_t kicks = 0;
   std::uint64_t bounces_predicted = 0;
+  std::uint64_t chips_detected = 0;
+  std::uint64_t chip_landings = 0;        // flights handed back to the rolling filter
+  std::uint64_t chip_flights_aborted = 0; // lost in the air (caught, hit, misdetected)
   std::uint64_t primary_switches = 0;
   std::uint64_t robot_reinits = 0;
 };
@@ -76,8 +144,10 @@ struct TrackerData {
   std::uint32_t next_ball_track_id = 1;
   std::array<RobotTrack, kMaxRobotTracks> robots{};
   BallModelStraightTwoPhase ball_model;  // in use: geometry's, then learned
+  BallModelChipFixedLoss chip_model;     // in use: geometry's
   BallDecelerationEstimator deceleration;
   std::optional<KickEvent> kick;
+  KickWatch kick_watch;
   TrackerCounters counters;
 };
 

@@ -6,6 +6,8 @@
 #include "vigil/association/joiner.h"
 #include "vigil/filters/ball_deceleration_estimator.h"
 #include "vigil/filters/ball_filter.h"
+#include "vigil/filters/chip_filter.h"
+#include "vigil/filters/chip_fit.h"
 #include "vigil/filters/robot_filter.h"
 #include "vigil/world/ball_robot_contact.h"
 
@@ -45,6 +47,23 @@ struct BallHypothesesOptions {
   double single_ball_window_s = 2.0;
 };
 
+/// Chip kicks: a flying ball, seen at its ground projections, is detected
+/// by a batch fit of its sightings after a kick and then followed in 3D.
+struct ChipOptions {
+  bool enabled = true;
+  /// Sightings are watched for a chip this long after a kick (or a new
+  /// hypothesis, or a bounce off a robot): a chip shows within a few frames.
+  double watch_s = 0.4;
+  ChipDetectOptions detect;
+  ChipFilterOptions filter;
+  /// NIS gate of one camera's sighting against the flying ball (2 dof).
+  double gate_chi2 = 16.0;
+  /// Expected sightings missed in a row before the flight is given up (the
+  /// ball was caught or hit a robot in the air): the rolling filter takes
+  /// over from the last sighting.
+  int max_missed_frames = 3;
+};
+
 struct RobotTrackingOptions {
   double gate_distance_m = 0.5;     // further than this from the track: a new robot (re-init)
   double timeout_s = 1.0;           // unseen this long: removed
@@ -58,6 +77,7 @@ struct TrackerOptions {
   BallHypothesesOptions balls;
   RobotTrackingOptions robots;
   ContactOptions contact;
+  ChipOptions chips;
   DecelerationEstimatorOptions deceleration;
   bool learn_deceleration = true;    // replace acc_roll by what the ball does
   /// Frames of one instant are grouped when their t_capture differ by less.
@@ -93,6 +113,19 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("ball_filter.init_velocity_sigma_m_s", o.ball_filter.init_velocity_sigma_m_s);
   v("ball_filter.max_speed_m_s", o.ball_filter.max_speed_m_s);
   v("ball_filter.max_noise_scale", o.ball_filter.max_noise_scale);
+  v("chips.enabled", o.chips.enabled);
+  v("chips.watch_s", o.chips.watch_s);
+  v("chips.gate_chi2", o.chips.gate_chi2);
+  v("chips.max_missed_frames", o.chips.max_missed_frames);
+  v("chips.detect.min_sightings", o.chips.detect.min_sightings);
+  v("chips.detect.min_span_s", o.chips.detect.min_span_s);
+  v("chips.detect.min_vz_m_s", o.chips.detect.min_vz_m_s);
+  v("chips.detect.min_vz_sigmas", o.chips.detect.min_vz_sigmas);
+  v("chips.detect.min_chi2_gain", o.chips.detect.min_chi2_gain);
+  v("chips.detect.max_chi2_per_dof", o.chips.detect.max_chi2_per_dof);
+  v("chips.filter.accel_sigma_m_s2", o.chips.filter.accel_sigma_m_s2);
+  v("chips.filter.bounce_velocity_sigma_m_s", o.chips.filter.bounce_velocity_sigma_m_s);
+  v("chips.filter.min_hop_height_m", o.chips.filter.min_hop_height_m);
   v("robot_filter.position_sigma_m", o.robot_filter.position_sigma_m);
   v("robot_filter.orientation_sigma_rad", o.robot_filter.orientation_sigma_rad);
   v("robot_filter.accel_sigma_m_s2", o.robot_filter.accel_sigma_m_s2);

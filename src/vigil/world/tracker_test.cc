@@ -49,6 +49,22 @@ TEST(Tracker, TracksTheBallOfACleanScenarioBetterThanRawVision) {
   EXPECT_EQ(r.report.takeovers, r.report.placements) << "only placements may move the ball far";
 }
 
+// Chip kicks seen, as by SSL-Vision, at their ground projections through
+// calibrated cameras (the simulator's chips scenario): the chip detector and
+// filter follow the ball in 3D, which the rolling filter alone cannot.
+TEST(Tracker, ChipKicksAreFollowedInTheAirFromGroundProjections) {
+  const sim::SimOutput s = sim::run_scenario(sim::scenario("chips", 7, 20.0));
+  TrackerOptions off;
+  off.chips.enabled = false;
+  const TrackRun with = track(s, s.packets);
+  const TrackRun without = track(s, s.packets, off);
+  EXPECT_GT(with.counters.chips_detected, 2u);
+  EXPECT_EQ(without.counters.chips_detected, 0u);
+  EXPECT_LT(with.report.ball_position_physical_m.rmse, 0.5 * without.report.ball_position_physical_m.rmse);
+  EXPECT_GT(with.report.within_share(), without.report.within_share() + 0.03);
+  EXPECT_GT(with.report.within_share(), 0.95);
+}
+
 TEST(Tracker, FalseBallBurstsNeverTakeOverWhileTheBallIsSeen) {
   sim::ScenarioOptions o = sim::scenario("false-balls", 11, 40.0);
   const sim::SimOutput s = sim::run_scenario(o);

@@ -1,0 +1,137 @@
+#include "vigil/filters/chip_filter.h"
+
+#include "vigil/filters/ground_projection.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vigil {
+namespace {
+
+// Time until a centre at height z (above the contact height, by dz) moving
+// up at vz comes down to the contact height; +inf if it never does.
+double time_to_contact(double dz, double vz, double g) {
+  const double disc = vz * vz + 2.0 * g * std::max(dz, 0.0);
+  return (vz + std::sqrt(disc)) / g;
+}
+
+void flight_step(kalman::Vec<6>& x, kalman::Mat<6>* P, double dt, double g, double accel_sigma) {
+  x.head<3>() += x.tail<3>() * dt;
+  x(2) -= 0.5 * g * dt * dt;
+  x(5) -= g * dt;
+  if (P) {
+    const double q = accel_sigma * accel_sigma;
+    kalman::predict_covariance_cv<3>(*P, dt, kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(q, q, q), dt));
+  }
+}
+
+}  // namespace
+
+void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
+                      const ChipFilterOptions& o) {
+  contact_z_m_ = contact_z_m;
+  x_ << fit.p0_m, fit.v0_m_s;
+  P_ = fit.covariance;
+  t_ = fit.t0_s;
+  hops_ = 0;
+  landed_ = false;
+  impact_vz_m_s_ = 0.0;
+  t_bounce_s_ = fit.t0_s;
+  // A fit can start a little below the floor (noise on a low kick): the
+  // flight starts on it.
+  x_(2) = std::max(x_(2), contact_z_m_);
+  predict(t, model, o);
+}
+
+ChipFilter::Motion ChipFilter::advance(const Motion& m0, double dt, const BallModelChipFixedLoss& model,
+                                       const ChipFilterOptions& o, bool with_covariance) const {
+  Motion m = m0;
+  const double g = o.gravity_m_s2;
+  int guard = 0;
+  while (dt > 0.0 && guard++ < 64) {
+    if (m.landed) {  // on the floor: straight on until the rolling filter takes over
+      flight_step(m.x, with_covariance ? &m.P : nullptr, dt, g, o.accel_sigma_m_s2);
+      m.x(2) = contact_z_m_;
+      m.x(5) = 0.0;
+      break;
+    }
+    const double t_hit = time_to_contact(m.x(2) - contact_z_m_, m.x(5), g);
+    if (!(t_hit < dt)) {
+      flight_step(m.x, with_covariance ? &m.P : nullptr, dt, g, o.accel_sigma_m_s2);
+      break;
+    }
+    flight_step(m.x, with_covariance ? &m.P : nullptr, t_hit, g, o.accel_sigma_m_s2);
+    dt -= t_hit;
+    // The bounce.
+    const double damping_xy = m.hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
+    m.impact_vz = m.x(5);
+    m.x(2) = contact_z_m_;
+    m.x.segment<2>(3) *= damping_xy;
+    m.x(5) = -model.damping_z * m.x(5);
+    ++m.hops;
+    if (with_covariance) {
+      Mat6 F = Mat6::Identity();
+      F(3, 3) = F(4, 4) = damping_xy;
+      F(5, 5) = -model.damping_z;
+      F(2, 2) = 0.0;  // the height at contact is known
+      m.P = F * m.P * F.transpose();
+      const double s2 = o.bounce_velocity_sigma_m_s * o.bounce_velocity_sigma_m_s;
+      m.P(3, 3) += s2;
+      m.P(4, 4) += s2;
+      m.P(5, 5) += s2;
+      m.P(2, 2) += 1e-6;
+    }
+    const double apex = m.x(5) * m.x(5) / (2.0 * g);
+    if (apex < o.min_hop_height_m) {
+      m.landed = true;
+      m.x(5) = 0.0;
+    }
+  }
+  return m;
+}
+
+void ChipFilter::predict(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o) {
+  const double dt = t - t_;
+  if (dt <= 0.0) return;
+  Motion m{x_, P_, hops_, landed_, impact_vz_m_s_, t_bounce_s_};
+  const int hops_before = hops_;
+  m = advance(m, dt, model, o, true);
+  x_ = m.x;
+  P_ = 0.5 * (m.P + m.P.transpose());
+  if (m.hops != hops_before) t_bounce_s_ = t;  // within one step of the contact
+  hops_ = m.hops;
+  landed_ = m.landed;
+  impact_vz_m_s_ = m.impact_vz;
+  t_ = t;
+}
+
+ChipFilter::Vec6 ChipFilter::peek(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o) const {
+  if (t <= t_) return x_;
+  Motion m{x_, P_, hops_, landed_, impact_vz_m_s_, t_bounce_s_};
+  return advance(m, t - t_, model, o, false).x;
+}
+
+kalman::Innovation<2> ChipFilter::innovation(const Eigen::Vector2d& g_F_m, const Eigen::Vector3d& c_F_m,
+                                             double weight, const ChipFilterOptions& o) const {
+  kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
+  H.leftCols<3>() = ground_projection_jacobian(x_.head<3>(), c_F_m, contact_z_m_);
+  const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
+  return kalman::innovation<6, 2>(g_F_m - ground_projection(x_.head<3>(), c_F_m, contact_z_m_), P_, H,
+                                  s2 * kalman::Mat<2>::Identity());
+}
+
+void ChipFilter::update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in, double weight,
+                        const ChipFilterOptions& o) {
+  kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
+  H.leftCols<3>() = ground_projection_jacobian(x_.head<3>(), c_F_m, contact_z_m_);
+  const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
+  kalman::apply_update<6, 2>(x_, P_, H, s2 * kalman::Mat<2>::Identity(), in);
+  if (landed_) {  // rolling: the height is the floor's
+    x_(2) = contact_z_m_;
+    x_(5) = 0.0;
+  } else if (x_(2) < contact_z_m_) {
+    x_(2) = contact_z_m_;
+  }
+}
+
+}  // namespace vigil

@@ -1,0 +1,98 @@
+// Kalman filter for a chipped ball in the air, seen by SSL-Vision only at its
+// ground projections (filters/ground_projection.h).
+//
+// State x = [p (3), v (3)], field frame, z up (the height of the ball's
+// centre), SI. Started from a batch fit (filters/chip_fit.h) once the
+// sightings show a chip.
+// Process model: free flight under gravity, integrated exactly
+//   p <- p + v dt + g dt^2 / 2,  v <- v + g dt,  F = [I dt*I; 0 I],
+// plus white acceleration noise for spin and drag. When the centre comes
+// down to the floor contact height the ball bounces: the vertical speed is
+// reversed and kept by damping_z, the horizontal speed by damping_xy (first
+// hop / later hops): SSL_BallModelChipFixedLoss. The Jacobian of the bounce
+// carries the covariance through it, plus noise for the model's error.
+// A hop lower than min_hop_height_m ends the flight: the ball rolls, and
+// the tracker hands it back to the rolling filter (landed()).
+// Measurement model: one camera's ground projection of the centre, an
+// extended Kalman update with the projection's Jacobian. Two cameras that
+// see the ball at two places are thus one consistent measurement of its
+// height.
+#pragma once
+
+#include "vigil/common/time.h"
+#include "vigil/filters/chip_fit.h"
+#include "vigil/filters/kalman.h"
+#include "vigil/measurements/field_geometry.h"
+
+#include <Eigen/Core>
+
+namespace vigil {
+
+struct ChipFilterOptions {
+  double gravity_m_s2 = 9.81;
+  double measurement_sigma_m = 0.003;
+  /// Unmodelled acceleration in flight (spin, drag), 1-sigma over a second.
+  double accel_sigma_m_s2 = 0.5;
+  /// How wrong the bounce model may be, added to the velocity at a bounce.
+  double bounce_velocity_sigma_m_s = 0.25;
+  /// A hop lower than this (its apex above the floor contact height) ends
+  /// the flight: vision cannot tell it from rolling.
+  double min_hop_height_m = 0.01;
+};
+
+class ChipFilter {
+ public:
+  using Vec6 = kalman::Vec<6>;
+  using Mat6 = kalman::Mat<6>;
+
+  /// From a batch fit, moved to t (after the last sighting it used).
+  void init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
+            const ChipFilterOptions& o);
+
+  /// Moves the state to t (t >= time()), bouncing as often as it must.
+  void predict(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o);
+
+  /// The state at t without committing.
+  Vec6 peek(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o) const;
+
+  /// Innovation of one camera's sighting g (ground projection through the
+  /// camera centre c); weight scales 1/R as in the rolling filter.
+  kalman::Innovation<2> innovation(const Eigen::Vector2d& g_F_m, const Eigen::Vector3d& c_F_m, double weight,
+                                   const ChipFilterOptions& o) const;
+  void update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in, double weight,
+              const ChipFilterOptions& o);
+
+  Eigen::Vector3d position() const { return x_.head<3>(); }
+  Eigen::Vector3d velocity() const { return x_.tail<3>(); }
+  const Vec6& state() const { return x_; }
+  const Mat6& covariance() const { return P_; }
+  TimeS time() const { return t_; }
+  int hops() const { return hops_; }  // floor contacts since the kick
+  bool landed() const { return landed_; }
+  /// Vertical speed just before the latest bounce (negative), 0 before any.
+  double last_impact_vz_m_s() const { return impact_vz_m_s_; }
+  TimeS last_bounce_time() const { return t_bounce_s_; }
+
+ private:
+  struct Motion {
+    Vec6 x;
+    Mat6 P;
+    int hops;
+    bool landed;
+    double impact_vz;
+    TimeS t_bounce;
+  };
+  Motion advance(const Motion& m, double dt, const BallModelChipFixedLoss& model, const ChipFilterOptions& o,
+                 bool with_covariance) const;
+
+  Vec6 x_ = Vec6::Zero();
+  Mat6 P_ = Mat6::Identity();
+  TimeS t_ = 0.0;
+  double contact_z_m_ = 0.0215;
+  int hops_ = 0;
+  bool landed_ = false;
+  double impact_vz_m_s_ = 0.0;
+  TimeS t_bounce_s_ = 0.0;
+};
+
+}  // namespace vigil

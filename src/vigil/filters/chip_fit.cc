@@ -1,0 +1,239 @@
+#include "vigil/filters/chip_fit.h"
+
+#include "vigil/filters/ball_motion.h"
+#include "vigil/filters/ground_projection.h"
+
+#include <Eigen/Cholesky>
+
+#include <array>
+#include <cmath>
+
+namespace vigil {
+
+Eigen::Vector3d BallisticFit::position_at(TimeS t, double gravity_m_s2) const {
+  const double tau = t - t0_s;
+  Eigen::Vector3d p = p0_m + v0_m_s * tau;
+  p.z() -= 0.5 * gravity_m_s2 * tau * tau;
+  return p;
+}
+
+Eigen::Vector3d BallisticFit::velocity_at(TimeS t, double gravity_m_s2) const {
+  Eigen::Vector3d v = v0_m_s;
+  v.z() -= gravity_m_s2 * (t - t0_s);
+  return v;
+}
+
+namespace {
+
+using Mat6 = kalman::Mat<6>;
+using Vec6 = kalman::Vec<6>;
+
+// The linear start: each sighting's projection equation times the depth.
+bool linear_start(std::span<const GroundSighting> s, TimeS t0, const ChipFitOptions& o, Vec6& theta) {
+  Mat6 A = Mat6::Zero();
+  Vec6 b = Vec6::Zero();
+  for (const GroundSighting& g : s) {
+    const double tau = g.t_s - t0;
+    const double h = g.p_FC_m.z() - o.plane_z_m;
+    if (h <= 0.0) return false;
+    const Eigen::Vector2d d = g.g_F_m - g.p_FC_m.head<2>();
+    // The equation's error is the sighting's noise times the depth, about h
+    // for a ball near the floor: weight 1/h^2 keeps cameras comparable.
+    const double w = 1.0 / (h * h);
+    for (int axis = 0; axis < 2; ++axis) {
+      Vec6 row = Vec6::Zero();
+      row(axis) = h;
+      row(2) = d(axis);
+      row(3 + axis) = h * tau;
+      row(5) = d(axis) * tau;
+      const double rhs = d(axis) * (g.p_FC_m.z() + 0.5 * o.gravity_m_s2 * tau * tau) + h * g.p_FC_m(axis);
+      A.noalias() += w * row * row.transpose();
+      b += w * rhs * row;
+    }
+  }
+  if (o.z0_prior_sigma_m > 0.0) {  // z0 = plane, scaled like the equations (error ~ h sigma)
+    const double w = 1.0 / (o.z0_prior_sigma_m * o.z0_prior_sigma_m) * (o.measurement_sigma_m * o.measurement_sigma_m);
+    A(2, 2) += w;
+    b(2) += w * o.plane_z_m;
+  }
+  const Eigen::LDLT<Mat6> ldlt(A);
+  if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return false;
+  theta = ldlt.solve(b);
+  return theta.allFinite();
+}
+
+}  // namespace
+
+BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
+  BallisticFit fit;
+  fit.t0_s = t0_s;
+  fit.n = static_cast<int>(s.size());
+  if (s.size() < 3) return fit;  // six unknowns, two equations each
+  Vec6 theta;
+  if (!linear_start(s, t0_s, o, theta)) return fit;
+
+  const double inv_var = 1.0 / (o.measurement_sigma_m * o.measurement_sigma_m);
+  Mat6 JtJ = Mat6::Zero();
+  for (int it = 0; it <= o.gauss_newton_iterations; ++it) {
+    JtJ.setZero();
+    Vec6 Jtr = Vec6::Zero();
+    double chi2 = 0.0;
+    for (const GroundSighting& g : s) {
+      const double tau = g.t_s - t0_s;
+      Eigen::Vector3d p = theta.head<3>() + theta.tail<3>() * tau;
+      p.z() -= 0.5 * o.gravity_m_s2 * tau * tau;
+      if (g.p_FC_m.z() - p.z() < 0.1) return fit;  // at or above a camera: nonsense
+      const Eigen::Vector2d r = g.g_F_m - ground_projection(p, g.p_FC_m, o.plane_z_m);
+      const Eigen::Matrix<double, 2, 3> Jp = ground_projection_jacobian(p, g.p_FC_m, o.plane_z_m);
+      Eigen::Matrix<double, 2, 6> J;
+      J << Jp, Jp * tau;
+      JtJ.noalias() += inv_var * J.transpose() * J;
+      Jtr.noalias() += inv_var * J.transpose() * r;
+      chi2 += inv_var * r.squaredNorm();
+    }
+    if (o.z0_prior_sigma_m > 0.0) {
+      const double w = 1.0 / (o.z0_prior_sigma_m * o.z0_prior_sigma_m);
+      JtJ(2, 2) += w;
+      Jtr(2) += w * (o.plane_z_m - theta(2));
+      chi2 += w * (o.plane_z_m - theta(2)) * (o.plane_z_m - theta(2));
+    }
+    fit.chi2 = chi2;
+    if (it == o.gauss_newton_iterations) break;  // last pass: residual and JtJ at the solution
+    const Eigen::LDLT<Mat6> ldlt(JtJ);
+    if (ldlt.info() != Eigen::Success) return fit;
+    const Vec6 step = ldlt.solve(Jtr);
+    if (!step.allFinite()) return fit;
+    theta += step;
+  }
+  const Eigen::LDLT<Mat6> ldlt(JtJ);
+  if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-14) return fit;
+  fit.covariance = ldlt.solve(Mat6::Identity());
+  fit.p0_m = theta.head<3>();
+  fit.v0_m_s = theta.tail<3>();
+  fit.ok = fit.covariance.allFinite();
+  return fit;
+}
+
+FlatFit fit_flat(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
+  FlatFit fit;
+  fit.t0_s = t0_s;
+  fit.n = static_cast<int>(s.size());
+  if (s.size() < 3) return fit;
+  // Both axes share one design matrix [1, tau, tau^2 / 2].
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 3, 2> b = Eigen::Matrix<double, 3, 2>::Zero();
+  for (const GroundSighting& g : s) {
+    const double tau = g.t_s - t0_s;
+    const Eigen::Vector3d row(1.0, tau, 0.5 * tau * tau);
+    A.noalias() += row * row.transpose();
+    b.noalias() += row * g.g_F_m.transpose();
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+  if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return fit;
+  const Eigen::Matrix<double, 3, 2> c = ldlt.solve(b);
+  fit.p0_m = c.row(0).transpose();
+  fit.v0_m_s = c.row(1).transpose();
+  fit.a_m_s2 = c.row(2).transpose();
+  const double inv_var = 1.0 / (o.measurement_sigma_m * o.measurement_sigma_m);
+  for (const GroundSighting& g : s) {
+    const double tau = g.t_s - t0_s;
+    const Eigen::Vector2d m = fit.p0_m + fit.v0_m_s * tau + 0.5 * fit.a_m_s2 * tau * tau;
+    fit.chi2 += inv_var * (g.g_F_m - m).squaredNorm();
+  }
+  fit.ok = std::isfinite(fit.chi2);
+  return fit;
+}
+
+namespace {
+
+// fit_rolling for one phase assumption: kick_factor times |v0| is the speed
+// the ball was kicked with (1: kicked at t0, still sliding; 1 / k_switch:
+// already rolling at t0).
+FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
+                          const ChipFitOptions& o, const FlatFit& start, double kick_factor) {
+  using Vec4 = kalman::Vec<4>;
+  using Mat4 = kalman::Mat<4>;
+  Vec4 theta;
+  theta << start.p0_m, start.v0_m_s;
+  const double inv_var = 1.0 / (o.measurement_sigma_m * o.measurement_sigma_m);
+  auto predict = [&](const Vec4& th, double tau) {
+    const Eigen::Vector2d v = th.tail<2>();
+    return advance_ball(th.head<2>(), v, tau, model, kick_factor * v.norm()).p_m;
+  };
+  FlatFit fit = start;
+  fit.a_m_s2.setZero();
+  constexpr std::array<double, 4> kStep{1e-4, 1e-4, 1e-3, 1e-3};
+  for (int it = 0; it <= o.gauss_newton_iterations; ++it) {
+    Mat4 JtJ = Mat4::Zero();
+    Vec4 Jtr = Vec4::Zero();
+    double chi2 = 0.0;
+    for (const GroundSighting& g : s) {
+      const double tau = g.t_s - t0_s;
+      const Eigen::Vector2d m = predict(theta, tau);
+      const Eigen::Vector2d r = g.g_F_m - m;
+      chi2 += inv_var * r.squaredNorm();
+      Eigen::Matrix<double, 2, 4> J;
+      for (int k = 0; k < 4; ++k) {  // the model has kinks (phase switch, stop): numeric
+        Vec4 th = theta;
+        th(k) += kStep[k];
+        J.col(k) = (predict(th, tau) - m) / kStep[k];
+      }
+      JtJ.noalias() += inv_var * J.transpose() * J;
+      Jtr.noalias() += inv_var * J.transpose() * r;
+    }
+    fit.chi2 = chi2;
+    if (it == o.gauss_newton_iterations) break;
+    const Eigen::LDLT<Mat4> ldlt(JtJ);
+    if (ldlt.info() != Eigen::Success) break;
+    const Vec4 step = ldlt.solve(Jtr);
+    if (!step.allFinite()) break;
+    theta += step;
+  }
+  fit.p0_m = theta.head<2>();
+  fit.v0_m_s = theta.tail<2>();
+  fit.ok = std::isfinite(fit.chi2);
+  return fit;
+}
+
+}  // namespace
+
+FlatFit fit_rolling(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
+                    const ChipFitOptions& o) {
+  const FlatFit start = fit_flat(s, t0_s, o);
+  if (!start.ok) return start;
+  // The watch may start on a ball kicked long before (a new hypothesis, a
+  // bounce off a robot): it may be sliding or rolling already. The floor
+  // hypothesis is the better of the two.
+  const FlatFit sliding = fit_rolling_phase(s, t0_s, model, o, start, 1.0);
+  const double k = model.k_switch > 0.05 ? model.k_switch : 1.0;
+  const FlatFit rolling = fit_rolling_phase(s, t0_s, model, o, start, 1.0 / k + 1e-9);
+  if (!sliding.ok) return rolling;
+  if (!rolling.ok) return sliding;
+  return rolling.chi2 < sliding.chi2 ? rolling : sliding;
+}
+
+ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions& fit_options,
+                         const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling) {
+  ChipDecision d;
+  if (s.empty() || static_cast<int>(s.size()) < o.min_sightings) return d;
+  TimeS t_first = s.front().t_s, t_last = s.front().t_s;
+  for (const GroundSighting& g : s) {
+    t_first = std::min(t_first, g.t_s);
+    t_last = std::max(t_last, g.t_s);
+  }
+  if (t_last - t_first < o.min_span_s) return d;
+  d.ballistic = fit_ballistic(s, t_first, fit_options);
+  d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
+  if (!d.ballistic.ok || !d.flat.ok) return d;
+  const double vz = d.ballistic.v0_m_s.z();
+  const double vz_sigma = std::sqrt(std::max(d.ballistic.covariance(5, 5), 0.0));
+  const int dof = 2 * d.ballistic.n - 6 + (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0);
+  const double apex = d.ballistic.p0_m.z() + vz * vz / (2.0 * fit_options.gravity_m_s2);
+  d.chip = vz >= o.min_vz_m_s && vz >= o.min_vz_sigmas * vz_sigma &&
+           d.flat.chi2 - d.ballistic.chi2 >= o.min_chi2_gain && dof > 0 &&
+           d.ballistic.chi2 <= o.max_chi2_per_dof * dof && d.ballistic.p0_m.z() > fit_options.plane_z_m - 0.05 &&
+           apex <= o.max_apex_m;
+  return d;
+}
+
+}  // namespace vigil

@@ -1,0 +1,120 @@
+// Is this ball flying? Batch fits of a ball's recent sightings to tell a
+// chip kick from a ball on the floor, and to start the chip filter.
+//
+// SSL-Vision reports a flying ball at its ground projection through each
+// camera (filters/ground_projection.h), so a chip looks, to a tracker that
+// believes the ball rolls, like a ball that speeds up away from the camera
+// and then slows down again, and two cameras in their overlap see it at two
+// different places. Both effects follow from one 3D parabola:
+//   p(t) = p0 + v0 (t - t0) + g (t - t0)^2 / 2,   g = (0, 0, -9.81) m/s^2,
+// seen by camera c at ground_projection(p(t), C_c).
+//
+// fit_ballistic: the six unknowns (p0, v0) from n sightings. Multiplying the
+//   projection by the depth (C_z - p_z) makes every sighting two equations
+//   that are linear in the unknowns, so a weighted linear least-squares
+//   solve gives the start without any guess; Gauss-Newton iterations on the
+//   true (pixel-free, field-plane) residual then make it the maximum-
+//   likelihood fit with its covariance.
+// fit_flat: the same sightings explained by a ball on the floor with a
+//   constant acceleration in the plane (also six unknowns). It is more
+//   flexible than the real rolling model, so a chip is only declared when
+//   the parabola explains the sightings much better than anything on the
+//   floor can.
+// detect_chip: the decision, with the thresholds in ChipDetectOptions.
+#pragma once
+
+#include "vigil/common/time.h"
+#include "vigil/filters/kalman.h"
+#include "vigil/measurements/field_geometry.h"
+
+#include <Eigen/Core>
+
+#include <span>
+
+namespace vigil {
+
+/// One camera's report of a ball: the ground projection and the centre of
+/// the camera that made it.
+struct GroundSighting {
+  TimeS t_s = 0.0;
+  Eigen::Vector2d g_F_m = Eigen::Vector2d::Zero();
+  Eigen::Vector3d p_FC_m = Eigen::Vector3d::Zero();
+};
+
+struct ChipFitOptions {
+  double gravity_m_s2 = 9.81;
+  double plane_z_m = 0.0215;           // the ball radius: vision's projection plane
+  double measurement_sigma_m = 0.003;  // per axis, of one sighting
+  int gauss_newton_iterations = 3;
+  /// A chip starts on the floor: a prior on the height at t0, 1-sigma (the
+  /// first sighting comes up to a frame after the kick, when the ball has
+  /// risen by up to ~0.1 m). One camera alone cannot tell a ball's height
+  /// from its distance along the ray; this keeps its fit on the ball. 0: none.
+  double z0_prior_sigma_m = 0.1;
+};
+
+struct BallisticFit {
+  bool ok = false;
+  TimeS t0_s = 0.0;
+  Eigen::Vector3d p0_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v0_m_s = Eigen::Vector3d::Zero();
+  kalman::Mat<6> covariance = kalman::Mat<6>::Zero();  // of [p0, v0]
+  double chi2 = 0.0;  // sum of squared residuals / sigma^2
+  int n = 0;
+
+  /// Position and velocity at t on the fitted parabola (no bounce).
+  Eigen::Vector3d position_at(TimeS t, double gravity_m_s2) const;
+  Eigen::Vector3d velocity_at(TimeS t, double gravity_m_s2) const;
+};
+
+struct FlatFit {
+  bool ok = false;
+  TimeS t0_s = 0.0;
+  Eigen::Vector2d p0_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d v0_m_s = Eigen::Vector2d::Zero();
+  Eigen::Vector2d a_m_s2 = Eigen::Vector2d::Zero();
+  double chi2 = 0.0;
+  int n = 0;
+};
+
+BallisticFit fit_ballistic(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
+FlatFit fit_flat(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
+
+/// The same sightings explained by the tracker's own rolling model: kicked
+/// at t0 with velocity v0 from p0, then sliding and rolling as `model` says
+/// (Gauss-Newton from the constant-acceleration fit; a_m_s2 is left zero).
+/// Stricter than fit_flat: a rolling ball cannot keep its speed, which a
+/// chip's ground projection seen by one camera nearly does.
+FlatFit fit_rolling(std::span<const GroundSighting> sightings, TimeS t0_s, const BallModelStraightTwoPhase& model,
+                    const ChipFitOptions& o);
+
+struct ChipDetectOptions {
+  int min_sightings = 8;
+  double min_span_s = 0.05;        // three frames at 60 Hz
+  /// A chip kick leaves the floor at 1 m/s or more; slower hops stay below
+  /// a few centimetres, within what the rolling filter tolerates.
+  double min_vz_m_s = 1.0;
+  double min_vz_sigmas = 4.0;      // vz0 this many standard deviations above zero
+  /// chi2(flat) - chi2(ballistic): the parabola must explain the sightings
+  /// this much better (both fits have six unknowns).
+  double min_chi2_gain = 25.0;
+  /// ... and be consistent with the measurement noise itself.
+  double max_chi2_per_dof = 4.0;
+  /// No chip kick in the league goes higher (the fit of an ambiguous ray
+  /// can).
+  double max_apex_m = 2.5;
+};
+
+struct ChipDecision {
+  bool chip = false;
+  BallisticFit ballistic;
+  FlatFit flat;
+};
+
+/// Fits both models (t0 = the first sighting's time) and decides. With a
+/// rolling model, the floor hypothesis is that model (fit_rolling);
+/// without, the more permissive constant acceleration (fit_flat).
+ChipDecision detect_chip(std::span<const GroundSighting> sightings, const ChipFitOptions& fit,
+                         const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling = nullptr);
+
+}  // namespace vigil

@@ -1,0 +1,493 @@
+#include "vigil/filters/chip_fit.h"
+
+#include "vigil/filters/ball_motion.h"
+#include "vigil/filters/ground_projection.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <vector>
+
+namespace vigil {
+namespace {
+
+constexpr double kRadius = 0.0215;
+constexpr double kG = 9.81;
+constexpr double kDt60 = 1.0 / 60.0;
+constexpr double kSigma = 0.003;
+
+const Eigen::Vector3d kCamA(3.0, 2.25, 4.0);
+const Eigen::Vector3d kCamB(-3.0, 2.25, 4.0);
+
+// Where a ball is at tau after t0: a free parabola (chip) or a ball on the
+// floor at the radius with a constant acceleration in the plane (roll).
+struct Trajectory {
+  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v0 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a = Eigen::Vector3d(0.0, 0.0, -kG);
+  Eigen::Vector3d at(double tau) const { return p0 + v0 * tau + 0.5 * a * tau * tau; }
+};
+
+Trajectory chip(const Eigen::Vector3d& p0, const Eigen::Vector3d& v0) { return {p0, v0, {0.0, 0.0, -kG}}; }
+
+Trajectory roll(const Eigen::Vector2d& p0, const Eigen::Vector2d& v0, double decel) {
+  const Eigen::Vector2d a = -decel * v0.normalized();
+  return {{p0.x(), p0.y(), kRadius}, {v0.x(), v0.y(), 0.0}, {a.x(), a.y(), 0.0}};
+}
+
+// Frames 0 .. frames-1 at 60 Hz from t0, every camera in every frame, in
+// frame order (camera order within a frame); noise sigma per axis.
+template <typename Path>
+std::vector<GroundSighting> sightings(const Path& tr, double t0, int frames, const std::vector<Eigen::Vector3d>& cams,
+                                      double sigma, std::mt19937* rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<GroundSighting> out;
+  for (int f = 0; f < frames; ++f) {
+    const double tau = f * kDt60;
+    for (const Eigen::Vector3d& c : cams) {
+      GroundSighting s;
+      s.t_s = t0 + tau;
+      s.p_FC_m = c;
+      s.g_F_m = ground_projection(tr.at(tau), c, kRadius);
+      if (rng) s.g_F_m += sigma * Eigen::Vector2d(n(*rng), n(*rng));
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
+kalman::Vec<6> error_of(const BallisticFit& f, const Trajectory& tr) {
+  kalman::Vec<6> e;
+  e << f.p0_m - tr.p0, f.v0_m_s - tr.v0;
+  return e;
+}
+
+double normalised_error(const BallisticFit& f, const Trajectory& tr) {
+  const kalman::Vec<6> e = error_of(f, tr);
+  return e.dot(f.covariance.ldlt().solve(e));
+}
+
+const Trajectory kChip = chip({1.0, 0.5, kRadius}, {2.0, 1.0, 3.0});
+constexpr int kFrames = 13;  // 0 .. 0.2 s at 60 Hz
+
+TEST(ChipFit, NoiseFreeTwoCamerasRecoversTheParabolaExactly) {
+  const ChipFitOptions o;
+  const double t0 = 12.5;  // an arbitrary clock: only tau matters
+  const auto s = sightings(kChip, t0, kFrames, {kCamA, kCamB}, 0.0, nullptr);
+  const BallisticFit f = fit_ballistic(s, t0, o);
+  ASSERT_TRUE(f.ok);
+  EXPECT_EQ(f.n, 2 * kFrames);
+  EXPECT_DOUBLE_EQ(f.t0_s, t0);
+  EXPECT_LT((f.p0_m - kChip.p0).norm(), 1e-6) << f.p0_m.transpose();
+  EXPECT_LT((f.v0_m_s - kChip.v0).norm(), 1e-6) << f.v0_m_s.transpose();
+  EXPECT_LT(f.chi2, 1e-6);
+  // position_at / velocity_at follow the same parabola.
+  EXPECT_LT((f.position_at(t0 + 0.15, kG) - kChip.at(0.15)).norm(), 1e-6);
+  EXPECT_LT((f.velocity_at(t0 + 0.15, kG) - Eigen::Vector3d(2.0, 1.0, 3.0 - kG * 0.15)).norm(), 1e-6);
+}
+
+TEST(ChipFit, NoiseFreeOneCameraRecoversTheParabolaExactly) {
+  const ChipFitOptions o;
+  const auto s = sightings(kChip, 0.0, kFrames, {kCamA}, 0.0, nullptr);
+  const BallisticFit f = fit_ballistic(s, 0.0, o);
+  ASSERT_TRUE(f.ok);
+  EXPECT_LT((f.p0_m - kChip.p0).norm(), 1e-6) << f.p0_m.transpose();
+  EXPECT_LT((f.v0_m_s - kChip.v0).norm(), 1e-6) << f.v0_m_s.transpose();
+  EXPECT_LT(f.chi2, 1e-6);
+}
+
+TEST(ChipFit, NoiseFreeFitStartingMidFlight) {
+  // t0 need not be the kick: a window later in the flight, with the ball
+  // already high (0.43 m), fitted at its own first sighting. The default
+  // prior z0 ~ floor (z0_prior_sigma_m) assumes the window starts at the
+  // kick, so it is switched off here.
+  ChipFitOptions o;
+  o.z0_prior_sigma_m = 0.0;
+  const Trajectory later = chip(kChip.at(0.2), Eigen::Vector3d(2.0, 1.0, 3.0 - kG * 0.2));
+  const auto s = sightings(later, 0.2, kFrames, {kCamA, kCamB}, 0.0, nullptr);
+  const BallisticFit f = fit_ballistic(s, 0.2, o);
+  ASSERT_TRUE(f.ok);
+  EXPECT_LT((f.p0_m - later.p0).norm(), 1e-6);
+  EXPECT_LT((f.v0_m_s - later.v0).norm(), 1e-6);
+}
+
+// Noisy fits: the error normalised by the fit's own covariance is
+// chi-squared with 6 dof, and the residual chi2 with 2n - 6.
+void check_noisy_fit_consistency(const std::vector<Eigen::Vector3d>& cams, const char* label, double nees_bound) {
+  const ChipFitOptions o;  // sigma 3 mm, as simulated
+  constexpr int kSeeds = 50;
+  const int n = kFrames * static_cast<int>(cams.size());
+  const int dof = 2 * n - 6;
+  double sum_nees = 0.0, sum_chi2 = 0.0, max_nees = 0.0;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    std::mt19937 rng(1000 + seed);
+    const auto s = sightings(kChip, 0.0, kFrames, cams, kSigma, &rng);
+    const BallisticFit f = fit_ballistic(s, 0.0, o);
+    ASSERT_TRUE(f.ok) << "seed " << seed;
+    ASSERT_EQ(f.n, n);
+    // Each component within a few of its own standard deviations.
+    const kalman::Vec<6> e = error_of(f, kChip);
+    for (int i = 0; i < 6; ++i) {
+      EXPECT_LT(std::abs(e(i)), 5.0 * std::sqrt(f.covariance(i, i)))
+          << label << " seed " << seed << " component " << i << " error " << e(i);
+    }
+    const double nees = normalised_error(f, kChip);
+    EXPECT_LT(nees, nees_bound) << label << " seed " << seed;
+    // Per-fit residual chi2 within 5 standard deviations of its mean.
+    EXPECT_NEAR(f.chi2, dof, 5.0 * std::sqrt(2.0 * dof)) << label << " seed " << seed;
+    sum_nees += nees;
+    sum_chi2 += f.chi2;
+    max_nees = std::max(max_nees, nees);
+  }
+  const double mean_nees = sum_nees / kSeeds, mean_chi2 = sum_chi2 / kSeeds;
+  std::printf("[%s] mean NEES %.2f (expect 6), max %.2f; mean chi2 %.2f (expect %d)\n", label, mean_nees, max_nees,
+              mean_chi2, dof);
+  // Means over 50 fits: 3.5 standard errors (sd 0.49 and sqrt(2 dof / 50)).
+  EXPECT_NEAR(mean_nees, 6.0, 3.5 * std::sqrt(12.0 / kSeeds)) << label;
+  EXPECT_NEAR(mean_chi2, dof, 3.5 * std::sqrt(2.0 * dof / kSeeds)) << label;
+}
+
+TEST(ChipFit, NoisyTwoCameraFitIsConsistentWithItsCovariance) {
+  // chi2(6): P(> 30) ~ 4e-5 per fit.
+  check_noisy_fit_consistency({kCamA, kCamB}, "two cameras", 30.0);
+}
+
+TEST(ChipFit, NoisyOneCameraFitIsConsistentWithItsCovariance) {
+  // One camera sees the height only through the curvature of the track, so
+  // the 0.2 s fit is far less linear: without the z0 prior one seed of 50
+  // reached NEES 30.1 with Gauss-Newton fully converged. With the default
+  // prior (z0_prior_sigma_m = 0.1, true here) the max is 11.6, mean 4.7
+  // (below 6: the prior is exact for this kick). The per-fit bound is looser.
+  check_noisy_fit_consistency({kCamA}, "one camera", 45.0);
+}
+
+TEST(ChipFit, TwoCamerasMeasureHeightBetterThanOne) {
+  const ChipFitOptions o;
+  const auto s1 = sightings(kChip, 0.0, kFrames, {kCamA}, 0.0, nullptr);
+  const auto s2 = sightings(kChip, 0.0, kFrames, {kCamA, kCamB}, 0.0, nullptr);
+  const BallisticFit f1 = fit_ballistic(s1, 0.0, o), f2 = fit_ballistic(s2, 0.0, o);
+  ASSERT_TRUE(f1.ok && f2.ok);
+  // Twice the sightings alone would give half the variance; the second
+  // viewpoint gives much more than that on vz.
+  EXPECT_LT(f2.covariance(5, 5), 0.5 * f1.covariance(5, 5));
+  EXPECT_LT(f2.covariance(2, 2), 0.5 * f1.covariance(2, 2));
+}
+
+TEST(ChipFit, TooFewSightingsIsNotOk) {
+  const ChipFitOptions o;
+  const auto s = sightings(kChip, 0.0, 1, {kCamA, kCamB}, 0.0, nullptr);  // two sightings
+  EXPECT_FALSE(fit_ballistic(s, 0.0, o).ok);
+  EXPECT_FALSE(fit_flat(s, 0.0, o).ok);
+}
+
+TEST(ChipFit, FlatFitIsExactForARollingBall) {
+  const ChipFitOptions o;
+  const Trajectory r = roll({-1.0, 0.3}, {3.0, -1.0}, 0.5);
+  const auto s = sightings(r, 2.0, kFrames, {kCamA, kCamB}, 0.0, nullptr);
+  const FlatFit f = fit_flat(s, 2.0, o);
+  ASSERT_TRUE(f.ok);
+  EXPECT_LT((f.p0_m - r.p0.head<2>()).norm(), 1e-9);
+  EXPECT_LT((f.v0_m_s - r.v0.head<2>()).norm(), 1e-9);
+  EXPECT_LT((f.a_m_s2 - r.a.head<2>()).norm(), 1e-7);
+  EXPECT_LT(f.chi2, 1e-9);
+}
+
+TEST(ChipFitProperty, BallisticFitIsInvariantToSightingOrder) {
+  const ChipFitOptions o;
+  const ChipDetectOptions d;
+  for (int seed = 0; seed < 20; ++seed) {
+    std::mt19937 rng(77 + seed);
+    auto s = sightings(kChip, 1.0, kFrames, {kCamA, kCamB}, kSigma, &rng);
+    const BallisticFit ref = fit_ballistic(s, 1.0, o);
+    const ChipDecision ref_d = detect_chip(s, o, d);
+    ASSERT_TRUE(ref.ok);
+    for (int k = 0; k < 5; ++k) {
+      std::shuffle(s.begin(), s.end(), rng);
+      const BallisticFit f = fit_ballistic(s, 1.0, o);
+      ASSERT_TRUE(f.ok);
+      EXPECT_LT((f.p0_m - ref.p0_m).norm(), 1e-9) << "seed " << seed;
+      EXPECT_LT((f.v0_m_s - ref.v0_m_s).norm(), 1e-9) << "seed " << seed;
+      EXPECT_NEAR(f.chi2, ref.chi2, 1e-9 * (1.0 + ref.chi2)) << "seed " << seed;
+      EXPECT_LE((f.covariance - ref.covariance).cwiseAbs().maxCoeff(),
+                1e-9 * ref.covariance.cwiseAbs().maxCoeff())
+          << "seed " << seed;
+      // detect_chip takes t0 from the earliest sighting, not the first one.
+      const ChipDecision dd = detect_chip(s, o, d);
+      EXPECT_EQ(dd.chip, ref_d.chip) << "seed " << seed;
+      EXPECT_DOUBLE_EQ(dd.ballistic.t0_s, 1.0);
+      EXPECT_LT((dd.ballistic.v0_m_s - ref_d.ballistic.v0_m_s).norm(), 1e-9);
+    }
+  }
+}
+
+// --- detection ---------------------------------------------------------------
+
+// The first frame count (1 .. max_frames) after which the sightings so far
+// are declared a chip; 0 if never.
+// rolling: the floor hypothesis detect_chip tests against (nullptr: the
+// constant-acceleration fit_flat; the tracker passes its rolling model).
+template <typename Path>
+int first_detection_frame(const Path& tr, const std::vector<Eigen::Vector3d>& cams, int max_frames, std::mt19937& rng,
+                          const BallModelStraightTwoPhase* rolling = nullptr) {
+  const ChipFitOptions o;
+  const ChipDetectOptions d;
+  const auto all = sightings(tr, 0.0, max_frames, cams, kSigma, &rng);
+  for (int f = 1; f <= max_frames; ++f) {
+    const std::span<const GroundSighting> prefix(all.data(), f * cams.size());
+    if (detect_chip(prefix, o, d, rolling).chip) return f;
+  }
+  return 0;
+}
+
+// A ball on the floor under the tracker's two-phase model, kicked with v0
+// kick_age_s before the window (0: at its first frame).
+struct TwoPhaseRoll {
+  Eigen::Vector2d p0, v0;
+  BallModelStraightTwoPhase model;
+  double kick_age_s = 0.0;
+  Eigen::Vector3d at(double tau) const {
+    const BallMotion m = advance_ball(p0, v0, kick_age_s + tau, model, v0.norm());
+    return {m.p_m.x(), m.p_m.y(), kRadius};
+  }
+};
+
+// A random chip: vz in [2, 4] m/s, 0.5 .. 4 m/s horizontally in any
+// direction, kicked from anywhere in the two cameras' overlap.
+Trajectory random_chip(std::mt19937& rng) {
+  std::uniform_real_distribution<double> vz(2.0, 4.0), vh(0.5, 4.0), dir(-std::numbers::pi, std::numbers::pi),
+      x(-2.0, 2.0), y(-1.5, 1.5);
+  const double h = vh(rng), a = dir(rng);
+  const double px = x(rng), py = y(rng);
+  return chip({px, py, kRadius}, {h * std::cos(a), h * std::sin(a), vz(rng)});
+}
+
+Trajectory random_roll(std::mt19937& rng) {
+  // Rolling (0.3 .. 0.6 m/s^2) or still sliding (up to 4 m/s^2), never
+  // stopping within the window.
+  std::uniform_real_distribution<double> speed(1.0, 6.0), dir(-std::numbers::pi, std::numbers::pi), x(-3.0, 3.0),
+      y(-2.0, 2.0), decel(0.3, 4.0);
+  const double dec = decel(rng);
+  const double s = speed(rng) + dec * 0.7, a = dir(rng);
+  const double px = x(rng), py = y(rng);
+  return roll({px, py}, {s * std::cos(a), s * std::sin(a)}, dec);
+}
+
+TEST(ChipFit, RollingBallIsNeverDetectedAsAChip) {
+  constexpr int kSeeds = 50;
+  const BallModelStraightTwoPhase model;
+  for (const BallModelStraightTwoPhase* rolling : {static_cast<const BallModelStraightTwoPhase*>(nullptr), &model}) {
+    int false_two = 0, false_one = 0;
+    for (int seed = 0; seed < kSeeds; ++seed) {
+      std::mt19937 rng(5000 + seed);
+      const Trajectory r = random_roll(rng);
+      // Every prefix up to 40 frames (0.65 s), as long as one camera may
+      // need to see a chip (below).
+      if (first_detection_frame(r, {kCamA, kCamB}, 40, rng, rolling) != 0) ++false_two;
+      if (first_detection_frame(r, {kCamA}, 40, rng, rolling) != 0) ++false_one;
+      if (first_detection_frame(r, {kCamB}, 40, rng, rolling) != 0) ++false_one;
+    }
+    std::printf("[constant-deceleration roll, %s hypothesis] false chips: two cameras %d/%d, one camera %d/%d\n",
+                rolling ? "rolling-model" : "flat", false_two, kSeeds, false_one, 2 * kSeeds);
+    if (!rolling) {  // fit_flat explains a constant deceleration exactly
+      EXPECT_EQ(false_two, 0);
+      EXPECT_EQ(false_one, 0);
+    }
+  }
+}
+
+// A ball on the floor under the tracker's own model (slide at -3, roll at
+// -0.26 m/s^2), kicked kick_age_s before the window starts.
+int two_phase_false_chips(unsigned seed0, bool two_cameras, bool kicked_earlier,
+                          const BallModelStraightTwoPhase* rolling) {
+  const BallModelStraightTwoPhase model;
+  std::uniform_real_distribution<double> speed(1.0, 6.5), dir(-std::numbers::pi, std::numbers::pi), x(-3.0, 3.0),
+      y(-2.0, 2.0), age(0.0, 1.5);
+  int false_chips = 0;
+  for (int seed = 0; seed < 50; ++seed) {
+    std::mt19937 rng(seed0 + seed);
+    const double s = speed(rng), a = dir(rng);
+    const double px = x(rng), py = y(rng);
+    const double kick_age = kicked_earlier ? age(rng) : 0.0;
+    const TwoPhaseRoll r{{px, py}, {s * std::cos(a), s * std::sin(a)}, model, kick_age};
+    const std::vector<Eigen::Vector3d> cams =
+        two_cameras ? std::vector<Eigen::Vector3d>{kCamA, kCamB} : std::vector<Eigen::Vector3d>{seed % 2 ? kCamA : kCamB};
+    if (first_detection_frame(r, cams, 40, rng, rolling) != 0) ++false_chips;
+  }
+  std::printf("[two-phase roll, %s, kicked %s, %s hypothesis] false chips %d/50\n",
+              two_cameras ? "two cameras" : "one camera", kicked_earlier ? "earlier" : "at t0",
+              rolling ? "rolling-model" : "flat", false_chips);
+  return false_chips;
+}
+
+TEST(ChipFit, TwoPhaseRollingBallIsNeverDetectedAsAChip) {
+  const BallModelStraightTwoPhase model;
+  EXPECT_EQ(two_phase_false_chips(7000, true, false, nullptr), 0);
+  EXPECT_EQ(two_phase_false_chips(7100, false, false, nullptr), 0);
+  EXPECT_EQ(two_phase_false_chips(7200, false, true, nullptr), 0);
+  EXPECT_EQ(two_phase_false_chips(7300, true, false, &model), 0);
+  EXPECT_EQ(two_phase_false_chips(7400, false, false, &model), 0);
+  EXPECT_EQ(two_phase_false_chips(7500, true, true, &model), 0);
+}
+
+// Found by this test and fixed (fit_rolling now tries both phases, sliding
+// and already rolling):
+// fit_rolling assumes the ball was kicked at t0 (s_kick = |v0| at the
+// window's start), so a ball that is already rolling is modelled as still
+// sliding at -3 m/s^2. The floor hypothesis then misses by ~0.5 * 2.7 * tau^2
+// and the parabola wins. Failing case (seed 7002 below): a ball kicked at
+// 5.09 m/s, velocity (-5.03, -0.79), 1.257 s before the window, so rolling
+// at 3.09 m/s at t0 (below 0.64 x 5.09 = 3.26), from (-1.59, 1.94), seen by
+// the camera at (-3, 2.25, 4), is declared a chip after 12 frames: vz0 =
+// 6.75 m/s (sigma 0.33), p0z = 0.013 m, chi2 ballistic 18.7 (19 dof) vs
+// rolling 50.9 (gain 32.2 >= 25). Expected: not a chip (fit_flat,
+// rolling == nullptr, gets 0/50 on the same kind of data). Measured: 1
+// false chip in 50 one-camera balls.
+TEST(ChipFit, AlreadyRollingBallIsNotAChipWithTheRollingModel) {
+  const BallModelStraightTwoPhase model;
+  EXPECT_EQ(two_phase_false_chips(7000, false, true, &model), 0);
+}
+
+TEST(ChipFit, RollingBallStraightTowardsACameraIsNotAChip) {
+  // The hardest geometry for one camera: motion along the ray's ground
+  // track, where a chip also only stretches the track.
+  const BallModelStraightTwoPhase model;
+  for (const BallModelStraightTwoPhase* rolling : {static_cast<const BallModelStraightTwoPhase*>(nullptr), &model}) {
+    int detections = 0;
+    for (int seed = 0; seed < 50; ++seed) {
+      std::mt19937 rng(9000 + seed);
+      const Eigen::Vector2d p0(0.0, 0.0);
+      const Eigen::Vector2d v = 3.0 * (kCamA.head<2>() - p0).normalized() * (seed % 2 ? 1.0 : -1.0);
+      if (first_detection_frame(TwoPhaseRoll{p0, v, model, 0.0}, {kCamA}, 40, rng, rolling) != 0) ++detections;
+    }
+    EXPECT_EQ(detections, 0) << (rolling ? "rolling-model" : "flat");
+  }
+}
+
+// Frames (from the kick, at 60 Hz) while the chip is still in its first
+// flight: the sightings generator has no bounce.
+int frames_in_flight(const Trajectory& c) { return static_cast<int>(std::floor(2.0 * c.v0.z() / kG / kDt60)) + 1; }
+
+struct DetectionRate {
+  int seeds = 0, within = 0, in_flight = 0, sum_frames = 0;
+  double mean_frame() const { return in_flight ? static_cast<double>(sum_frames) / in_flight : 0.0; }
+};
+
+// Random chips (vz >= 2 m/s): how many are detected within `frames`, and
+// how many at all before their first bounce.
+DetectionRate chip_detection_rate(int seeds, unsigned seed0, bool two_cameras, int frames,
+                                  const BallModelStraightTwoPhase* rolling) {
+  DetectionRate r;
+  r.seeds = seeds;
+  for (int seed = 0; seed < seeds; ++seed) {
+    std::mt19937 rng(seed0 + seed);
+    const Trajectory c = random_chip(rng);
+    const std::vector<Eigen::Vector3d> cams =
+        two_cameras ? std::vector<Eigen::Vector3d>{kCamA, kCamB} : std::vector<Eigen::Vector3d>{seed % 2 ? kCamA : kCamB};
+    const int f = first_detection_frame(c, cams, frames_in_flight(c), rng, rolling);
+    if (f > 0) {
+      ++r.in_flight;
+      r.sum_frames += f;
+      if (f <= frames) ++r.within;
+    }
+  }
+  std::printf("[random chips, %s, %s hypothesis] %d/%d within %d frames, %d/%d before the first bounce (mean first "
+              "frame %.2f)\n",
+              two_cameras ? "two cameras" : "one camera", rolling ? "rolling-model" : "flat", r.within, seeds, frames,
+              r.in_flight, seeds, r.mean_frame());
+  return r;
+}
+
+TEST(ChipFit, TheExampleChipIsDetectedWithinTenFramesOfTwoCameras) {
+  constexpr int kSeeds = 50;
+  const BallModelStraightTwoPhase model;
+  for (const BallModelStraightTwoPhase* rolling : {static_cast<const BallModelStraightTwoPhase*>(nullptr), &model}) {
+    int detected = 0;
+    for (int seed = 0; seed < kSeeds; ++seed) {
+      std::mt19937 rng(200 + seed);
+      if (first_detection_frame(kChip, {kCamA, kCamB}, 10, rng, rolling) > 0) ++detected;
+    }
+    std::printf("[example chip, two cameras, %s hypothesis] detected %d/%d within 10 frames\n",
+                rolling ? "rolling-model" : "flat", detected, kSeeds);
+    EXPECT_GE(detected, kSeeds * 95 / 100);
+  }
+}
+
+TEST(ChipFit, RandomChipsAreDetectedWithinTenFramesOfTwoCameras) {
+  const BallModelStraightTwoPhase model;
+  EXPECT_GE(chip_detection_rate(200, 3000, true, 10, nullptr).within, 190);
+  EXPECT_GE(chip_detection_rate(200, 3000, true, 10, &model).within, 190);
+}
+
+TEST(ChipFit, RandomChipsSeenByOneCameraAreDetected) {
+  // One camera is much weaker than two: its track of a chip is, for the
+  // first ~15 frames, almost a constant-acceleration curve, which fit_flat
+  // absorbs (rolling == nullptr). Even without noise, the example chip's
+  // chi2(flat) - chi2(ballistic) after 15 frames is 0.13 (camera A) and 8
+  // (camera B), against min_chi2_gain = 25: no noise draw makes "within 15
+  // frames" hold for the flat hypothesis. The tracker's rolling model is the
+  // stricter hypothesis it passes.
+  const BallModelStraightTwoPhase model;
+  const DetectionRate flat = chip_detection_rate(200, 4000, false, 15, nullptr);
+  const DetectionRate rolled = chip_detection_rate(200, 4000, false, 15, &model);
+  EXPECT_GE(flat.in_flight, 170);    // before the bounce, with the flat hypothesis
+  // Measured: flat 2/200 within 15 frames, 183/200 before the bounce
+  // (mean first frame 21.4); rolling model 172/200 (86 %) within 15 frames,
+  // 200/200 before the bounce (mean 12.2).
+  EXPECT_GE(rolled.within, 160);     // within 15 frames, with the rolling model
+  EXPECT_GE(rolled.in_flight, 196);
+}
+
+TEST(ChipFit, FewerThanMinSightingsNeverDetects) {
+  const ChipFitOptions o;
+  ChipDetectOptions d;
+  // A high chip seen by two cameras at 30 Hz (every other frame), so that
+  // seven sightings span 0.1 s: with the count rule relaxed they are
+  // plainly a chip.
+  const Trajectory c = chip({1.0, 0.5, kRadius}, {1.0, 0.5, 5.0});
+  int detected_when_allowed = 0;
+  for (int seed = 0; seed < 50; ++seed) {
+    std::mt19937 rng(600 + seed);
+    const auto all = sightings(c, 0.0, 8, {kCamA, kCamB}, kSigma, &rng);
+    std::vector<GroundSighting> at30;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if ((i / 2) % 2 == 0) at30.push_back(all[i]);
+    }
+    for (int n = 0; n < d.min_sightings; ++n) {
+      const std::span<const GroundSighting> prefix(at30.data(), n);
+      const ChipDecision dec = detect_chip(prefix, o, d);
+      EXPECT_FALSE(dec.chip) << "seed " << seed << " n " << n;
+      EXPECT_FALSE(dec.ballistic.ok) << "no fit below min_sightings";
+    }
+    const std::span<const GroundSighting> s7(at30.data(), d.min_sightings - 1);
+    ASSERT_NEAR(s7.back().t_s - s7.front().t_s, 0.1, 1e-12);
+    ChipDetectOptions relaxed = d;
+    relaxed.min_sightings = d.min_sightings - 1;
+    if (detect_chip(s7, o, relaxed).chip) ++detected_when_allowed;
+  }
+  // The count rule is what rejects them, not the data.
+  std::printf("[min_sightings] 7 sightings detected with min_sightings=7: %d/50\n", detected_when_allowed);
+  EXPECT_GE(detected_when_allowed, 25);
+}
+
+TEST(ChipFit, TooShortASpanNeverDetects) {
+  const ChipFitOptions o;
+  ChipDetectOptions d;
+  // Eight sightings, all within 0.04 s (< min_span_s), from four cameras.
+  const std::vector<Eigen::Vector3d> cams = {kCamA, kCamB, {3.0, -2.25, 4.0}, {-3.0, -2.25, 4.0}};
+  const Trajectory c = chip({1.0, 0.5, kRadius}, {1.0, 0.5, 5.0});
+  for (int seed = 0; seed < 10; ++seed) {
+    std::mt19937 rng(700 + seed);
+    const auto s = sightings(c, 0.0, 3, cams, kSigma, &rng);  // 12 sightings, 0.033 s
+    ASSERT_GE(static_cast<int>(s.size()), d.min_sightings);
+    EXPECT_FALSE(detect_chip(s, o, d).chip);
+  }
+}
+
+}  // namespace
+}  // namespace vigil

@@ -1,0 +1,238 @@
+#include "vigil/world/chip_stage.h"
+
+#include "vigil/filters/chip_fit.h"
+#include "vigil/filters/ground_projection.h"
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace vigil {
+namespace {
+
+constexpr int kMaxSightings = 64;
+
+ChipFitOptions fit_options(const ChipContext& c) {
+  ChipFitOptions f;
+  f.gravity_m_s2 = c.o.chips.filter.gravity_m_s2;
+  f.plane_z_m = c.o.contact.ball_radius_m;
+  f.measurement_sigma_m = c.o.ball_filter.measurement_sigma_m;
+  return f;
+}
+
+// The flight is over: the rolling filter takes the ball from the chip
+// filter's state. aborted: the ball was lost in the air (caught, or hit
+// something), so its velocity is unknown again.
+void end_flight(const ChipContext& c, BallSlot& slot, bool aborted) {
+  const ChipFilter& f = slot.flight.filter;
+  const ChipFilter::Vec6& x = f.state();
+  const ChipFilter::Mat6& P = f.covariance();
+  constexpr std::array<int, 4> kIdx{0, 1, 3, 4};  // x, y, vx, vy of [p (3), v (3)]
+  BallFilter::Vec4 x4;
+  BallFilter::Mat4 P4;
+  for (int a = 0; a < 4; ++a) {
+    x4(a) = x(kIdx[a]);
+    for (int b = 0; b < 4; ++b) P4(a, b) = P(kIdx[a], kIdx[b]);
+  }
+  if (aborted) {
+    const double sv = c.o.ball_filter.init_velocity_sigma_m_s;
+    P4.bottomRightCorner<2, 2>() += sv * sv * Eigen::Matrix2d::Identity();
+    ++c.d.counters.chip_flights_aborted;
+  } else {
+    ++c.d.counters.chip_landings;
+  }
+  slot.filter.take_over(x4, P4, f.time(), x4.tail<2>().norm());
+  slot.flight.active = false;
+  slot.chip_watch.clear();
+}
+
+double sighting_weight(const ChipContext& c, const BallSighting& s) {
+  return c.cameras.duty_confidence(s.camera_slot, s.p_F_m, c.step.t_s) / c.cameras.options().max_confidence;
+}
+
+void take_off(const ChipContext& c, BallSlot& slot, const BallisticFit& fit, TimeS t_kick) {
+  slot.flight.active = true;
+  slot.flight.filter.init(fit, c.step.t_s, c.o.contact.ball_radius_m, c.d.chip_model, c.o.chips.filter);
+  slot.flight.t_kick_s = t_kick;
+  slot.flight.missed_frames = 0;
+  slot.flight.seen_this_step = true;
+  slot.dribbler_robot = -1;
+  slot.chip_watch.clear();
+  ++c.d.counters.chips_detected;
+}
+
+// Turns a watch's sightings since t0 into fit input; returns how many.
+int collect(const ChipContext& c, const ChipWatch& w, TimeS t0,
+            std::array<GroundSighting, ChipWatch::kCapacity>& out) {
+  int m = 0;
+  for (int k = 0; k < w.n; ++k) {
+    const ChipWatch::Entry& e = w.entries[k];
+    if (e.t_s < t0) continue;
+    out[m++] = GroundSighting{e.t_s, Eigen::Vector2d(e.x_m, e.y_m), c.cameras.centre(e.camera_slot)};
+  }
+  return m;
+}
+
+}  // namespace
+
+bool predict_flight(const ChipContext& c, BallSlot& slot) {
+  if (!slot.flight.active) return false;
+  slot.flight.seen_this_step = false;
+  slot.flight.filter.predict(c.step.t_s, c.d.chip_model, c.o.chips.filter);
+  if (slot.flight.filter.landed()) {
+    end_flight(c, slot, /*aborted=*/false);
+    return false;
+  }
+  return true;
+}
+
+void associate_flights(const ChipContext& c, std::span<bool> claimed) {
+  const int n = std::min<int>(static_cast<int>(c.step.ball_sightings.size()), kMaxSightings);
+  std::array<bool, kMaxSightings> used{};
+  for (BallSlot& slot : c.d.balls) {
+    if (!slot.active || !slot.flight.active) continue;
+    FlightState& f = slot.flight;
+    bool expected = false;
+    bool seen = false;
+    // One camera at a time: each has its own projection of the same ball.
+    for (int cam = 0; cam < kMaxCameras; ++cam) {
+      if (!(c.step.camera_mask >> cam & 1u)) continue;
+      const Eigen::Vector3d centre = c.cameras.centre(cam);
+      if (centre.z() <= f.filter.position().z() + 0.1) continue;
+      const Eigen::Vector2d g = ground_projection(f.filter.position(), centre, c.o.contact.ball_radius_m);
+      if (c.cameras.covers(cam, g, c.step.t_s)) expected = true;
+      int best = -1;
+      double best_nis = c.o.chips.gate_chi2;
+      for (int i = 0; i < n; ++i) {
+        const BallSighting& s = c.step.ball_sightings[i];
+        if (s.camera_slot != cam || used[i]) continue;
+        const double nis = f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter).nis;
+        if (nis < best_nis) {
+          best_nis = nis;
+          best = i;
+        }
+      }
+      if (best < 0) continue;
+      const BallSighting& s = c.step.ball_sightings[best];
+      const double w = sighting_weight(c, s);
+      f.filter.update(centre, f.filter.innovation(s.p_F_m, centre, w, c.o.chips.filter), w, c.o.chips.filter);
+      used[best] = true;
+      if (s.joined >= 0 && s.joined < static_cast<int>(claimed.size())) claimed[s.joined] = true;
+      seen = true;
+    }
+    if (seen) {
+      f.missed_frames = 0;
+      f.seen_this_step = true;
+      slot.seen_this_step = true;
+    } else if (expected && ++f.missed_frames > c.o.chips.max_missed_frames) {
+      end_flight(c, slot, /*aborted=*/true);
+    }
+  }
+}
+
+void start_chip_watch(const ChipContext& c, BallSlot& slot) {
+  if (!c.o.chips.enabled || slot.flight.active) return;
+  slot.chip_watch.anchor(c.step.t_s);
+}
+
+void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
+  ChipWatch& w = slot.chip_watch;
+  if (!c.o.chips.enabled || slot.flight.active) return;
+  // Sightings are kept all the time (cheap): the anchor they are fitted
+  // from may come after them only in order, never in time.
+  // A source that reports heights (grSim without projection) shows a
+  // flying ball where it is: nothing to untangle, and no chip filter.
+  for (const BallSighting& s : c.step.ball_sightings)
+    if (s.joined == observation && std::isnan(s.z_m)) w.add(c.step.t_s, s.p_F_m, s.camera_slot);
+  if (!w.watching(c.step.t_s, c.o.chips.watch_s)) return;
+
+  const ChipFitOptions fit = fit_options(c);
+  std::array<GroundSighting, ChipWatch::kCapacity> sightings;
+  for (int a = 0; a < w.n_anchors; ++a) {
+    const TimeS t0 = w.anchors[a];
+    if (c.step.t_s - t0 > c.o.chips.watch_s) break;
+    const int m = collect(c, w, t0, sightings);
+    if (m < c.o.chips.detect.min_sightings) continue;  // an older anchor has more
+    const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, c.o.chips.detect, &c.d.ball_model);
+    if (!decision.chip) continue;
+    take_off(c, slot, decision.ballistic, t0);
+    w.clear();
+    return;
+  }
+}
+
+void start_kick_watch(const ChipContext& c, const BallSlot& kicked) {
+  if (!c.o.chips.enabled) return;
+  KickWatch& k = c.d.kick_watch;
+  k.active = true;
+  k.track_id = kicked.track_id;
+  k.p_kick_m = kicked.p_last_seen_m;
+  k.t_kick_s = kicked.t_last_seen_s;
+  k.watch.clear();
+  k.watch.anchor(c.step.t_s);
+}
+
+void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
+  KickWatch& k = c.d.kick_watch;
+  if (!k.active) return;
+  if (!k.watch.watching(c.step.t_s, c.o.chips.watch_s)) {
+    k.active = false;
+    return;
+  }
+  // In reach: no kick is faster than max_speed, and a ground projection
+  // runs ahead of its ball by up to about half again.
+  const double reach =
+      1.5 * c.o.ball_filter.max_speed_m_s * (c.step.t_s - k.t_kick_s) + 2.0 * c.o.balls.kick_reach_margin_m;
+  for (int cam = 0; cam < kMaxCameras; ++cam) {
+    if (!(c.step.camera_mask >> cam & 1u)) continue;
+    // This camera's latest sighting in the watch: the chip continues from it.
+    Eigen::Vector2d from = k.p_kick_m;
+    for (int e = k.watch.n - 1; e >= 0; --e) {
+      if (k.watch.entries[e].camera_slot != cam) continue;
+      from = Eigen::Vector2d(k.watch.entries[e].x_m, k.watch.entries[e].y_m);
+      break;
+    }
+    const BallSighting* best = nullptr;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (const BallSighting& s : c.step.ball_sightings) {
+      if (s.camera_slot != cam || !std::isnan(s.z_m)) continue;
+      if (s.joined >= 0 && s.joined < static_cast<int>(flight_claimed.size()) && flight_claimed[s.joined]) continue;
+      if ((s.p_F_m - k.p_kick_m).norm() > reach) continue;
+      const double d = (s.p_F_m - from).norm();
+      if (d < best_d) {
+        best_d = d;
+        best = &s;
+      }
+    }
+    if (best) k.watch.add(c.step.t_s, best->p_F_m, cam);
+  }
+  std::array<GroundSighting, ChipWatch::kCapacity> sightings;
+  const int m = collect(c, k.watch, k.watch.anchors[0], sightings);
+  if (m < c.o.chips.detect.min_sightings) return;
+  const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit_options(c), c.o.chips.detect, &c.d.ball_model);
+  if (!decision.chip) return;
+  BallSlot* kicked = nullptr;
+  for (BallSlot& slot : c.d.balls)
+    if (slot.active && slot.track_id == k.track_id) kicked = &slot;
+  if (!kicked && c.d.primary >= 0) kicked = &c.d.balls[c.d.primary];
+  k.active = false;
+  if (!kicked || kicked->flight.active) return;  // gone, or another watch saw it first
+  take_off(c, *kicked, decision.ballistic, k.watch.anchors[0]);
+  kicked->seen_this_step = true;
+}
+
+bool near_flight_projection(const ChipContext& c, const BallSlot& flying, const Eigen::Vector2d& p_F_m,
+                            double radius_m) {
+  const Eigen::Vector3d p = flying.flight.filter.position();
+  if ((p.head<2>() - p_F_m).norm() < radius_m) return true;
+  const std::uint32_t active = c.cameras.active_mask(c.step.t_s);
+  for (int cam = 0; cam < kMaxCameras; ++cam) {
+    if (!(active >> cam & 1u)) continue;
+    const Eigen::Vector3d centre = c.cameras.centre(cam);
+    if (centre.z() <= p.z() + 0.1) continue;
+    if ((ground_projection(p, centre, c.o.contact.ball_radius_m) - p_F_m).norm() < radius_m) return true;
+  }
+  return false;
+}
+
+}  // namespace vigil

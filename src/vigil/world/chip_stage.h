@@ -1,0 +1,66 @@
+// Chip kicks in the ball stage (world/ball_stage.h): detect that a ball left
+// the floor, follow it in 3D while it flies and hops, hand it back to the
+// rolling filter when it rolls.
+//
+// Within one tracker step, around the ball stage's own association:
+//   predict_flight      moves every flying hypothesis to the step's instant
+//                       (bounces included); one that has landed goes back to
+//                       its rolling filter;
+//   associate_flights   each flying hypothesis takes, from every camera, the
+//                       sighting that best fits its ground projection in that
+//                       camera (filters/ground_projection.h) and updates its
+//                       chip filter; the joined observations it took are
+//                       withheld from the rolling association;
+//   watch_for_chip      a rolling hypothesis after a kick (or new, or just
+//                       bounced off a robot) collects its cameras' sightings;
+//                       once they fit a parabola far better than anything on
+//                       the floor (filters/chip_fit.h), it flies.
+#pragma once
+
+#include "vigil/association/camera_registry.h"
+#include "vigil/association/joiner.h"
+#include "vigil/world/tracker_data.h"
+#include "vigil/world/tracker_options.h"
+
+#include <span>
+
+namespace vigil {
+
+struct ChipContext {
+  const TrackerOptions& o;
+  const CameraRegistry& cameras;
+  const JoinedStep& step;
+  TrackerData& d;
+};
+
+/// Step 1: predict a flying slot to the step's instant; hands it back to the
+/// rolling filter when it has landed. Returns whether it still flies.
+bool predict_flight(const ChipContext& c, BallSlot& slot);
+
+/// Step 2: flying slots take their sightings. claimed[i] is set for every
+/// joined observation i they used (it must not start a new hypothesis).
+void associate_flights(const ChipContext& c, std::span<bool> claimed);
+
+/// Starts (or restarts) collecting sightings for a chip test at t.
+void start_chip_watch(const ChipContext& c, BallSlot& slot);
+
+/// Step 3: slot (rolling) was updated with joined observation `observation`
+/// this step: its sightings join the watch, and the chip test runs.
+void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation);
+
+/// The primary was kicked at this step (its rolling filter restarted):
+/// watch every camera's sightings in reach of the kick point for a chip.
+void start_kick_watch(const ChipContext& c, const BallSlot& kicked);
+
+/// Once per step, after the association: feeds the kick watch and, on a
+/// chip, makes the kicked hypothesis fly. flight_claimed marks the joined
+/// observations that flying balls took (not the kicked ball's).
+void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed);
+
+/// Ground projections of a flying slot in each active camera; whether p is
+/// within radius of any of them (a hypothesis started on another camera's
+/// view of the same flying ball).
+bool near_flight_projection(const ChipContext& c, const BallSlot& flying, const Eigen::Vector2d& p_F_m,
+                            double radius_m);
+
+}  // namespace vigil
