@@ -222,17 +222,24 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
     t_last = std::max(t_last, g.t_s);
   }
   if (t_last - t_first < o.min_span_s) return d;
+  // The parabola first: a ball on the floor almost always fails its own
+  // tests (no upward speed), and the floor fit, the dearer of the two with
+  // the rolling model, is then not needed. The linear start alone says so
+  // for most: it is a consistent estimate, close to the final one.
+  Vec6 start;
+  if (!linear_start(s, t_first, fit_options, start) || start(5) < 0.5 * o.min_vz_m_s) return d;
   d.ballistic = fit_ballistic(s, t_first, fit_options);
-  d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
-  if (!d.ballistic.ok || !d.flat.ok) return d;
+  if (!d.ballistic.ok) return d;
   const double vz = d.ballistic.v0_m_s.z();
   const double vz_sigma = std::sqrt(std::max(d.ballistic.covariance(5, 5), 0.0));
   const int dof = 2 * d.ballistic.n - 6 + (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0);
   const double apex = d.ballistic.p0_m.z() + vz * vz / (2.0 * fit_options.gravity_m_s2);
-  d.chip = vz >= o.min_vz_m_s && vz >= o.min_vz_sigmas * vz_sigma &&
-           d.flat.chi2 - d.ballistic.chi2 >= o.min_chi2_gain && dof > 0 &&
-           d.ballistic.chi2 <= o.max_chi2_per_dof * dof && d.ballistic.p0_m.z() > fit_options.plane_z_m - 0.05 &&
-           apex <= o.max_apex_m;
+  const bool plausible = vz >= o.min_vz_m_s && vz >= o.min_vz_sigmas * vz_sigma && dof > 0 &&
+                         d.ballistic.chi2 <= o.max_chi2_per_dof * dof &&
+                         d.ballistic.p0_m.z() > fit_options.plane_z_m - 0.05 && apex <= o.max_apex_m;
+  if (!plausible) return d;
+  d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
+  d.chip = d.flat.ok && d.flat.chi2 - d.ballistic.chi2 >= o.min_chi2_gain;
   return d;
 }
 

@@ -108,7 +108,7 @@ struct ChipDetectOptions {
 struct ChipDecision {
   bool chip = false;
   BallisticFit ballistic;
-  FlatFit flat;
+  FlatFit flat;  // fitted only when the parabola passed its own tests
 };
 
 /// Fits both models (t0 = the first sighting's time) and decides. With a

@@ -164,7 +164,11 @@ void Tracker::record_and_run(std::span<const SlottedFrame> frames, const JoinedS
       history_evicted_ = true;
     }
     HistoryEntry& e = history_[(history_head_ + history_size_) % history_.size()];
-    e.before = data_;
+    e.has_before = history_size_ == 0 || ++steps_since_snapshot_ >= kSnapshotEvery;
+    if (e.has_before) {
+      e.before = data_;
+      steps_since_snapshot_ = 0;
+    }
     e.step = step;
     e.frames.resize(frames.size());
     e.slots.resize(frames.size());
@@ -185,13 +189,23 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
     ++data_.counters.late_frames_dropped;
     return;
   }
-  ++data_.counters.late_frames_folded_in;
   // The first entry of this instant or later.
   std::size_t k = 0;
   while (k < history_size_ && entry(k).step.t_s < t - tol) ++k;
+  // A checkpoint at or before index i to re-run from.
+  auto checkpoint_at_or_before = [&](std::size_t i) {
+    for (std::size_t j = 0; j <= i && j < history_size_; ++j)
+      if (entry(i - j).has_before) return true;
+    return false;
+  };
 
   if (k < history_size_ && std::abs(entry(k).step.t_s - t) <= tol) {
     // The instant was processed without this frame: re-join it with the others.
+    if (!checkpoint_at_or_before(k)) {
+      ++data_.counters.late_frames_dropped;  // older than the oldest checkpoint
+      return;
+    }
+    ++data_.counters.late_frames_folded_in;
     HistoryEntry& e = entry(k);
     for (const SlottedFrame& sf : frames) {
       e.frames.push_back(*sf.frame);
@@ -209,10 +223,19 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
       }
       --k;
     }
+    // Nothing ran between the new instant and the step after it: that
+    // step's checkpoint, if it has one, is the new instant's too.
+    const bool copy_next = k < history_size_ && entry(k).has_before;
+    if (!copy_next && (k == 0 || !checkpoint_at_or_before(k - 1))) {
+      ++data_.counters.late_frames_dropped;  // older than the oldest checkpoint
+      return;
+    }
+    ++data_.counters.late_frames_folded_in;
     for (std::size_t i = history_size_; i > k; --i) std::swap(entry(i), entry(i - 1));
     ++history_size_;
     HistoryEntry& e = entry(k);
-    e.before = k + 1 < history_size_ ? entry(k + 1).before : data_;
+    e.has_before = copy_next;
+    if (copy_next) e.before = entry(k + 1).before;
     e.step.t_s = t;
     e.frames.clear();
     e.slots.clear();
@@ -222,6 +245,7 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
     }
     ++data_.counters.steps;  // a new instant (re-runs of old ones are not counted)
   }
+  while (!entry(k).has_before) --k;  // back to the checkpoint (one exists, checked above)
   rerun_from(k);
 }
 
@@ -231,7 +255,7 @@ void Tracker::rerun_from(std::size_t k) {
   data_ = history_[(history_head_ + k) % n].before;
   for (std::size_t i = k; i < history_size_; ++i) {
     HistoryEntry& e = history_[(history_head_ + i) % n];
-    e.before = data_;
+    if (e.has_before) e.before = data_;
     slotted_.clear();
     for (std::size_t j = 0; j < e.frames.size(); ++j) slotted_.push_back(SlottedFrame{&e.frames[j], e.slots[j]});
     join_frames(slotted_, cameras_, options_.joiner, e.step);

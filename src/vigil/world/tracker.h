@@ -64,6 +64,11 @@ class Tracker {
 
  private:
   struct HistoryEntry {
+    /// The data before this step: kept every kSnapshotEvery steps only (a
+    /// checkpoint). A late frame rewinds to the checkpoint before it and
+    /// re-runs the steps from there; copying the whole data every step
+    /// cost more than the step itself.
+    bool has_before = false;
     TrackerData before;
     JoinedStep step;
     std::vector<CameraFrame> frames;  // the instant's raw frames, to re-join a late one
@@ -98,6 +103,8 @@ class Tracker {
 
   std::vector<HistoryEntry> history_;  // ring, oldest at history_head_
   std::size_t history_head_ = 0, history_size_ = 0;
+  static constexpr int kSnapshotEvery = 4;
+  int steps_since_snapshot_ = kSnapshotEvery;
   bool history_evicted_ = false;  // false: the history reaches back to the first step
 
   struct SeenFrame {
