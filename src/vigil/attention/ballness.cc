@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
+#include <optional>
 #include <numbers>
 
 namespace vigil {
@@ -118,6 +120,73 @@ double centroid_sigma_px(const BlobMoments& moments, const CentroidNoise& noise)
   const double r = std::max(std::sqrt(moments.m00_px / std::numbers::pi), 0.5 * s);
   const double q = noise.quantisation_gain * noise.quantisation_gain * s * s * s / (12.0 * std::numbers::pi * r);
   return std::sqrt(noise.sigma0_px * noise.sigma0_px + q);
+}
+
+std::optional<EdgeCutBall> edge_cut_ball(const BlobMoments& m, const ExpectedBall& expected,
+                                         const PixelRect& window, const PixelRect& frame,
+                                         const BallnessLimits& limits, const EdgeCutLimits& cut,
+                                         const CentroidNoise& noise) {
+  const double r = expected.radius_px;
+  if (!(r > 0.0) || m.m00_px < limits.min_area_px || m.touches_excised) return std::nullopt;
+  const PixelRect& b = m.bright_bbox;
+  if (b.empty()) return std::nullopt;
+  // Which borders the blob touches; exactly one (a corner cut leaves two
+  // unknowns and a thin wedge).
+  const bool left = b.x0 <= frame.x0, right = b.x1 >= frame.x1, top = b.y0 <= frame.y0, bottom = b.y1 >= frame.y1;
+  if (left + right + top + bottom != 1) return std::nullopt;
+  // The other sides must be dark: a blob reaching them may be cut by the
+  // window as well. (The window side lying on the border is the border.)
+  const int s = std::max(1, m.step);
+  if (!left && b.x0 < window.x0 + s) return std::nullopt;
+  if (!right && b.x1 > window.x1 - s) return std::nullopt;
+  if (!top && b.y0 < window.y0 + s) return std::nullopt;
+  if (!bottom && b.y1 > window.y1 - s) return std::nullopt;
+
+  const Eigen::Vector2d d = expected.blur_direction.norm() > 0 ? Eigen::Vector2d(expected.blur_direction.normalized())
+                                                                : Eigen::Vector2d::Zero();
+  const double L = std::max(0.0, expected.blur_px);
+  const bool across_x = left || right;            // the border is a column: x is cut
+  const int a = across_x ? 0 : 1;                 // cut axis
+  const double blur_across = 0.5 * L * (d.norm() > 0 ? std::abs(d[a]) : 1.0);
+  const double blur_along = 0.5 * L * (d.norm() > 0 ? std::abs(d[1 - a]) : 1.0);
+  // Far edge: the centre of the last bright sample furthest from the border
+  // (samples are s pixels apart; the blob's bbox covers [x, x + s)).
+  const bool low_border = left || top;
+  const double far = low_border ? (across_x ? b.x1 : b.y1) - 0.5 * (s + 1) : (across_x ? b.x0 : b.y0) + 0.5 * (s - 1);
+  const double rim = r + blur_across - cut.rim_inset_px - 0.5 * (s - 1);
+  const double centre_across = low_border ? far - rim : far + rim;
+  // Extents: no more than the ball (with blur) along the border, and across.
+  const double along_extent = across_x ? b.height() : b.width();
+  const double across_extent = across_x ? b.width() : b.height();
+  if (along_extent > 2.0 * (r + blur_along) + 2.0 * s || across_extent > 2.0 * (r + blur_across) + s)
+    return std::nullopt;
+  // Signed distance of the centre from the border line (pixel centres at
+  // integer coordinates: the border lies half a pixel outside the first
+  // pixel), positive inside the image.
+  const double border = low_border ? (across_x ? frame.x0 : frame.y0) - 0.5 : (across_x ? frame.x1 : frame.y1) - 0.5;
+  const double h = low_border ? centre_across - border : border - centre_across;
+  const double re = r + blur_across;  // the smear extends the disc across the border
+  if (h >= re) return std::nullopt;   // the ball would be whole: not a cut
+  const double hc = std::clamp(h / re, -1.0, 1.0);
+  const double visible = (std::acos(-hc) + hc * std::sqrt(1.0 - hc * hc)) / std::numbers::pi;
+  if (visible < cut.min_visible_fraction) return std::nullopt;
+  const double full_area = std::numbers::pi * r * r + 2.0 * r * L;  // disc swept along the blur
+  const double ratio = m.m00_px / (visible * full_area);
+  if (ratio < limits.min_area_ratio || ratio > limits.max_area_ratio) return std::nullopt;
+
+  EdgeCutBall out;
+  out.visible_fraction = visible;
+  out.centre_px[a] = centre_across;
+  out.centre_px[1 - a] = across_x ? m.cy_px : m.cx_px;
+  const double sc = centroid_sigma_px(m, noise);
+  const double quant = static_cast<double>(s) / std::sqrt(12.0);
+  const double sr = cut.radius_sigma_fraction * r;
+  out.covariance_px2.setZero();
+  out.covariance_px2(a, a) = sc * sc + quant * quant + sr * sr;
+  // Along the border the segment's centroid is whole-ball quality on fewer
+  // pixels: inflate by the missing share.
+  out.covariance_px2(1 - a, 1 - a) = sc * sc / visible;
+  return out;
 }
 
 }  // namespace vigil

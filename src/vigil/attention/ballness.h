@@ -141,4 +141,51 @@ struct CentroidNoise {
 /// One-sigma error of the centroid per axis, in pixels.
 double centroid_sigma_px(const BlobMoments& moments, const CentroidNoise& noise = {});
 
+/// A ball cut by the image border (entering or leaving the view): its
+/// visible part is a circular segment, whose centroid lies inside the image
+/// and away from the ball's centre, so it fails the ballness test as
+/// truncated. With the radius known from the predicted depth, the centre
+/// still follows from the visible part:
+///   - across the border, from the far edge of the blob (the bright pixel
+///     furthest from the border): centre = far edge - r - |d| L / 2 (the
+///     smear along that axis), with the last bright pixel centre on average
+///     half a pixel inside the disc's rim;
+///   - along the border, from the centroid (a segment cut by a straight
+///     line is symmetric about the centre's perpendicular).
+/// The cut blob must still look like a ball's segment: touch exactly one
+/// border, reach no other side of its window, span no more than the ball
+/// (with blur) along and across the border, and have the area of the
+/// segment its centre implies, within the ballness area band.
+struct EdgeCutLimits {
+  /// Less of the disc than this visible (area fraction): a sliver's extent
+  /// says little, and a short bright streak at the border could be anything.
+  double min_visible_fraction = 0.2;
+  /// 1-sigma error of the expected radius, as a fraction of it (depth error
+  /// of the prediction, the threshold shaving the rim): the across-border
+  /// coordinate inherits it.
+  double radius_sigma_fraction = 0.08;
+  /// The last bright sample's centre lies this far inside the disc's rim at
+  /// full resolution (half a pixel on average for a hard-edged disc, more
+  /// where the shaded rim falls below the threshold). Measured on the
+  /// renderer's re-entries (high, threshold 40, 4 ms blur): 0.8 px leaves the
+  /// across-border error at the whole blobs' lamp bias (-0.3 px). With a
+  /// sampling step s the grid adds (s - 1) / 2.
+  double rim_inset_px = 0.8;
+};
+
+struct EdgeCutBall {
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d covariance_px2 = Eigen::Matrix2d::Identity();
+  double visible_fraction = 0.0;
+};
+
+/// The centre of a ball cut by one border of `frame` from the moments of
+/// its visible part taken in `window` (full resolution or coarser), or
+/// nothing when the blob is not such a segment (tests above). Needs
+/// expected.radius_px > 0.
+std::optional<EdgeCutBall> edge_cut_ball(const BlobMoments& moments, const ExpectedBall& expected,
+                                         const PixelRect& window, const PixelRect& frame,
+                                         const BallnessLimits& limits, const EdgeCutLimits& cut = {},
+                                         const CentroidNoise& noise = {});
+
 }  // namespace vigil

@@ -172,6 +172,54 @@ TEST(Ballness, NoiseAloneIsEmpty) {
   EXPECT_EQ(judge(glint, BallnessLimits{}, 2.5), WindowVerdict::kValid);  // a far ball of that size
 }
 
+TEST(Ballness, BallCutByTheImageBorderIsPlacedFromItsVisiblePart) {
+  // A ball entering through the top border: its centre above, at or below
+  // the first row. The visible segment's centroid is biased into the image
+  // by several pixels; edge_cut_ball recovers the centre from the far edge
+  // and the known radius.
+  const double r = 12.0;
+  const BallnessLimits limits;
+  // A hard threshold on a flat-lit ball: half a pixel of rim inset.
+  EdgeCutLimits cut;
+  cut.rim_inset_px = 0.5;
+  const PixelRect frame{0, 0, 120, 100};
+  const ExpectedBall expected{r, 0.0, Eigen::Vector2d::Zero()};
+  for (double cy : {-4.0, 0.3, 5.7}) {
+    TestImage img(120, 100, 20);
+    attention_testing::paint_disc(img, 60.2, cy, r, 230);
+    const PixelRect window{30, 0, 91, static_cast<int>(cy + 2 * r)};
+    const BlobMoments m = window_moments(img.view(), window, 1, kThreshold);
+    ASSERT_EQ(judge(m, limits, expected), WindowVerdict::kTruncated) << cy;
+    EXPECT_GT(m.cy_px - cy, 1.5) << cy;  // the plain centroid is well off
+    const auto ball = edge_cut_ball(m, expected, window, frame, limits, cut);
+    ASSERT_TRUE(ball.has_value()) << cy;
+    EXPECT_NEAR(ball->centre_px.x(), 60.2, 0.3) << cy;
+    EXPECT_NEAR(ball->centre_px.y(), cy, 0.8) << cy;
+    // Across the border the inference is less certain than along it.
+    EXPECT_GT(ball->covariance_px2(1, 1), ball->covariance_px2(0, 0));
+    EXPECT_GT(std::sqrt(ball->covariance_px2(1, 1)), std::abs(ball->centre_px.y() - cy) / 3.0);
+  }
+  // Not a ball's segment: a bar along the border (too wide), a sliver, and
+  // a blob that reaches the window's inner side as well.
+  TestImage bar(120, 100, 20);
+  attention_testing::paint_rect(bar, PixelRect{20, 0, 100, 8}, 230);
+  const PixelRect wide{10, 0, 111, 30};
+  EXPECT_FALSE(edge_cut_ball(window_moments(bar.view(), wide, 1, kThreshold), expected, wide, frame, limits, cut));
+  TestImage sliver(120, 100, 20);
+  attention_testing::paint_disc(sliver, 60.0, -10.5, r, 230);
+  EXPECT_FALSE(edge_cut_ball(window_moments(sliver.view(), wide, 1, kThreshold), expected, wide, frame, limits, cut));
+  TestImage inner(120, 100, 20);
+  attention_testing::paint_disc(inner, 60.0, 3.0, r, 230);
+  const PixelRect tight{30, 0, 91, 10};
+  EXPECT_FALSE(edge_cut_ball(window_moments(inner.view(), tight, 1, kThreshold), expected, tight, frame, limits, cut));
+  // A corner cut has two unknowns.
+  TestImage corner(120, 100, 20);
+  attention_testing::paint_disc(corner, 2.0, 2.0, r, 230);
+  const PixelRect at_corner{0, 0, 40, 40};
+  EXPECT_FALSE(edge_cut_ball(window_moments(corner.view(), at_corner, 1, kThreshold), expected, at_corner, frame,
+                             limits, cut));
+}
+
 TEST(Ballness, VerdictNamesRoundTrip) {
   for (WindowVerdict v : {WindowVerdict::kValid, WindowVerdict::kEmpty, WindowVerdict::kNotABall,
                           WindowVerdict::kTruncated}) {

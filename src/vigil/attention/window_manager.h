@@ -126,6 +126,9 @@ struct WindowMeasurement {
   /// The window lies wholly outside the image: nothing was read, the
   /// verdict is kEmpty, and the ball is out of the frame (not lost in it).
   bool out_of_frame = false;
+  /// The ball is cut by the image border and the centroid is its centre
+  /// inferred from the visible part (edge_cut_ball), not the blob's centroid.
+  bool edge_cut = false;
 };
 
 class WindowManager {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace vigil {
 namespace {
@@ -21,7 +22,31 @@ Vec6 flight_derivative(const Vec6& x, const Eigen::Vector3d& g, double k) {
   return d;
 }
 
+double log_gaussian(double nis, double det_S, int dims) {
+  return -0.5 * nis - 0.5 * (dims * std::log(2.0 * std::numbers::pi) + std::log(std::max(det_S, 1e-300)));
+}
+
+// A model whose prediction is behind the camera cannot explain the centroid.
+constexpr double kImpossibleLogLikelihood = -1e6;
+
 }  // namespace
+
+bool HeldModelOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = "HeldModelOptions: " + what;
+    return false;
+  };
+  if (!enabled) return true;
+  if (!(accel_sigma_m_s2 > 0.0)) return fail("accel_sigma_m_s2 must be > 0");
+  if (!std::isfinite(velocity_time_constant_s)) return fail("velocity_time_constant_s must be finite");
+  if (!(mean_flight_s > 0.0) || !(mean_held_s > 0.0)) return fail("mean_flight_s and mean_held_s must be > 0");
+  if (!(initial_held_probability >= 0.0 && initial_held_probability <= 1.0))
+    return fail("initial_held_probability must be in [0, 1]");
+  if (!(min_probability >= 0.0 && min_probability < 0.5)) return fail("min_probability must be in [0, 0.5)");
+  if (!(gate_min_probability >= 0.0 && gate_min_probability <= 0.5))
+    return fail("gate_min_probability must be in [0, 0.5]");
+  return true;
+}
 
 void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::Matrix3d& P_p,
                            const Eigen::Vector3d& v_m_s, double velocity_sigma_m_s) {
@@ -31,6 +56,87 @@ void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::
   s_.P.topLeftCorner<3, 3>() = P_p;
   s_.P.bottomRightCorner<3, 3>() =
       Eigen::Matrix3d::Identity() * velocity_sigma_m_s * velocity_sigma_m_s;
+  if (imm()) {
+    m_[0] = m_[1] = s_;
+    const double h = std::clamp(o_.held.initial_held_probability, o_.held.min_probability,
+                                1.0 - o_.held.min_probability);
+    mu_ = {1.0 - h, h};
+  }
+}
+
+void BallisticFilter::propagate_held(const HeldModelOptions& o, BallisticState& s, double dt) {
+  if (dt <= 0.0) return;
+  const double q = o.accel_sigma_m_s2 * o.accel_sigma_m_s2;
+  const double tau = o.velocity_time_constant_s;
+  if (!(tau > 0.0)) {  // constant velocity
+    s.x.head<3>() += s.x.tail<3>() * dt;
+    kalman::predict_covariance_cv<3>(s.P, dt, kalman::white_acceleration_q_cv<3>(Eigen::Vector3d::Constant(q), dt));
+    return;
+  }
+  // Integrated Ornstein-Uhlenbeck velocity, per axis: F = [1 b; 0 a] and the
+  // exact discrete noise of dv = -v / tau dt + sqrt(q) dW.
+  const double x = dt / tau;
+  const double a = std::exp(-x);
+  const double b = tau * (1.0 - a);
+  double qpp = q * tau * tau * tau / 2.0 * (2.0 * x - 3.0 + 4.0 * a - a * a);
+  if (x < 1e-3) qpp = q * dt * dt * dt / 3.0;  // the closed form cancels
+  const double qpv = q * tau * tau / 2.0 * (1.0 - a) * (1.0 - a);
+  const double qvv = q * tau / 2.0 * (1.0 - a * a);
+  s.x.head<3>() += b * s.x.tail<3>();
+  s.x.tail<3>() *= a;
+  Mat6 F = Mat6::Identity();
+  F.topRightCorner<3, 3>() = b * Eigen::Matrix3d::Identity();
+  F.bottomRightCorner<3, 3>() = a * Eigen::Matrix3d::Identity();
+  Mat6 Q = Mat6::Zero();
+  Q.topLeftCorner<3, 3>() = qpp * Eigen::Matrix3d::Identity();
+  Q.topRightCorner<3, 3>() = qpv * Eigen::Matrix3d::Identity();
+  Q.bottomLeftCorner<3, 3>() = qpv * Eigen::Matrix3d::Identity();
+  Q.bottomRightCorner<3, 3>() = qvv * Eigen::Matrix3d::Identity();
+  s.P = F * s.P * F.transpose() + Q;
+  s.P = 0.5 * (s.P + s.P.transpose());
+}
+
+void BallisticFilter::mix(double dt) {
+  // Two-state Markov chain in continuous time: the transition probabilities
+  // over dt, exactly.
+  const double to_held = 1.0 / o_.held.mean_flight_s, to_flight = 1.0 / o_.held.mean_held_s;
+  const double rate = to_held + to_flight;
+  const double e = -std::expm1(-rate * dt);
+  const double p_fh = to_held / rate * e, p_hf = to_flight / rate * e;
+  const double Pi[2][2] = {{1.0 - p_fh, p_fh}, {p_hf, 1.0 - p_hf}};
+  std::array<double, 2> c{};
+  for (int j = 0; j < 2; ++j) c[j] = Pi[0][j] * mu_[0] + Pi[1][j] * mu_[1];
+  std::array<BallisticState, 2> mixed = m_;
+  for (int j = 0; j < 2; ++j) {
+    if (!(c[j] > 0.0)) continue;
+    const double w0 = Pi[0][j] * mu_[0] / c[j], w1 = Pi[1][j] * mu_[1] / c[j];
+    const Vec6 x = w0 * m_[0].x + w1 * m_[1].x;
+    const Vec6 d0 = m_[0].x - x, d1 = m_[1].x - x;
+    mixed[j].x = x;
+    mixed[j].P = w0 * (m_[0].P + d0 * d0.transpose()) + w1 * (m_[1].P + d1 * d1.transpose());
+  }
+  m_ = mixed;
+  mu_ = c;
+}
+
+void BallisticFilter::combine() {
+  s_.t_s = m_[0].t_s;
+  s_.x = mu_[0] * m_[0].x + mu_[1] * m_[1].x;
+  const Vec6 d0 = m_[0].x - s_.x, d1 = m_[1].x - s_.x;
+  s_.P = mu_[0] * (m_[0].P + d0 * d0.transpose()) + mu_[1] * (m_[1].P + d1 * d1.transpose());
+  s_.P = 0.5 * (s_.P + s_.P.transpose());
+}
+
+void BallisticFilter::weigh(const std::array<double, 2>& log_likelihood) {
+  const double top = std::max(log_likelihood[0], log_likelihood[1]);
+  std::array<double, 2> w{};
+  for (int j = 0; j < 2; ++j) w[j] = mu_[j] * std::exp(log_likelihood[j] - top);
+  const double sum = w[0] + w[1];
+  if (!(sum > 0.0)) return;  // neither explains it: keep the prior
+  const double floor = o_.held.min_probability;
+  for (int j = 0; j < 2; ++j) w[j] = std::max(w[j] / sum, floor);
+  const double norm = w[0] + w[1];
+  mu_ = {w[0] / norm, w[1] / norm};
 }
 
 void BallisticFilter::propagate(const BallisticFilterOptions& o, BallisticState& s, double dt) {
@@ -70,11 +176,34 @@ void BallisticFilter::propagate(const BallisticFilterOptions& o, BallisticState&
 
 void BallisticFilter::predict(double t_s) {
   if (!(t_s > s_.t_s)) return;
-  propagate(o_, s_, t_s - s_.t_s);
-  s_.t_s = t_s;
+  const double dt = t_s - s_.t_s;
+  if (!imm()) {
+    propagate(o_, s_, dt);
+    s_.t_s = t_s;
+    return;
+  }
+  mix(dt);
+  propagate(o_, m_[0], dt);
+  propagate_held(o_.held, m_[1], dt);
+  m_[0].t_s = m_[1].t_s = t_s;
+  combine();
+}
+
+void BallisticFilter::predict_in_flight(double t_s) {
+  if (!imm()) return predict(t_s);
+  if (!(t_s > s_.t_s)) return;
+  propagate(o_, m_[0], t_s - s_.t_s);
+  m_[0].t_s = t_s;
+  m_[1] = m_[0];
+  combine();
 }
 
 BallisticState BallisticFilter::peek(double t_s) const {
+  if (imm()) {
+    BallisticFilter f = *this;
+    f.predict(t_s);
+    return f.s_;
+  }
   BallisticState s = s_;
   if (t_s > s.t_s) {
     propagate(o_, s, t_s - s.t_s);
@@ -83,40 +212,128 @@ BallisticState BallisticFilter::peek(double t_s) const {
   return s;
 }
 
-std::optional<kalman::Innovation<2>> BallisticFilter::pixel_innovation(
-    const PinholeCamera& camera, const Eigen::Vector2d& pixel, const Eigen::Matrix2d& R_px2) const {
-  const auto predicted = camera.project(s_.position());
+namespace {
+
+std::optional<kalman::Innovation<2>> pixel_innovation_of(const BallisticState& s, const PinholeCamera& camera,
+                                                         const Eigen::Vector2d& pixel,
+                                                         const Eigen::Matrix2d& R_px2,
+                                                         kalman::Mat<2, 6>* H_out = nullptr) {
+  const auto predicted = camera.project(s.position());
   if (!predicted) return std::nullopt;
   kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
-  H.leftCols<3>() = camera.projection_jacobian(s_.position());
-  return kalman::innovation<6, 2>(pixel - *predicted, s_.P, H, R_px2);
+  H.leftCols<3>() = camera.projection_jacobian(s.position());
+  if (H_out) *H_out = H;
+  return kalman::innovation<6, 2>(pixel - *predicted, s.P, H, R_px2);
+}
+
+kalman::Mat<3, 6> position_H() {
+  kalman::Mat<3, 6> H = kalman::Mat<3, 6>::Zero();
+  H.leftCols<3>().setIdentity();
+  return H;
+}
+
+}  // namespace
+
+std::optional<kalman::Innovation<2>> BallisticFilter::pixel_innovation(
+    const PinholeCamera& camera, const Eigen::Vector2d& pixel, const Eigen::Matrix2d& R_px2) const {
+  if (!imm()) return pixel_innovation_of(s_, camera, pixel, R_px2);
+  std::optional<kalman::Innovation<2>> best;
+  for (std::size_t j = 0; j < 2; ++j) {
+    if (mu_[j] < o_.held.gate_min_probability) continue;
+    const auto in = pixel_innovation_of(m_[j], camera, pixel, R_px2);
+    if (in && (!best || in->nis < best->nis)) best = in;
+  }
+  return best;
 }
 
 void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eigen::Matrix2d& R_px2,
                                          const kalman::Innovation<2>& in) {
-  kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
-  H.leftCols<3>() = camera.projection_jacobian(s_.position());
-  kalman::apply_update<6, 2>(s_.x, s_.P, H, R_px2, in);
+  if (!imm()) {
+    kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
+    H.leftCols<3>() = camera.projection_jacobian(s_.position());
+    kalman::apply_update<6, 2>(s_.x, s_.P, H, R_px2, in);
+    return;
+  }
+  // `in` is one model's innovation (pixel_innovation's choice): recover the
+  // centroid from the model it fits.
+  std::optional<Eigen::Vector2d> pixel;
+  double best = 1e300;
+  for (const BallisticState& m : m_) {
+    const auto p = camera.project(m.position());
+    if (!p) continue;
+    const auto again = pixel_innovation_of(m, camera, in.y + *p, R_px2);
+    if (again && std::abs(again->nis - in.nis) < best) best = std::abs(again->nis - in.nis), pixel = in.y + *p;
+  }
+  if (pixel) apply_pixel_update(camera, *pixel, R_px2, in);
+}
+
+void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eigen::Vector2d& pixel,
+                                         const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in) {
+  if (!imm()) return apply_pixel_update(camera, R_px2, in);
+  std::array<double, 2> ll{kImpossibleLogLikelihood, kImpossibleLogLikelihood};
+  for (std::size_t j = 0; j < 2; ++j) {
+    kalman::Mat<2, 6> H;
+    const auto in_j = pixel_innovation_of(m_[j], camera, pixel, R_px2, &H);
+    if (!in_j) continue;
+    ll[j] = log_gaussian(in_j->nis, in_j->S.determinant(), 2);
+    kalman::apply_update<6, 2>(m_[j].x, m_[j].P, H, R_px2, *in_j);
+  }
+  weigh(ll);
+  combine();
 }
 
 kalman::Innovation<3> BallisticFilter::position_innovation(const Eigen::Vector3d& z_m,
                                                            const Eigen::Matrix3d& R_m2) const {
-  kalman::Mat<3, 6> H = kalman::Mat<3, 6>::Zero();
-  H.leftCols<3>().setIdentity();
-  return kalman::innovation<6, 3>(z_m - s_.position(), s_.P, H, R_m2);
+  const kalman::Mat<3, 6> H = position_H();
+  if (!imm()) return kalman::innovation<6, 3>(z_m - s_.position(), s_.P, H, R_m2);
+  const auto a = kalman::innovation<6, 3>(z_m - m_[0].position(), m_[0].P, H, R_m2);
+  const auto b = kalman::innovation<6, 3>(z_m - m_[1].position(), m_[1].P, H, R_m2);
+  if (mu_[1] < o_.held.gate_min_probability) return a;
+  if (mu_[0] < o_.held.gate_min_probability) return b;
+  return a.nis <= b.nis ? a : b;
 }
 
 void BallisticFilter::apply_position_update(const Eigen::Matrix3d& R_m2,
                                             const kalman::Innovation<3>& in) {
-  kalman::Mat<3, 6> H = kalman::Mat<3, 6>::Zero();
-  H.leftCols<3>().setIdentity();
-  kalman::apply_update<6, 3>(s_.x, s_.P, H, R_m2, in);
+  const kalman::Mat<3, 6> H = position_H();
+  if (!imm()) {
+    kalman::apply_update<6, 3>(s_.x, s_.P, H, R_m2, in);
+    return;
+  }
+  // As for pixels: recover the point from the model `in` belongs to.
+  const auto a = kalman::innovation<6, 3>(in.y, m_[0].P, H, R_m2);
+  const auto b = kalman::innovation<6, 3>(in.y, m_[1].P, H, R_m2);
+  const int j = std::abs(a.nis - in.nis) <= std::abs(b.nis - in.nis) ? 0 : 1;
+  apply_position_update(Eigen::Vector3d(in.y + m_[static_cast<std::size_t>(j)].position()), R_m2, in);
+}
+
+void BallisticFilter::apply_position_update(const Eigen::Vector3d& z_m, const Eigen::Matrix3d& R_m2,
+                                            const kalman::Innovation<3>& in) {
+  if (!imm()) return apply_position_update(R_m2, in);
+  const kalman::Mat<3, 6> H = position_H();
+  std::array<double, 2> ll{};
+  for (std::size_t j = 0; j < 2; ++j) {
+    const auto in_j = kalman::innovation<6, 3>(z_m - m_[j].position(), m_[j].P, H, R_m2);
+    ll[j] = log_gaussian(in_j.nis, in_j.S.determinant(), 3);
+    kalman::apply_update<6, 3>(m_[j].x, m_[j].P, H, R_m2, in_j);
+  }
+  weigh(ll);
+  combine();
 }
 
 void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
+  if (!imm()) return impact(o_, s_, body);
+  for (BallisticState& m : m_) impact(o_, m, body);
+  // A bat sends the ball flying: after a reported hit it is in flight.
+  if (body) mu_ = {1.0 - o_.held.min_probability, o_.held.min_probability};
+  combine();
+}
+
+void BallisticFilter::impact(const BallisticFilterOptions& o, BallisticState& s,
+                             const std::optional<StrikingBody>& body) {
   // The velocity after an impact is (nearly) independent of the one before:
   // the cross-covariance with the position is dropped with it.
-  double sigma = o_.unknown_impact_velocity_sigma_m_s;
+  double sigma = o.unknown_impact_velocity_sigma_m_s;
   if (body) {
     // Restitution along the body's motion (a bat moves along its face's
     // normal): the relative normal velocity reverses and loses (1 - e);
@@ -125,16 +342,16 @@ void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
     const double body_speed = v_body.norm();
     Eigen::Vector3d n = body_speed > 1e-6 ? Eigen::Vector3d(v_body / body_speed)
                                           : Eigen::Vector3d(0.0, 0.0, 1.0);
-    const Eigen::Vector3d v_rel = s_.velocity() - v_body;
+    const Eigen::Vector3d v_rel = s.velocity() - v_body;
     const double v_n = v_rel.dot(n);
     if (v_n < 0.0) {  // approaching: otherwise there is nothing to reverse
-      s_.x.tail<3>() = v_body + v_rel - (1.0 + o_.restitution) * v_n * n;
+      s.x.tail<3>() = v_body + v_rel - (1.0 + o.restitution) * v_n * n;
     }
-    sigma = o_.impact_velocity_sigma_m_s;
+    sigma = o.impact_velocity_sigma_m_s;
   }
-  s_.P.topRightCorner<3, 3>().setZero();
-  s_.P.bottomLeftCorner<3, 3>().setZero();
-  s_.P.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * sigma * sigma;
+  s.P.topRightCorner<3, 3>().setZero();
+  s.P.bottomLeftCorner<3, 3>().setZero();
+  s.P.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * sigma * sigma;
 }
 
 }  // namespace vigil

@@ -22,6 +22,24 @@
 // is known, the jump comes from a restitution model; otherwise the velocity is
 // uncertain again. Impacts that nobody reported are found from the
 // innovations (a measurement that fails the gate of a flying ball).
+//
+// Held mode (optional, HeldModelOptions): a juggled ball spends much of its
+// time out of free flight: caught, carried, thrown, resting after a landing.
+// There Newton's law under gravity alone is wrong by up to g at rest and by
+// 50-200 m/s^2 while a hand catches or throws. With the held mode on, the
+// filter is an interacting multiple model (IMM) estimator of two models on
+// the same state:
+//   0 ballistic  the free flight above;
+//   1 held       no gravity; the velocity relaxes to zero with time constant
+//                tau (a hand brings a ball to rest) under white acceleration
+//                noise of the hand's size: per axis
+//                  v <- a v,  p <- p + tau (1 - a) v,  a = exp(-dt / tau).
+// The mode is a continuous-time Markov chain (mean dwell times in flight and
+// in the hand). Every predict() mixes the models with the transition
+// probabilities over dt and propagates each; every update weighs the models
+// by the likelihood of the innovation, N(y; 0, S), and updates both. state()
+// is the moment-matched mixture, which the windows and outputs use. A centroid
+// is valid when either model's gate holds (the union of validation regions).
 #pragma once
 
 #include "vigil/cameras/pinhole_camera.h"
@@ -29,9 +47,47 @@
 #include "vigil/measurements/impact.h"
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
+#include <string>
 
 namespace vigil {
+
+/// The second model of the IMM (see the header comment). Defaults are set for
+/// hand juggling, from the recording in ../shared/data/real/juggling/: at
+/// rest in a hand the ballistic model is wrong by g; catches and throws
+/// accelerate the ball by 50-200 m/s^2 for 0.05-0.1 s.
+struct HeldModelOptions {
+  bool enabled = false;
+  /// White acceleration noise of the hand, 1-sigma over one second (m/s^2).
+  /// Large enough that a catch (6 m/s lost in about 0.1 s) stays inside the
+  /// gate, small enough that a ball at rest keeps a small window.
+  double accel_sigma_m_s2 = 25.0;
+  /// A held ball's velocity relaxes to zero with this time constant (s): a
+  /// hand has a reach, so a held ball's position uncertainty grows like a
+  /// random walk (bounded velocity), not without bound like a
+  /// constant-velocity model's. <= 0: constant velocity (no relaxation).
+  double velocity_time_constant_s = 0.3;
+  /// Mean time a ball stays in flight before a hand takes it, and in a hand
+  /// before it flies (s): the Markov chain's rates are their inverses.
+  /// Flights of juggling balls last 0.3-1.3 s, holds 0.1-4 s.
+  double mean_flight_s = 0.8;
+  double mean_held_s = 0.5;
+  /// Probability of the held mode for a fresh track (init()): a ball found
+  /// by the search is as likely in a hand as in the air.
+  double initial_held_probability = 0.5;
+  /// Floor on either mode's probability, so that a mode is never ruled out
+  /// for good by one outlying measurement.
+  double min_probability = 1e-4;
+  /// A model takes part in the gate (the union of the models' validation
+  /// regions) only when at least this probable. The held model's gate is
+  /// wide: while a ball flies, it would accept another ball crossing the
+  /// window. A catch then fails the ballistic gate, is taken for an impact
+  /// (StereoTracker: two cameras must agree), and the likelihoods move the
+  /// mode to held in the fields after.
+  double gate_min_probability = 0.05;
+  bool IsValid(std::string* error) const;
+};
 
 struct BallisticFilterOptions {
   Eigen::Vector3d gravity_m_s2{0.0, 0.0, -9.81};
@@ -50,6 +106,9 @@ struct BallisticFilterOptions {
   /// Impact without the body's state (times only, or found from the
   /// innovations): the velocity is this uncertain afterwards.
   double unknown_impact_velocity_sigma_m_s = 4.0;
+  /// The held/carried mode (IMM); off by default: a bat-juggling robot's
+  /// balls only fly.
+  HeldModelOptions held;
 };
 
 struct BallisticState {
@@ -69,35 +128,66 @@ class BallisticFilter {
             const Eigen::Vector3d& v_m_s, double velocity_sigma_m_s);
 
   /// Moves the state to t_s (>= time(); earlier times are ignored: the
-  /// caller keeps measurements in capture order).
+  /// caller keeps measurements in capture order). With the held mode, the
+  /// models are mixed with the mode transitions over the interval first.
   void predict(double t_s);
+  /// Like predict(), but the ball is known to be in free flight meanwhile
+  /// (out of every camera's view: hands are in view): no mode transitions,
+  /// and the held model carries the ballistic prediction, so that a long
+  /// unseen flight does not leave a diverged held hypothesis behind.
+  void predict_in_flight(double t_s);
   /// The state at t_s without committing: the paper's forward extrapolation
   /// F^(L + j tau_r)(w_hat) for the robot's 1 kHz output.
   BallisticState peek(double t_s) const;
 
   /// Innovation of a centroid in one camera against the current state; no
-  /// value when the ball is behind that camera.
+  /// value when the ball is behind that camera. With the held mode: the
+  /// innovation of the model that explains the centroid best (smallest
+  /// NIS), so that gating on it is the union of the models' gates; the
+  /// update recomputes each model's own innovation.
   std::optional<kalman::Innovation<2>> pixel_innovation(const PinholeCamera& camera,
                                                         const Eigen::Vector2d& pixel,
                                                         const Eigen::Matrix2d& R_px2) const;
   void apply_pixel_update(const PinholeCamera& camera, const Eigen::Matrix2d& R_px2,
                           const kalman::Innovation<2>& in);
+  /// The same with the centroid itself, which the held mode needs to form
+  /// each model's innovation (the three-argument form recovers it from the
+  /// model whose innovation `in` is).
+  void apply_pixel_update(const PinholeCamera& camera, const Eigen::Vector2d& pixel,
+                          const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in);
 
   kalman::Innovation<3> position_innovation(const Eigen::Vector3d& z_m,
                                             const Eigen::Matrix3d& R_m2) const;
   void apply_position_update(const Eigen::Matrix3d& R_m2, const kalman::Innovation<3>& in);
+  void apply_position_update(const Eigen::Vector3d& z_m, const Eigen::Matrix3d& R_m2,
+                             const kalman::Innovation<3>& in);
 
   /// An impact at the current time (predict() to the impact time first).
   void apply_impact(const std::optional<StrikingBody>& body);
 
+  /// The estimate: with the held mode, the mixture of the two models.
   const BallisticState& state() const { return s_; }
   double time() const { return s_.t_s; }
   const BallisticFilterOptions& options() const { return o_; }
+  /// Probability that the ball is held (0 without the held mode).
+  double held_probability() const { return imm() ? mu_[1] : 0.0; }
+  /// One model's state: 0 ballistic, 1 held (= state() without the held mode).
+  const BallisticState& model_state(int mode) const { return imm() ? m_[static_cast<std::size_t>(mode)] : s_; }
 
  private:
+  bool imm() const { return o_.held.enabled; }
   static void propagate(const BallisticFilterOptions& o, BallisticState& s, double dt);
+  static void propagate_held(const HeldModelOptions& o, BallisticState& s, double dt);
+  static void impact(const BallisticFilterOptions& o, BallisticState& s,
+                     const std::optional<StrikingBody>& body);
+  void mix(double dt);
+  void combine();
+  /// Mode probabilities times the likelihoods (log), floored and normalised.
+  void weigh(const std::array<double, 2>& log_likelihood);
   BallisticFilterOptions o_;
-  BallisticState s_;
+  BallisticState s_;                 // the estimate (the mixture with the held mode)
+  std::array<BallisticState, 2> m_;  // held mode: each model's state
+  std::array<double, 2> mu_{1.0, 0.0};
 };
 
 }  // namespace vigil

@@ -24,6 +24,7 @@ bool StereoTrackerOptions::IsValid(std::string* error) const {
   std::string sub;
   if (!windows.IsValid(&sub)) return fail(sub);
   if (!search.IsValid(&sub)) return fail(sub);
+  if (!flight.held.IsValid(&sub)) return fail(sub);
   return true;
 }
 
@@ -172,7 +173,12 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
   std::vector<Window> windows;
   std::vector<WindowMeasurement> measurements;
   for (Track& track : tracks_) {
-    if (track.status != Status::kCoasting) track.filter.predict(t_mid_s);
+    if (track.status == Status::kCoasting) continue;
+    // Out of every camera's view last field: above the cameras, in flight.
+    if (track.out_of_view) track.filter.predict_in_flight(t_mid_s);
+    else track.filter.predict(t_mid_s);
+  }
+  for (Track& track : tracks_) {
     track.camera_failures.resize(rig_.size(), 0);
   }
   for (int c = 0; c < rig_.size(); ++c) {
@@ -200,6 +206,7 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
     if (requests.empty()) continue;
     windows_.place_into(requests, images[c].width, images[c].height, windows);
     windows_.measure_into(images[c], windows, measurements);
+    if (o_.second_look || o_.edge_cut) second_look(images[c], requests, windows, measurements, report);
     for (std::size_t i = 0; i < windows.size(); ++i) {
       WindowRecord rec;
       rec.track_id = request_track[i];
@@ -210,6 +217,7 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
       rec.centroid_px = measurements[i].centroid_px;
       rec.covariance_px2 = measurements[i].covariance_px2;
       rec.out_of_frame = measurements[i].out_of_frame;
+      rec.edge_cut = measurements[i].edge_cut;
       rec.pixels_examined = measurements[i].moments.pixels_examined;
       report.window_pixels += rec.pixels_examined;
       ++report.windows;
@@ -225,6 +233,63 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
       }
       report.window_records.push_back(rec);
     }
+  }
+}
+
+void StereoTracker::second_look(const ImageView& image, std::span<const WindowRequest> requests,
+                                std::vector<Window>& windows, std::vector<WindowMeasurement>& measurements,
+                                FieldReport& report) const {
+  const PixelRect frame{0, 0, image.width, image.height};
+  std::vector<WindowRequest> again;
+  std::vector<Window> placed;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const WindowMeasurement& m = measurements[i];
+    if (m.out_of_frame || m.verdict != WindowVerdict::kTruncated) continue;
+    if (!m.moments.touches_window_edge || m.moments.touches_excised) continue;
+    const PixelRect& b = m.moments.bright_bbox;
+    const bool cut_by_image = b.x0 <= frame.x0 || b.y0 <= frame.y0 || b.x1 >= frame.x1 || b.y1 >= frame.y1;
+    if (cut_by_image ? !o_.edge_cut : !o_.second_look) continue;
+    if (cut_by_image) {
+      // Only a ball entering the view: one leaving it was measured whole up
+      // to the cut, and its cut images would only add the inference's error
+      // to the flight out of view.
+      const Eigen::Vector2d inward(b.x0 <= frame.x0 ? 1.0 : b.x1 >= frame.x1 ? -1.0 : 0.0,
+                                   b.y0 <= frame.y0 ? 1.0 : b.y1 >= frame.y1 ? -1.0 : 0.0);
+      if (!(requests[i].blur_direction.dot(inward) > 0.0)) continue;
+    }
+    // The cut blob's centroid lies within a ball radius of the ball's
+    // centre: a window for that error, the ball and its blur, read at full
+    // resolution (the first window may have been large and coarse).
+    WindowRequest q = requests[i];
+    q.predicted_px = m.centroid_px;
+    const double r = std::max(q.ball_radius_px, 1.0);
+    const double n = windows_.options().n_sigma;
+    q.covariance_px2 = Eigen::Matrix2d::Identity() * (r * r / (n * n));
+    q.consecutive_failures = 0;
+    again.assign(requests.begin(), requests.end());
+    again[i] = q;
+    windows_.place_into(again, image.width, image.height, placed);
+    WindowMeasurement m2 = windows_.measure_one(image, placed[i]);
+    report.window_pixels += m2.moments.pixels_examined;
+    ++report.second_looks;
+    if (cut_by_image) {
+      // Cut by the image edge: looking again shows no more of it, but its
+      // visible part and the predicted radius place its centre.
+      if (m2.verdict != WindowVerdict::kTruncated) continue;
+      const auto ball = edge_cut_ball(m2.moments, placed[i].expected, placed[i].rect, frame,
+                                      windows_.options().ballness, o_.edge_cut_limits,
+                                      windows_.options().centroid_noise);
+      if (!ball) continue;
+      m2.verdict = WindowVerdict::kValid;
+      m2.centroid_px = ball->centre_px;
+      m2.covariance_px2 = ball->covariance_px2;
+      m2.edge_cut = true;
+      ++report.edge_cuts;
+    } else if (m2.verdict != WindowVerdict::kValid) {
+      continue;
+    }
+    windows[i] = placed[i];
+    measurements[i] = m2;
   }
 }
 
@@ -246,7 +311,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
       ++report.gated_out;
       continue;
     }
-    track.filter.apply_pixel_update(camera, r->covariance_px2, *in);
+    track.filter.apply_pixel_update(camera, r->centroid_px, r->covariance_px2, *in);
     r->used = true;
     measured = true;
     raw.push_back({r->camera, r->centroid_px, std::sqrt(r->covariance_px2(0, 0))});
@@ -270,8 +335,12 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   }
   report.track_points.push_back(point);
   track.seen_last_field = measured;
+  track.out_of_view = !records.empty() && !any_in_frame;
   if (measured) {
-    ++track.valid_fields;
+    // Only a stereo field confirms: one camera does not fix the depth, and a
+    // track started next to another ball can follow that ball's image in
+    // one camera while its depth is wrong.
+    if (raw.size() >= 2) ++track.valid_fields;
     track.missed_fields = 0;
     track.last_seen_t_s = t_mid_s;
     if (track.status == Status::kTentative && track.valid_fields >= o_.confirm_fields)
@@ -377,7 +446,7 @@ void StereoTracker::search(double t_mid_s, std::span<const ImageView> images, Fi
     }
     if (best) {
       const auto in = best->filter.position_innovation(p, cand.tri.covariance_m2);
-      best->filter.apply_position_update(cand.tri.covariance_m2, in);
+      best->filter.apply_position_update(p, cand.tri.covariance_m2, in);
       best->status = Status::kTracked;
       best->missed_fields = 0;
       best->last_seen_t_s = t_mid_s;

@@ -6,7 +6,10 @@
 //   2. predict   each track's state at the field's (mid-exposure) time
 //   3. place     one window per track and camera, centred on the projection
 //                of the prediction, sized by its covariance (window_manager)
-//   4. measure   moments and ballness inside the windows only
+//   4. measure   moments and ballness inside the windows only; a window that
+//                cut its ball is placed again on the cut blob (second look),
+//                and a ball entering cut by the image border is measured
+//                from its visible part (edge_cut_ball)
 //   5. update    an extended Kalman update per camera with a valid centroid,
 //                behind a chi-squared gate; a flying ball whose every
 //                measurement fails the gate has been hit: an impact is
@@ -37,7 +40,14 @@
 namespace vigil {
 
 struct StereoTrackerOptions {
-  BallisticFilterOptions flight;
+  /// The observer. Juggled balls are caught, carried and rest in hands: the
+  /// held mode (an IMM of flight and hand, BallisticFilterOptions::held)
+  /// keeps their identity there instead of losing the ballistic track.
+  BallisticFilterOptions flight = [] {
+    BallisticFilterOptions f;
+    f.held.enabled = true;
+    return f;
+  }();
   /// Thresholds sit between the background and the ball's unlit side: a
   /// higher one cuts the shaded rim and biases the centroid towards the light.
   WindowOptions windows = [] {
@@ -64,7 +74,8 @@ struct StereoTrackerOptions {
   /// With expected_balls = 0, a full-frame search for new balls every this
   /// many fields.
   int search_interval_fields = 30;
-  /// A tentative track becomes an output after this many valid fields.
+  /// A tentative track becomes an output after this many fields measured by
+  /// two cameras or more (the search's pairing counts as the first).
   int confirm_fields = 3;
   /// A track predicted in view of some camera but measured in none for this
   /// many fields in a row is lost (coasting).
@@ -87,6 +98,21 @@ struct StereoTrackerOptions {
   /// A reported impact applies to the track within this distance of the
   /// striking body (or, without its position, to the lowest falling ball).
   double impact_radius_m = 0.3;
+
+  /// Second look: a window that cut its ball (the blob touches the window's
+  /// edge, neither the image's nor another window's) is placed again, once,
+  /// centred on the cut blob and sized for a ball-radius error, and measured
+  /// again in the same image. A hand stops a falling ball within one field
+  /// (6 m/s to rest: the recording's catches), which moves it by a ball
+  /// diameter from a ballistic prediction: the first window cuts it.
+  bool second_look = true;
+  /// A ball cut by the image border (re-entering the view) is measured from
+  /// its visible part and its predicted radius (edge_cut_ball), with the
+  /// noise that inference has, instead of waiting a field until it is whole.
+  /// The blob is first looked at again at full resolution around its visible
+  /// part; it must pass the segment tests and then the gate like any centroid.
+  bool edge_cut = true;
+  EdgeCutLimits edge_cut_limits;
 
   bool IsValid(std::string* error) const;
 };
@@ -115,6 +141,7 @@ struct WindowRecord {
   bool out_of_frame = false;  // the window lies wholly outside the image
   long pixels_examined = 0;
   bool used = false;  // passed the gate and updated the track
+  bool edge_cut = false;  // centre inferred from a ball cut by the image border
 };
 
 struct FieldReport {
@@ -124,6 +151,8 @@ struct FieldReport {
   int windows = 0;
   int valid = 0, empty = 0, not_a_ball = 0, truncated = 0, out_of_frame = 0;
   int gated_out = 0;        // valid centroids that failed the gate
+  int second_looks = 0;     // windows measured again around a cut blob
+  int edge_cuts = 0;        // of which: balls cut by the image border, measured from the visible part
   int impacts_reported = 0, impacts_detected = 0;
   int searched = 0;         // 1 when a full-frame search ran
   int acquired = 0, reacquired = 0, lost = 0, dropped = 0;
@@ -178,11 +207,14 @@ class StereoTracker {
     std::vector<int> camera_failures; // per camera, in a row
     double last_seen_t_s = 0.0;
     bool seen_last_field = false;
+    bool out_of_view = false;         // last field: predicted outside every image
   };
 
   void apply_impacts_until(double t_s, FieldReport& report);
   Track* track_for_impact(const ImpactReport& impact, std::vector<Track>& tracks) const;
   void measure_windows(double t_mid_s, std::span<const ImageView> images, FieldReport& report);
+  void second_look(const ImageView& image, std::span<const WindowRequest> requests, std::vector<Window>& windows,
+                   std::vector<WindowMeasurement>& measurements, FieldReport& report) const;
   void update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,
                     FieldReport& report);
   void search(double t_mid_s, std::span<const ImageView> images, FieldReport& report);

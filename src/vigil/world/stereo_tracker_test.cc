@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 namespace vigil {
@@ -109,10 +110,87 @@ TEST(StereoTracker, ReportedImpactsChangeThePredictionFromTheirTime) {
   EXPECT_GT(after[0].velocity_m_s.z(), before[0].velocity_m_s.z() + 0.5);
 }
 
+// A juggler's hand: the ball is thrown from rest, caught (stopped within a
+// field, as the recorded catches are), carried slowly sideways, held still,
+// and thrown again.
+Eigen::Vector3d hand_juggle(double t) {
+  const Eigen::Vector3d g(0, 0, -9.81);
+  const Eigen::Vector3d rest(-0.1, 0.05, 0.9), v_throw(0.3, 0.0, 3.5);
+  const double t_throw = 0.3, t_flight = 2.0 * v_throw.z() / 9.81;  // caught at the height thrown from
+  const Eigen::Vector3d catch_at = rest + v_throw * t_flight + 0.5 * t_flight * t_flight * g;
+  const double t_catch = t_throw + t_flight, t_carried = t_catch + 0.6;
+  const Eigen::Vector3d carry_v(-0.35, 0.0, 0.05);  // carried back, slowly
+  if (t < t_throw) return rest;
+  if (t < t_catch) return rest + v_throw * (t - t_throw) + 0.5 * (t - t_throw) * (t - t_throw) * g;
+  if (t < t_carried) {
+    const double s = t - t_catch;  // eased in and out: the hand accelerates the ball
+    const double u = s / 0.6, ease = u * u * (3.0 - 2.0 * u);
+    return catch_at + carry_v * 0.6 * ease;
+  }
+  const Eigen::Vector3d held = catch_at + carry_v * 0.6;
+  const double t_second = t_carried + 0.3;
+  if (t < t_second) return held;
+  // The second throw: the hand accelerates the ball for 0.1 s, then lets go.
+  const Eigen::Vector3d a = v_throw / 0.1;
+  if (t < t_second + 0.1) return held + 0.5 * (t - t_second) * (t - t_second) * a;
+  const double s = t - t_second - 0.1;
+  return held + 0.005 * a + v_throw * s + 0.5 * s * s * g;
+}
+
+std::vector<int> ids_seen_juggling(const StereoTrackerOptions& o, double* worst_error_m, int* unmeasured) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  StereoTracker tracker(rig, o);
+  std::vector<int> ids;
+  *worst_error_m = 0.0;
+  *unmeasured = 0;
+  for (int k = 0; k < 140; ++k) {
+    const double t = k / 60.0;
+    std::vector<std::vector<std::uint8_t>> images;
+    std::vector<ImageView> views;
+    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, hand_juggle(t), o.ball_radius_m));
+    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+    tracker.process(t, views);
+    const auto balls = tracker.state_at(t);
+    if (k >= 10 && balls.size() != 1) ids.push_back(-1);  // no output (or two) while the ball is in view
+    for (const StereoBallEstimate& b : balls) {
+      if (k >= 10 && !b.seen_last_field) ++*unmeasured;
+      if (ids.empty() || ids.back() != b.id) ids.push_back(b.id);
+      if (k >= 10) *worst_error_m = std::max(*worst_error_m, (b.position_m - hand_juggle(t)).norm());
+    }
+  }
+  return ids;
+}
+
+TEST(StereoTracker, ABallCaughtCarriedHeldAndThrownAgainKeepsItsIdentity) {
+  StereoTrackerOptions o;
+  o.expected_balls = 1;
+  double worst_m = 0.0;
+  int unmeasured = 0;
+  const std::vector<int> ids = ids_seen_juggling(o, &worst_m, &unmeasured);
+  ASSERT_FALSE(ids.empty());
+  EXPECT_EQ(ids.size(), 1u) << "ids changed or the ball went untracked";
+  EXPECT_GT(ids.front(), 0);
+  EXPECT_LT(worst_m, 0.008);
+  EXPECT_LE(unmeasured, 2);
+  // The ballistic observer alone fails in the hand (the test can fail).
+  o.flight.held.enabled = false;
+  double worst_without_m = 0.0;
+  int unmeasured_without = 0;
+  const std::vector<int> without = ids_seen_juggling(o, &worst_without_m, &unmeasured_without);
+  std::printf("held mode: %zu ids, worst %.1f mm, %d unmeasured; without: %zu ids, worst %.1f mm, %d unmeasured\n",
+              ids.size(), 1e3 * worst_m, unmeasured, without.size(), 1e3 * worst_without_m, unmeasured_without);
+  // Here the synthetic images are clean enough for the impact detection to
+  // rescue the ballistic observer's identity, but it is far off in the hand.
+  EXPECT_TRUE(without.size() > 1u || worst_without_m > 2.0 * worst_m);
+}
+
 TEST(StereoTracker, RejectsBadOptionsAndRigs) {
   StereoTrackerOptions o;
   o.ball_radius_m = -1;
   const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  EXPECT_THROW(StereoTracker(rig, o), std::invalid_argument);
+  o = StereoTrackerOptions{};
+  o.flight.held.mean_held_s = 0.0;
   EXPECT_THROW(StereoTracker(rig, o), std::invalid_argument);
   EXPECT_THROW(StereoTracker(CameraRig({camera_at("one", {0, -2.5, 1.3})}), StereoTrackerOptions{}),
                std::invalid_argument);
