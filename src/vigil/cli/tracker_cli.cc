@@ -18,8 +18,12 @@ std::string tracker_summary(const Tracker& t) {
   s += fmt::format("tracker: {} camera frames in {} instants; {} ball tracks started, {} kicks, {} predicted bounces, "
                    "{} primary switches\n",
                    c.frames, c.steps, c.ball_tracks_created, c.kicks, c.bounces_predicted, c.primary_switches);
-  s += fmt::format("chips: {} detected, {} landed, {} lost in the air\n", c.chips_detected, c.chip_landings,
-                   c.chip_flights_aborted);
+  const BallModelChipFixedLoss& cm = t.data().chip_model;
+  const ChipDampingEstimate& ce = t.data().chip_damping;
+  s += fmt::format("chips: {} detected, {} landed, {} lost in the air; bounce damping in use z {:.2f}, xy first {:.2f}, "
+                   "xy other {:.2f} ({} / {} / {} bounces measured)\n",
+                   c.chips_detected, c.chip_landings, c.chip_flights_aborted, cm.damping_z, cm.damping_xy_first_hop,
+                   cm.damping_xy_other_hops, ce.z_n, ce.xy_first_n, ce.xy_other_n);
   s += fmt::format("input problems: {} duplicate frames, {} late frames folded in, {} too late (dropped), "
                    "{} time-jump resets, {} invalid detections, {} frames from cameras beyond {}, "
                    "{} duplicate robot ids, {} ball observations dropped\n",

@@ -16,6 +16,8 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
+
 namespace vigil {
 
 struct BallFilterOptions {
@@ -59,6 +61,12 @@ class BallFilter {
   /// sets the velocity to v_guess with a wide covariance, and restarts the
   /// two-phase model from the new speed.
   void restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o);
+
+  /// The ball rolls already (its slide is over): the phase bookkeeping
+  /// restarts as if it had been kicked at speed / k_switch.
+  void assume_rolling(const BallModelStraightTwoPhase& model) {
+    s_kick_m_s_ = x_.tail<2>().norm() / std::max(model.k_switch, 1e-3);
+  }
 
   /// Takes over a ball from another filter (the chip filter, on landing):
   /// state, covariance and time as given; the ball slides from speed

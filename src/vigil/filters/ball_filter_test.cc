@@ -120,6 +120,22 @@ TEST(BallFilter, PredictMovesMeanWithBallModel) {
   EXPECT_EQ(f.position().y(), 0.0);
 }
 
+TEST(BallFilter, AssumeRollingSkipsTheSlide) {
+  // The same ball as above, but known to roll already (a kick seen late):
+  // it decelerates at acc_roll from the start, not at acc_slide.
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  f.set_motion(Eigen::Vector2d::Zero(), Eigen::Vector2d(1.0, 0.0), 0.0, 0.0);
+  const BallModelStraightTwoPhase m{};
+  f.assume_rolling(m);
+  EXPECT_NEAR(f.kick_speed(), 1.0 / m.k_switch, 1e-12);
+  const double t = 0.5;
+  f.predict(t, m, o);
+  EXPECT_NEAR(f.position().x(), 1.0 * t + 0.5 * m.acc_roll_m_s2 * t * t, 1e-12);
+  EXPECT_NEAR(f.velocity().x(), 1.0 + m.acc_roll_m_s2 * t, 1e-12);
+}
+
 TEST(BallFilter, FirstUpdateAveragesEqualVariances) {
   // Right after init the position variance equals one measurement's
   // (weight 1), so the update lands half way and halves the variance; the

@@ -36,6 +36,7 @@ void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, cons
   hops_ = 0;
   landed_ = false;
   impact_vz_m_s_ = 0.0;
+  impact_speed_xy_m_s_ = 0.0;
   t_bounce_s_ = fit.t0_s;
   // A fit can start a little below the floor (noise on a low kick): the
   // flight starts on it.
@@ -43,7 +44,7 @@ void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, cons
   predict(t, model, o);
 }
 
-ChipFilter::Motion ChipFilter::advance(const Motion& m0, double dt, const BallModelChipFixedLoss& model,
+ChipFilter::Motion ChipFilter::advance(const Motion& m0, TimeS t0, double dt, const BallModelChipFixedLoss& model,
                                        const ChipFilterOptions& o, bool with_covariance) const {
   Motion m = m0;
   const double g = o.gravity_m_s2;
@@ -62,6 +63,9 @@ ChipFilter::Motion ChipFilter::advance(const Motion& m0, double dt, const BallMo
     }
     flight_step(m.x, with_covariance ? &m.P : nullptr, t_hit, g, o.accel_sigma_m_s2);
     dt -= t_hit;
+    t0 += t_hit;
+    m.t_bounce = t0;
+    m.impact_speed_xy = m.x.segment<2>(3).norm();
     // The bounce.
     const double damping_xy = m.hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
     m.impact_vz = m.x(5);
@@ -93,22 +97,22 @@ ChipFilter::Motion ChipFilter::advance(const Motion& m0, double dt, const BallMo
 void ChipFilter::predict(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o) {
   const double dt = t - t_;
   if (dt <= 0.0) return;
-  Motion m{x_, P_, hops_, landed_, impact_vz_m_s_, t_bounce_s_};
-  const int hops_before = hops_;
-  m = advance(m, dt, model, o, true);
+  Motion m{x_, P_, hops_, landed_, impact_vz_m_s_, impact_speed_xy_m_s_, t_bounce_s_};
+  m = advance(m, t_, dt, model, o, true);
   x_ = m.x;
   P_ = 0.5 * (m.P + m.P.transpose());
-  if (m.hops != hops_before) t_bounce_s_ = t;  // within one step of the contact
+  t_bounce_s_ = m.t_bounce;
   hops_ = m.hops;
   landed_ = m.landed;
   impact_vz_m_s_ = m.impact_vz;
+  impact_speed_xy_m_s_ = m.impact_speed_xy;
   t_ = t;
 }
 
 ChipFilter::Vec6 ChipFilter::peek(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o) const {
   if (t <= t_) return x_;
-  Motion m{x_, P_, hops_, landed_, impact_vz_m_s_, t_bounce_s_};
-  return advance(m, t - t_, model, o, false).x;
+  Motion m{x_, P_, hops_, landed_, impact_vz_m_s_, impact_speed_xy_m_s_, t_bounce_s_};
+  return advance(m, t_, t - t_, model, o, false).x;
 }
 
 kalman::Innovation<2> ChipFilter::innovation(const Eigen::Vector2d& g_F_m, const Eigen::Vector3d& c_F_m,

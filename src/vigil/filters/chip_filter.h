@@ -71,6 +71,8 @@ class ChipFilter {
   bool landed() const { return landed_; }
   /// Vertical speed just before the latest bounce (negative), 0 before any.
   double last_impact_vz_m_s() const { return impact_vz_m_s_; }
+  /// Horizontal speed just before the latest bounce.
+  double last_impact_speed_xy_m_s() const { return impact_speed_xy_m_s_; }
   TimeS last_bounce_time() const { return t_bounce_s_; }
 
  private:
@@ -80,9 +82,10 @@ class ChipFilter {
     int hops;
     bool landed;
     double impact_vz;
+    double impact_speed_xy;
     TimeS t_bounce;
   };
-  Motion advance(const Motion& m, double dt, const BallModelChipFixedLoss& model, const ChipFilterOptions& o,
+  Motion advance(const Motion& m, TimeS t0, double dt, const BallModelChipFixedLoss& model, const ChipFilterOptions& o,
                  bool with_covariance) const;
 
   Vec6 x_ = Vec6::Zero();
@@ -92,6 +95,7 @@ class ChipFilter {
   int hops_ = 0;
   bool landed_ = false;
   double impact_vz_m_s_ = 0.0;
+  double impact_speed_xy_m_s_ = 0.0;
   TimeS t_bounce_s_ = 0.0;
 };
 

@@ -28,6 +28,39 @@ namespace {
 using Mat6 = kalman::Mat<6>;
 using Vec6 = kalman::Vec<6>;
 
+// Pseudo-measurements of the parameters [p0, v0]: row . theta = target,
+// 1-sigma sigma. The z0 prior, or the launch point.
+struct PriorRow {
+  Vec6 row;
+  double target;
+  double sigma;
+};
+
+int prior_rows(const ChipFitOptions& o, TimeS t0, std::array<PriorRow, 3>& rows) {
+  if (o.launch) {
+    const double tau = o.launch->t_s - t0;  // negative: before the first sighting
+    int n = 0;
+    for (int axis = 0; axis < 2; ++axis) {
+      Vec6 r = Vec6::Zero();
+      r(axis) = 1.0;
+      r(3 + axis) = tau;
+      rows[n++] = PriorRow{r, o.launch->p_F_m(axis), o.launch->sigma_xy_m};
+    }
+    Vec6 r = Vec6::Zero();
+    r(2) = 1.0;
+    r(5) = tau;
+    rows[n++] = PriorRow{r, o.plane_z_m + 0.5 * o.gravity_m_s2 * tau * tau, o.launch->sigma_z_m};
+    return n;
+  }
+  if (o.z0_prior_sigma_m > 0.0) {
+    Vec6 r = Vec6::Zero();
+    r(2) = 1.0;
+    rows[0] = PriorRow{r, o.plane_z_m, o.z0_prior_sigma_m};
+    return 1;
+  }
+  return 0;
+}
+
 // The linear start: each sighting's projection equation times the depth.
 bool linear_start(std::span<const GroundSighting> s, TimeS t0, const ChipFitOptions& o, Vec6& theta) {
   Mat6 A = Mat6::Zero();
@@ -51,10 +84,12 @@ bool linear_start(std::span<const GroundSighting> s, TimeS t0, const ChipFitOpti
       b += w * rhs * row;
     }
   }
-  if (o.z0_prior_sigma_m > 0.0) {  // z0 = plane, scaled like the equations (error ~ h sigma)
-    const double w = 1.0 / (o.z0_prior_sigma_m * o.z0_prior_sigma_m) * (o.measurement_sigma_m * o.measurement_sigma_m);
-    A(2, 2) += w;
-    b(2) += w * o.plane_z_m;
+  std::array<PriorRow, 3> priors;
+  const int n_priors = prior_rows(o, t0, priors);
+  for (int k = 0; k < n_priors; ++k) {  // scaled like the equations (their error is ~ h sigma, weight 1/h^2)
+    const double w = (o.measurement_sigma_m * o.measurement_sigma_m) / (priors[k].sigma * priors[k].sigma);
+    A.noalias() += w * priors[k].row * priors[k].row.transpose();
+    b += w * priors[k].target * priors[k].row;
   }
   const Eigen::LDLT<Mat6> ldlt(A);
   if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return false;
@@ -91,11 +126,14 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
       Jtr.noalias() += inv_var * J.transpose() * r;
       chi2 += inv_var * r.squaredNorm();
     }
-    if (o.z0_prior_sigma_m > 0.0) {
-      const double w = 1.0 / (o.z0_prior_sigma_m * o.z0_prior_sigma_m);
-      JtJ(2, 2) += w;
-      Jtr(2) += w * (o.plane_z_m - theta(2));
-      chi2 += w * (o.plane_z_m - theta(2)) * (o.plane_z_m - theta(2));
+    std::array<PriorRow, 3> priors;
+    const int n_priors = prior_rows(o, t0_s, priors);
+    for (int k = 0; k < n_priors; ++k) {
+      const double w = 1.0 / (priors[k].sigma * priors[k].sigma);
+      const double r = priors[k].target - priors[k].row.dot(theta);
+      JtJ.noalias() += w * priors[k].row * priors[k].row.transpose();
+      Jtr += w * r * priors[k].row;
+      chi2 += w * r * r;
     }
     fit.chi2 = chi2;
     if (it == o.gauss_newton_iterations) break;  // last pass: residual and JtJ at the solution
@@ -232,7 +270,7 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
   if (!d.ballistic.ok) return d;
   const double vz = d.ballistic.v0_m_s.z();
   const double vz_sigma = std::sqrt(std::max(d.ballistic.covariance(5, 5), 0.0));
-  const int dof = 2 * d.ballistic.n - 6 + (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0);
+  const int dof = 2 * d.ballistic.n - 6 + (fit_options.launch ? 3 : (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0));
   const double apex = d.ballistic.p0_m.z() + vz * vz / (2.0 * fit_options.gravity_m_s2);
   const bool plausible = vz >= o.min_vz_m_s && vz >= o.min_vz_sigmas * vz_sigma && dof > 0 &&
                          d.ballistic.chi2 <= o.max_chi2_per_dof * dof &&

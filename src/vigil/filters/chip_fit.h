@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <span>
 
 namespace vigil {
@@ -41,6 +42,16 @@ struct GroundSighting {
   Eigen::Vector3d p_FC_m = Eigen::Vector3d::Zero();
 };
 
+/// Where and when the ball was last seen on the floor before the kick: the
+/// parabola passes there (at the floor contact height) shortly after. Much
+/// stronger than a height prior alone: with it one camera pins a chip down.
+struct LaunchPoint {
+  TimeS t_s = 0.0;
+  Eigen::Vector2d p_F_m = Eigen::Vector2d::Zero();
+  double sigma_xy_m = 0.05;  // the kick comes up to a frame after: ~6 m/s x 1/60 s / 2
+  double sigma_z_m = 0.03;
+};
+
 struct ChipFitOptions {
   double gravity_m_s2 = 9.81;
   double plane_z_m = 0.0215;           // the ball radius: vision's projection plane
@@ -51,6 +62,8 @@ struct ChipFitOptions {
   /// risen by up to ~0.1 m). One camera alone cannot tell a ball's height
   /// from its distance along the ray; this keeps its fit on the ball. 0: none.
   double z0_prior_sigma_m = 0.1;
+  /// When known, replaces the z0 prior.
+  std::optional<LaunchPoint> launch;
 };
 
 struct BallisticFit {

@@ -270,6 +270,16 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     if (p.kick) {
       const Eigen::Vector2d v_guess = kick_velocity_guess(c, slot, z.p_F_m);
       slot.filter.restart_velocity(v_guess, o.ball_filter);
+      // A kick first seen after its slide would be over (frames were lost):
+      // the ball rolls already. Without this the filter slides it at
+      // acc_slide down to k_switch of a speed it no longer has.
+      const double s_guess = v_guess.norm();
+      if (s_guess > 1e-6) {
+        const BallModelStraightTwoPhase& m = d.ball_model;
+        const double k = std::max(m.k_switch, 1e-3);
+        const double slide_s = (s_guess / k) * (1.0 - k) / std::max(-m.acc_slide_m_s2, 1e-3);
+        if ((z.p_F_m - slot.p_last_seen_m).norm() / s_guess > slide_s) slot.filter.assume_rolling(m);
+      }
       slot.dribbler_robot = -1;
       finish_rolling_fit(c, slot);
       ++d.counters.kicks;

@@ -3,6 +3,7 @@
 #include "vigil/filters/chip_fit.h"
 #include "vigil/filters/ground_projection.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -73,6 +74,42 @@ int collect(const ChipContext& c, const ChipWatch& w, TimeS t0,
   return m;
 }
 
+// Once a hop has been seen long enough, its bounce says how much speed the
+// floor keeps (chip_stage.h; used when learn_damping_after > 0).
+void measure_bounce(const ChipContext& c, FlightState& f) {
+  const ChipFilter& k = f.filter;
+  if (c.o.chips.learn_damping_after <= 0 || k.hops() == 0 || k.landed()) return;
+  if (k.hops() != f.hop_counted) {
+    f.hop_counted = k.hops();
+    f.sightings_in_hop = 0;
+    f.hop_measured = false;
+  }
+  if (f.hop_measured || ++f.sightings_in_hop < c.o.chips.damping_sightings) return;
+  f.hop_measured = true;
+  const double vz_in = -k.last_impact_vz_m_s();
+  const double s_in = k.last_impact_speed_xy_m_s();
+  if (vz_in < 1.0) return;  // low hops: the ratio is mostly noise
+  const double vz_out = k.velocity().z() + c.o.chips.filter.gravity_m_s2 * (k.time() - k.last_bounce_time());
+  ChipDampingEstimate& e = c.d.chip_damping;
+  e.z_sum += std::clamp(vz_out / vz_in, 0.1, 0.95);
+  ++e.z_n;
+  if (s_in > 0.5) {
+    const double r = std::clamp(k.velocity().head<2>().norm() / s_in, 0.2, 1.0);
+    if (k.hops() == 1) {
+      e.xy_first_sum += r;
+      ++e.xy_first_n;
+    } else {
+      e.xy_other_sum += r;
+      ++e.xy_other_n;
+    }
+  }
+  const int n = c.o.chips.learn_damping_after;
+  BallModelChipFixedLoss& m = c.d.chip_model;
+  if (e.z_n >= n) m.damping_z = e.z_sum / e.z_n;
+  if (e.xy_first_n >= n) m.damping_xy_first_hop = e.xy_first_sum / e.xy_first_n;
+  if (e.xy_other_n >= n) m.damping_xy_other_hops = e.xy_other_sum / e.xy_other_n;
+}
+
 }  // namespace
 
 bool predict_flight(const ChipContext& c, BallSlot& slot) {
@@ -124,6 +161,7 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
       f.missed_frames = 0;
       f.seen_this_step = true;
       slot.seen_this_step = true;
+      measure_bounce(c, f);
     } else if (expected && ++f.missed_frames > c.o.chips.max_missed_frames) {
       end_flight(c, slot, /*aborted=*/true);
     }
@@ -209,7 +247,9 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
   const int m = collect(c, k.watch, k.watch.anchors[0], sightings);
   if (m < c.o.chips.detect.min_sightings) return;
-  const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit_options(c), c.o.chips.detect, &c.d.ball_model);
+  ChipFitOptions fit = fit_options(c);
+  fit.launch = LaunchPoint{k.t_kick_s, k.p_kick_m};
+  const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, c.o.chips.detect, &c.d.ball_model);
   if (!decision.chip) return;
   BallSlot* kicked = nullptr;
   for (BallSlot& slot : c.d.balls)

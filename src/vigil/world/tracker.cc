@@ -36,7 +36,14 @@ void Tracker::set_geometry(const FieldGeometry& geometry) {
   // Published parameters stand until the ball has shown what it really does.
   const double learned_roll = data_.ball_model.acc_roll_m_s2;
   data_.ball_model = geometry.straight;
+  // Learned bounce damping stands too (chip_stage.cc, measure_bounce).
+  const ChipDampingEstimate& e = data_.chip_damping;
+  const int n = options_.chips.learn_damping_after;
+  const BallModelChipFixedLoss learned = data_.chip_model;
   data_.chip_model = geometry.chip;
+  if (n > 0 && e.z_n >= n) data_.chip_model.damping_z = learned.damping_z;
+  if (n > 0 && e.xy_first_n >= n) data_.chip_model.damping_xy_first_hop = learned.damping_xy_first_hop;
+  if (n > 0 && e.xy_other_n >= n) data_.chip_model.damping_xy_other_hops = learned.damping_xy_other_hops;
   if (options_.learn_deceleration && data_.deceleration.ready(options_.deceleration))
     data_.ball_model.acc_roll_m_s2 = learned_roll;
 }
@@ -80,6 +87,7 @@ void Tracker::reset() {
   fresh.counters = data_.counters;
   fresh.ball_model = data_.ball_model;
   fresh.chip_model = data_.chip_model;
+  fresh.chip_damping = data_.chip_damping;
   fresh.deceleration = data_.deceleration;  // the floor did not change
   fresh.next_ball_track_id = data_.next_ball_track_id;
   data_ = fresh;

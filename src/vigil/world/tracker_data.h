@@ -79,6 +79,18 @@ struct FlightState {
   TimeS t_kick_s = 0.0;
   int missed_frames = 0;  // expected sightings missed in a row
   bool seen_this_step = false;
+  int hop_counted = 0;       // the hop whose sightings are being counted
+  int sightings_in_hop = 0;  // since its bounce
+  bool hop_measured = false; // its bounce has fed the damping estimate
+};
+
+/// What the chip filter's bounces show of the floor: damping measured as
+/// the ratio of the speed after a bounce (the filter's estimate once the hop
+/// has been seen a while) to the speed before it. Published values can be
+/// wrong; these replace them once there are enough bounces.
+struct ChipDampingEstimate {
+  double z_sum = 0.0, xy_first_sum = 0.0, xy_other_sum = 0.0;
+  int z_n = 0, xy_first_n = 0, xy_other_n = 0;
 };
 
 struct BallSlot {
@@ -144,7 +156,8 @@ struct TrackerData {
   std::uint32_t next_ball_track_id = 1;
   std::array<RobotTrack, kMaxRobotTracks> robots{};
   BallModelStraightTwoPhase ball_model;  // in use: geometry's, then learned
-  BallModelChipFixedLoss chip_model;     // in use: geometry's
+  BallModelChipFixedLoss chip_model;     // in use: geometry's, then learned
+  ChipDampingEstimate chip_damping;
   BallDecelerationEstimator deceleration;
   std::optional<KickEvent> kick;
   KickWatch kick_watch;

@@ -62,6 +62,12 @@ struct ChipOptions {
   /// ball was caught or hit a robot in the air): the rolling filter takes
   /// over from the last sighting.
   int max_missed_frames = 3;
+  /// Replace the published bounce damping by what the bounces show, after
+  /// this many measured bounces (0: never).
+  int learn_damping_after = 3;
+  /// Sightings of a hop before its bounce is measured: fewer leave the
+  /// estimate at the model's own prediction.
+  int damping_sightings = 6;
 };
 
 struct RobotTrackingOptions {
@@ -117,6 +123,8 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.watch_s", o.chips.watch_s);
   v("chips.gate_chi2", o.chips.gate_chi2);
   v("chips.max_missed_frames", o.chips.max_missed_frames);
+  v("chips.learn_damping_after", o.chips.learn_damping_after);
+  v("chips.damping_sightings", o.chips.damping_sightings);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_span_s", o.chips.detect.min_span_s);
   v("chips.detect.min_vz_m_s", o.chips.detect.min_vz_m_s);
