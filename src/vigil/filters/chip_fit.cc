@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace vigil {
 
@@ -234,6 +235,47 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
 }
 
 }  // namespace
+
+FlatFit fit_kicked(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
+                   const ChipFitOptions& o) {
+  const FlatFit start = fit_flat(s, t0_s, o);
+  if (!start.ok) return start;
+  return fit_rolling_phase(s, t0_s, model, o, start, 1.0);
+}
+
+std::pair<double, double> fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
+                                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
+                                                 double lo, double hi) {
+  const FlatFit start = fit_flat(s, t0_s, o);
+  auto chi2 = [&](double a) {
+    BallModelStraightTwoPhase m = model;
+    m.acc_slide_m_s2 = a;
+    const FlatFit f = fit_rolling_phase(s, t0_s, m, o, start, 1.0);
+    return f.ok ? f.chi2 : std::numeric_limits<double>::infinity();
+  };
+  if (!start.ok) return {0.5 * (lo + hi), std::numeric_limits<double>::infinity()};
+  // chi2 of the slide deceleration is unimodal over the plausible range.
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = lo, b = hi;
+  double x1 = b - r * (b - a), x2 = a + r * (b - a);
+  double f1 = chi2(x1), f2 = chi2(x2);
+  for (int it = 0; it < 18; ++it) {  // [-30, -0.5] to ~0.05 m/s^2
+    if (f1 < f2) {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - r * (b - a);
+      f1 = chi2(x1);
+    } else {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + r * (b - a);
+      f2 = chi2(x2);
+    }
+  }
+  return f1 < f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
+}
 
 FlatFit fit_rolling(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
                     const ChipFitOptions& o) {

@@ -31,6 +31,7 @@
 
 #include <optional>
 #include <span>
+#include <utility>
 
 namespace vigil {
 
@@ -92,6 +93,18 @@ struct FlatFit {
 
 BallisticFit fit_ballistic(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
 FlatFit fit_flat(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
+
+/// The sightings of a ball kicked at t0 (still sliding then), under model.
+FlatFit fit_kicked(std::span<const GroundSighting> sightings, TimeS t0_s, const BallModelStraightTwoPhase& model,
+                   const ChipFitOptions& o);
+
+/// The slide deceleration that best explains the sightings of a ball kicked
+/// at t0 (model's acc_roll and k_switch held): a golden-section search of
+/// fit_kicked's chi2 over [lo, hi] m/s^2 (negative). Returns it and the
+/// chi2 reached.
+std::pair<double, double> fit_slide_acceleration(std::span<const GroundSighting> sightings, TimeS t0_s,
+                                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
+                                                 double lo_m_s2 = -30.0, double hi_m_s2 = -0.5);
 
 /// The same sightings explained by the tracker's own rolling model: kicked
 /// at t0 with velocity v0 from p0, then sliding and rolling as `model` says

@@ -491,3 +491,41 @@ TEST(ChipFit, TooShortASpanNeverDetects) {
 
 }  // namespace
 }  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// The slide deceleration is learned from kicks on the floor: sightings of a
+// two-phase ball kicked at t0 with acc_slide -10 (grSim's real value; the
+// model handed in says -14) give back about -10.
+TEST(ChipFit, SlideDecelerationOfAKickIsRecovered) {
+  BallModelStraightTwoPhase truth;
+  truth.acc_slide_m_s2 = -10.0;
+  truth.acc_roll_m_s2 = -0.7;
+  truth.k_switch = 0.7;
+  BallModelStraightTwoPhase published = truth;
+  published.acc_slide_m_s2 = -14.0;
+  ChipFitOptions o;
+  double sum = 0.0;
+  int n = 0;
+  for (unsigned seed = 0; seed < 20; ++seed) {
+    std::mt19937 rng(9100 + seed);
+    std::uniform_real_distribution<double> speed(2.5, 6.0), dir(-3.14, 3.14);
+    const double s = speed(rng), a = dir(rng);
+    const TwoPhaseRoll r{{0.5, 0.3}, {s * std::cos(a), s * std::sin(a)}, truth, 0.0};
+    const std::vector<GroundSighting> g = sightings(r, 1.0, 12, {kCamA, kCamB}, 0.003, &rng);
+    const auto [acc, chi2] = fit_slide_acceleration(g, 1.0, published, o);
+    EXPECT_LT(chi2, 2.0 * (2.0 * g.size() - 5.0)) << "seed " << seed;
+    sum += acc;
+    ++n;
+  }
+  EXPECT_NEAR(sum / n, -10.0, 1.0);
+  // Noise-free: exact to the search's resolution.
+  const TwoPhaseRoll r{{0.5, 0.3}, {4.0, 1.0}, truth, 0.0};
+  const auto [acc, chi2] = fit_slide_acceleration(sightings(r, 1.0, 12, {kCamA, kCamB}, 0.0, nullptr), 1.0, published, o);
+  EXPECT_NEAR(acc, -10.0, 0.1);
+  EXPECT_LT(chi2, 1e-2);
+}
+
+}  // namespace
+}  // namespace vigil

@@ -210,11 +210,37 @@ void start_kick_watch(const ChipContext& c, const BallSlot& kicked) {
   k.watch.anchor(c.step.t_s);
 }
 
+// A kick watch ended without a chip: its sightings are a kick on the floor.
+// If they were seen from the kick's first frames, fit the slide
+// deceleration and fold it into the estimate (published values can be far
+// off: grSim says -14 m/s^2, its ball slides at about -10).
+void learn_slide(const ChipContext& c, const KickWatch& k) {
+  const int after = c.o.chips.learn_slide_after;
+  if (after <= 0 || k.watch.n < 12) return;
+  const TimeS t0 = k.watch.anchors[0];
+  if (t0 - k.t_kick_s > 0.035) return;  // kicked during a gap: its start is unknown
+  std::array<GroundSighting, ChipWatch::kCapacity> sightings;
+  const int m = collect(c, k.watch, t0, sightings);
+  if (m < 12) return;
+  const std::span<const GroundSighting> s(sightings.data(), m);
+  ChipFitOptions fit = fit_options(c);
+  const auto [acc, chi2] = fit_slide_acceleration(s, t0, c.d.ball_model, fit);
+  const FlatFit kicked = fit_kicked(s, t0, c.d.ball_model, fit);
+  // Only clean kicks: consistent with the noise, fast enough to slide for
+  // a few frames, and not at the search's ends.
+  if (!kicked.ok || !(chi2 <= 2.0 * (2 * m - 5)) || kicked.v0_m_s.norm() < 1.5 || acc < -29.0 || acc > -1.0) return;
+  SlideEstimate& e = c.d.slide;
+  e.sum_m_s2 += acc;
+  ++e.kicks;
+  if (e.kicks >= after) c.d.ball_model.acc_slide_m_s2 = e.sum_m_s2 / e.kicks;
+}
+
 void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   KickWatch& k = c.d.kick_watch;
   if (!k.active) return;
   if (!k.watch.watching(c.step.t_s, c.o.chips.watch_s)) {
     k.active = false;
+    learn_slide(c, k);
     return;
   }
   // In reach: no kick is faster than max_speed, and a ground projection

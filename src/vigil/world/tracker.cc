@@ -46,6 +46,8 @@ void Tracker::set_geometry(const FieldGeometry& geometry) {
   if (n > 0 && e.xy_other_n >= n) data_.chip_model.damping_xy_other_hops = learned.damping_xy_other_hops;
   if (options_.learn_deceleration && data_.deceleration.ready(options_.deceleration))
     data_.ball_model.acc_roll_m_s2 = learned_roll;
+  if (options_.chips.learn_slide_after > 0 && data_.slide.kicks >= options_.chips.learn_slide_after)
+    data_.ball_model.acc_slide_m_s2 = data_.slide.sum_m_s2 / data_.slide.kicks;
 }
 
 bool Tracker::sanitize(const CameraFrame& in, CameraFrame& out) {
@@ -88,6 +90,7 @@ void Tracker::reset() {
   fresh.ball_model = data_.ball_model;
   fresh.chip_model = data_.chip_model;
   fresh.chip_damping = data_.chip_damping;
+  fresh.slide = data_.slide;
   fresh.deceleration = data_.deceleration;  // the floor did not change
   fresh.next_ball_track_id = data_.next_ball_track_id;
   data_ = fresh;

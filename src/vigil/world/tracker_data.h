@@ -88,6 +88,13 @@ struct FlightState {
 /// the ratio of the speed after a bounce (the filter's estimate once the hop
 /// has been seen a while) to the speed before it. Published values can be
 /// wrong; these replace them once there are enough bounces.
+/// The slide deceleration kicks show (chip_stage.cc, after a kick watch
+/// that saw no chip): the mean over qualifying kicks.
+struct SlideEstimate {
+  double sum_m_s2 = 0.0;
+  int kicks = 0;
+};
+
 struct ChipDampingEstimate {
   double z_sum = 0.0, xy_first_sum = 0.0, xy_other_sum = 0.0;
   int z_n = 0, xy_first_n = 0, xy_other_n = 0;
@@ -158,6 +165,7 @@ struct TrackerData {
   BallModelStraightTwoPhase ball_model;  // in use: geometry's, then learned
   BallModelChipFixedLoss chip_model;     // in use: geometry's, then learned
   ChipDampingEstimate chip_damping;
+  SlideEstimate slide;
   BallDecelerationEstimator deceleration;
   std::optional<KickEvent> kick;
   KickWatch kick_watch;

@@ -68,6 +68,10 @@ struct ChipOptions {
   /// Sightings of a hop before its bounce is measured: fewer leave the
   /// estimate at the model's own prediction.
   int damping_sightings = 6;
+  /// Replace the published acc_slide by what kicks show, after this many
+  /// kicks seen from their first frames (0: never). The sightings of a kick
+  /// watch that found no chip are fitted with the two-phase model.
+  int learn_slide_after = 5;
 };
 
 struct RobotTrackingOptions {
@@ -125,6 +129,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.max_missed_frames", o.chips.max_missed_frames);
   v("chips.learn_damping_after", o.chips.learn_damping_after);
   v("chips.damping_sightings", o.chips.damping_sightings);
+  v("chips.learn_slide_after", o.chips.learn_slide_after);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_span_s", o.chips.detect.min_span_s);
   v("chips.detect.min_vz_m_s", o.chips.detect.min_vz_m_s);
