@@ -115,6 +115,25 @@ ChipFilter::Vec6 ChipFilter::peek(TimeS t, const BallModelChipFixedLoss& model, 
   return advance(m, t_, t - t_, model, o, false).x;
 }
 
+ChipFilter::Landing ChipFilter::landing(const BallModelChipFixedLoss& model, const ChipFilterOptions& o) const {
+  Landing l{t_, x_.head<2>(), x_.segment<2>(3)};
+  if (landed_) return l;
+  const double g = o.gravity_m_s2;
+  double z = x_(2) - contact_z_m_, vz = x_(5);
+  int hops = hops_;
+  for (int guard = 0; guard < 64; ++guard) {
+    const double dt = time_to_contact(z, vz, g);
+    l.t_s += dt;
+    l.p_m += l.v_m_s * dt;
+    l.v_m_s *= hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
+    vz = -model.damping_z * (vz - g * dt);
+    z = 0.0;
+    ++hops;
+    if (vz * vz / (2.0 * g) < o.min_hop_height_m) break;
+  }
+  return l;
+}
+
 kalman::Innovation<2> ChipFilter::innovation(const Eigen::Vector2d& g_F_m, const Eigen::Vector3d& c_F_m,
                                              double weight, const ChipFilterOptions& o) const {
   kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();

@@ -71,6 +71,15 @@ class ChipFilter {
   bool landed() const { return landed_; }
   /// Vertical speed just before the latest bounce (negative), 0 before any.
   double last_impact_vz_m_s() const { return impact_vz_m_s_; }
+  /// Where and when the ball will roll again, following the bounce model
+  /// from the current state (hop after hop, closed form).
+  struct Landing {
+    TimeS t_s = 0.0;
+    Eigen::Vector2d p_m = Eigen::Vector2d::Zero();
+    Eigen::Vector2d v_m_s = Eigen::Vector2d::Zero();
+  };
+  Landing landing(const BallModelChipFixedLoss& model, const ChipFilterOptions& o) const;
+
   /// Horizontal speed just before the latest bounce.
   double last_impact_speed_xy_m_s() const { return impact_speed_xy_m_s_; }
   TimeS last_bounce_time() const { return t_bounce_s_; }

@@ -450,3 +450,31 @@ TEST(ChipFilter, InnovationDoesNotChangeTheStateAndWeightScalesIt) {
 
 }  // namespace
 }  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// landing() in closed form against predicting in small steps until the
+// filter lands: the same instant (to a step) and the same place.
+TEST(ChipFilter, LandingAgreesWithPredictingUntilLanded) {
+  const BallModelChipFixedLoss model;
+  ChipFilterOptions o;
+  ChipFilter f;
+  f.init(exact_fit(kP0, kV0, 0.0), 0.1, kRadius, model, o);
+  const ChipFilter::Landing l = f.landing(model, o);
+  ChipFilter g = f;
+  double t = 0.1;
+  while (!g.landed() && t < 10.0) {
+    t += 1e-4;
+    g.predict(t, model, o);
+  }
+  ASSERT_TRUE(g.landed());
+  EXPECT_NEAR(l.t_s, t, 2e-4);
+  EXPECT_GT(l.t_s, 2.0 * kV0.z() / kG);  // after the first hop at least
+  const Eigen::Vector2d p_at_landing = g.position().head<2>() - g.velocity().head<2>() * (t - l.t_s);
+  EXPECT_LT((l.p_m - p_at_landing).norm(), 1e-3);
+  EXPECT_LT((l.v_m_s - g.velocity().head<2>()).norm(), 1e-9);
+}
+
+}  // namespace
+}  // namespace vigil

@@ -55,7 +55,7 @@ void encode_tracked_frame(const WorldState& world, std::uint32_t frame_number, c
     kb->mutable_pos()->set_y(static_cast<float>(k.p_F_m.y()));
     kb->mutable_vel()->set_x(static_cast<float>(k.v_F_m_s.x()));
     kb->mutable_vel()->set_y(static_cast<float>(k.v_F_m_s.y()));
-    kb->mutable_vel()->set_z(0.0f);  // flat kicks only: chips are not yet estimated
+    kb->mutable_vel()->set_z(static_cast<float>(k.vz_m_s));  // > 0: a chip (world/chip_stage.h)
     kb->set_start_timestamp(k.t_start_s);
     kb->set_stop_timestamp(k.t_stop_s);
     kb->mutable_stop_pos()->set_x(static_cast<float>(k.p_stop_F_m.x()));

@@ -113,15 +113,35 @@ void record_kick(StepContext& c, const BallSlot& slot) {
 void refresh_kick(StepContext& c) {
   if (!c.d.kick) return;
   KickEvent& k = *c.d.kick;
-  if (c.d.primary >= 0 && c.step.t_s - k.t_start_s < 0.15) {
-    // The first frames after a kick pin its velocity down; keep the best guess.
-    const BallSlot& p = c.d.balls[c.d.primary];
-    k.v_F_m_s = p.filter.velocity();
-  }
+  const BallSlot* p = c.d.primary >= 0 ? &c.d.balls[c.d.primary] : nullptr;
   const BallModelStraightTwoPhase& m = c.d.ball_model;
-  const BallStop stop = ball_stop(k.p_F_m, k.v_F_m_s, m, k.v_F_m_s.norm());
-  k.p_stop_F_m = stop.p_m;
-  k.t_stop_s = k.t_start_s + stop.t_s;
+  if (p && p->flight.active && p->flight.t_kick_s >= k.t_start_s - 0.05) {
+    // A chip: its launch velocity from the chip filter, traced back; it
+    // stops where its last hop ends and the roll after it does.
+    const ChipFilter& f = p->flight.filter;
+    if (!k.chip) {
+      const double back = f.time() - k.t_start_s;
+      k.v_F_m_s = f.velocity().head<2>();
+      if (f.hops() == 0) k.vz_m_s = f.velocity().z() + c.o.chips.filter.gravity_m_s2 * back;
+      k.chip = true;
+    }
+    const ChipFilter::Landing land = f.landing(c.d.chip_model, c.o.chips.filter);
+    const BallStop stop = ball_stop(land.p_m, land.v_m_s, m, land.v_m_s.norm());
+    k.p_stop_F_m = stop.p_m;
+    k.t_stop_s = land.t_s + stop.t_s;
+  } else {
+    if (p && !k.chip && c.step.t_s - k.t_start_s < 0.15) {
+      // The first frames after a kick pin its velocity down; keep the best guess.
+      k.v_F_m_s = p->filter.velocity();
+    }
+    if (!k.chip || !p || !p->flight.active) {
+      const Eigen::Vector2d from = k.chip && p ? p->filter.position() : k.p_F_m;
+      const Eigen::Vector2d v = k.chip && p ? p->filter.velocity() : k.v_F_m_s;
+      const BallStop stop = ball_stop(from, v, m, v.norm());
+      k.p_stop_F_m = stop.p_m;
+      k.t_stop_s = (k.chip && p ? c.step.t_s : k.t_start_s) + stop.t_s;
+    }
+  }
   if (c.step.t_s > k.t_stop_s + 0.5 || c.step.t_s - k.t_start_s > 10.0) c.d.kick.reset();
 }
 

@@ -63,6 +63,21 @@ TEST(Tracker, ChipKicksAreFollowedInTheAirFromGroundProjections) {
   EXPECT_LT(with.report.ball_position_physical_m.rmse, 0.5 * without.report.ball_position_physical_m.rmse);
   EXPECT_GT(with.report.within_share(), without.report.within_share() + 0.03);
   EXPECT_GT(with.report.within_share(), 0.95);
+
+  // The kick the tracker publishes says "chip": a launch velocity upwards.
+  Tracker tracker;
+  tracker.set_geometry(s.geometry);
+  int chip_kicks = 0;
+  for (const sim::SimPacket& p : s.packets) {
+    tracker.add_frame(p.frame);
+    const WorldState w = tracker.state_at(p.frame.t_capture_s);
+    if (w.kick && w.kick->chip) {
+      ++chip_kicks;
+      EXPECT_GT(w.kick->vz_m_s, 0.5);
+      EXPECT_GT(w.kick->t_stop_s, w.kick->t_start_s);
+    }
+  }
+  EXPECT_GT(chip_kicks, 0);
 }
 
 TEST(Tracker, FalseBallBurstsNeverTakeOverWhileTheBallIsSeen) {

@@ -39,6 +39,8 @@ struct RobotEstimate {
 struct KickEvent {
   Eigen::Vector2d p_F_m = Eigen::Vector2d::Zero();   // where the ball was kicked
   Eigen::Vector2d v_F_m_s = Eigen::Vector2d::Zero(); // initial velocity
+  double vz_m_s = 0.0;  // initial vertical speed: > 0 for a chip
+  bool chip = false;
   TimeS t_start_s = 0.0;
   TimeS t_stop_s = 0.0;                              // predicted
   Eigen::Vector2d p_stop_F_m = Eigen::Vector2d::Zero();
