@@ -136,7 +136,9 @@ int run_stereo_command(const StereoArgs& a) {
               << "  pixels per field: windows " << s.window_pixels / fields << ", search "
               << s.search_pixels / fields << " (" << s.searches << " searches)\n"
               << "  windows: " << s.windows << " (valid " << s.valid << ", empty " << s.empty << ", not a ball "
-              << s.not_a_ball << ", truncated " << s.truncated << ", out of frame " << s.out_of_frame << ")\n"
+              << s.not_a_ball << ", truncated " << s.truncated << ", out of frame " << s.out_of_frame
+              << "; second looks at cut blobs " << s.second_looks << ", of them cut by the image border "
+              << s.edge_cuts << ")\n"
               << "  balls: acquired " << s.acquired << ", lost " << s.lost << ", re-acquired " << s.reacquired
               << "; impacts reported " << s.impacts_reported << ", detected " << s.impacts_detected << "\n";
     for (const auto& src : matcher.sources()) {

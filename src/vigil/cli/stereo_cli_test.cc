@@ -85,6 +85,12 @@ TEST(StereoCli, BallsLeavingTheViewAreFoundInTheFirstFieldBack) {
     EXPECT_LT(e["prediction_error_m"].get<double>(), 0.04) << e.dump();
   }
   EXPECT_GE(4 * first_field, 3 * static_cast<int>(re.size())) << s.eval.dump();
+  // Balls that come back cut by the image border are measured from their
+  // visible part (attention/ballness.h, edge_cut_ball), and the run says so.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(s.stereo_output, m, std::regex("of them cut by the image border ([0-9]+)")))
+      << s.stereo_output;
+  EXPECT_GT(std::stoi(m[1].str()), 0) << s.stereo_output;
   EXPECT_EQ(s.eval["identity_swaps"], 0) << s.eval.dump();
   EXPECT_EQ(s.eval["track_breaks"], 0) << s.eval.dump();
 }

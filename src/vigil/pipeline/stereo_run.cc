@@ -60,6 +60,8 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
     s.acquired += r.acquired;
     s.reacquired += r.reacquired;
     s.lost += r.lost;
+    s.second_looks += r.second_looks;
+    s.edge_cuts += r.edge_cuts;
     out.write_field(r);
     if (options.on_field) options.on_field(r, s.fields);
     if (std::isnan(next_output) && !std::isnan(latency)) {
