@@ -115,6 +115,14 @@ ChipFilter::Vec6 ChipFilter::peek(TimeS t, const BallModelChipFixedLoss& model, 
   return advance(m, t_, t - t_, model, o, false).x;
 }
 
+kalman::Mat<4> ChipFilter::planar_covariance() const {
+  constexpr int kIdx[4] = {0, 1, 3, 4};  // x, y, vx, vy of [p (3), v (3)]
+  kalman::Mat<4> P4;
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) P4(a, b) = P_(kIdx[a], kIdx[b]);
+  return P4;
+}
+
 ChipFilter::Landing ChipFilter::landing(const BallModelChipFixedLoss& model, const ChipFilterOptions& o) const {
   Landing l{t_, x_.head<2>(), x_.segment<2>(3)};
   if (landed_) return l;

@@ -66,6 +66,10 @@ class ChipFilter {
   Eigen::Vector3d velocity() const { return x_.tail<3>(); }
   const Vec6& state() const { return x_; }
   const Mat6& covariance() const { return P_; }
+  /// [p_x, p_y, v_x, v_y] and its covariance: the rolling filter's state,
+  /// for the hand-back on landing and for outputs.
+  static kalman::Vec<4> planar(const Vec6& x) { return {x(0), x(1), x(3), x(4)}; }
+  kalman::Mat<4> planar_covariance() const;
   TimeS time() const { return t_; }
   int hops() const { return hops_; }  // floor contacts since the kick
   bool landed() const { return landed_; }

@@ -26,15 +26,8 @@ ChipFitOptions fit_options(const ChipContext& c) {
 // something), so its velocity is unknown again.
 void end_flight(const ChipContext& c, BallSlot& slot, bool aborted) {
   const ChipFilter& f = slot.flight.filter;
-  const ChipFilter::Vec6& x = f.state();
-  const ChipFilter::Mat6& P = f.covariance();
-  constexpr std::array<int, 4> kIdx{0, 1, 3, 4};  // x, y, vx, vy of [p (3), v (3)]
-  BallFilter::Vec4 x4;
-  BallFilter::Mat4 P4;
-  for (int a = 0; a < 4; ++a) {
-    x4(a) = x(kIdx[a]);
-    for (int b = 0; b < 4; ++b) P4(a, b) = P(kIdx[a], kIdx[b]);
-  }
+  const BallFilter::Vec4 x4 = ChipFilter::planar(f.state());
+  BallFilter::Mat4 P4 = f.planar_covariance();
   if (aborted) {
     const double sv = c.o.ball_filter.init_velocity_sigma_m_s;
     P4.bottomRightCorner<2, 2>() += sv * sv * Eigen::Matrix2d::Identity();

@@ -318,9 +318,7 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
       const ChipFilter::Vec6 x6 = s.flight.filter.peek(t, data_.chip_model, options_.chips.filter);
       b.p_F_m = x6.head<3>();
       b.v_F_m_s = x6.tail<3>();
-      constexpr std::array<int, 4> kIdx{0, 1, 3, 4};
-      for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) b.covariance(i, j) = s.flight.filter.covariance()(kIdx[i], kIdx[j]);
+      b.covariance = s.flight.filter.planar_covariance();  // the covariance at the last step, as for rolling balls
       const double unseen = t - s.t_last_seen_s;
       b.visibility = s.visibility * (unseen <= 0.02 ? 1.0 : std::exp(-(unseen - 0.02) / 0.2));
       b.score = s.score;
