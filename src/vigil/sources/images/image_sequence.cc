@@ -183,6 +183,24 @@ bool size_changed(const cv::Mat& grey, cv::Size* first, const std::string& what,
   return true;
 }
 
+// The common end of a decoded video or camera frame: 8-bit grey, the size of
+// the first frame, stamped. nullopt when it is not usable (counted and
+// noted, with label naming the source).
+std::optional<CapturedImage> accept_frame(const cv::Mat& raw, double t_s, std::int64_t index,
+                                          const std::string& label, cv::Size* size, ImageSourceStats* stats) {
+  CapturedImage img;
+  if (const std::string e = to_grey(raw, &img.grey, stats); !e.empty()) {
+    ++stats->unreadable;
+    note(stats, label + ": frame " + std::to_string(index) + ": " + e);
+    return std::nullopt;
+  }
+  if (size_changed(img.grey, size, label + " frame " + std::to_string(index), stats)) return std::nullopt;
+  img.t_capture_s = t_s;
+  img.frame = index;
+  ++stats->frames;
+  return img;
+}
+
 // --- a folder of numbered frames --------------------------------------------
 
 class ImageFolderSource final : public ImageSource {
@@ -305,17 +323,9 @@ class VideoFileSource final : public ImageSource {
         note(&stats_, file_.string() + ": frame " + std::to_string(index) + " cannot be decoded");
         continue;
       }
-      CapturedImage img;
-      if (const std::string e = to_grey(raw, &img.grey, &stats_); !e.empty()) {
-        ++stats_.unreadable;
-        note(&stats_, file_.string() + ": frame " + std::to_string(index) + ": " + e);
-        continue;
-      }
-      if (size_changed(img.grey, &size_, file_.string() + " frame " + std::to_string(index), &stats_)) continue;
+      std::optional<CapturedImage> img = accept_frame(raw, t_s, index, file_.string(), &size_, &stats_);
+      if (!img) continue;
       last_t_s_ = t_s;
-      img.t_capture_s = t_s;
-      img.frame = index;
-      ++stats_.frames;
       return img;
     }
     return std::nullopt;
@@ -373,20 +383,10 @@ class LiveCameraSource final : public ImageSource {
                           " has the same clock reading as the one before; skipped");
         continue;
       }
-      CapturedImage img;
-      if (const std::string e = to_grey(raw, &img.grey, &stats_); !e.empty()) {
-        ++stats_.unreadable;
-        note(&stats_, "cam:" + std::to_string(device_) + ": " + e);
-        continue;
-      }
-      if (size_changed(img.grey, &size_, "cam:" + std::to_string(device_) + " frame " + std::to_string(index),
-                       &stats_)) {
-        continue;
-      }
+      std::optional<CapturedImage> img =
+          accept_frame(raw, t_s, index, "cam:" + std::to_string(device_), &size_, &stats_);
+      if (!img) continue;
       last_t_s_ = t_s;
-      img.t_capture_s = t_s;
-      img.frame = index;
-      ++stats_.frames;
       return img;
     }
     return std::nullopt;
