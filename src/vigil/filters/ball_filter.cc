@@ -59,9 +59,9 @@ kalman::Innovation<2> BallFilter::innovation(const Eigen::Vector2d& z_m, double 
   return kalman::innovation<4, 2>(z_m - x_.head<2>(), P_, position_jacobian(), measurement_noise(weight, o));
 }
 
-void BallFilter::update(const kalman::Innovation<2>& in, double weight, const BallFilterOptions& o) {
+void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions& o) {
   nis_.add(in.nis);
-  kalman::apply_update<4, 2>(x_, P_, position_jacobian(), measurement_noise(weight, o), in);
+  kalman::apply_update<4, 2>(x_, P_, position_jacobian(), in);
   const double s = x_.tail<2>().norm();
   if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
   // A ball that speeds up without a kick being declared (slow push by a

@@ -54,7 +54,7 @@ class BallFilter {
 
   kalman::Innovation<2> innovation(const Eigen::Vector2d& z_m, double weight,
                                    const BallFilterOptions& o) const;
-  void update(const kalman::Innovation<2>& in, double weight, const BallFilterOptions& o);
+  void update(const kalman::Innovation<2>& in, const BallFilterOptions& o);
 
   /// A kick or a collision: the motion is unknown again. Keeps the position
   /// mean with a wide covariance (the next update takes the measurement),

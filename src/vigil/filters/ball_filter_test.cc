@@ -47,7 +47,7 @@ Mat4 hand_q(double sigma_a, double dt) {
 }
 
 void update(BallFilter& f, const Eigen::Vector2d& z, double weight, const BallFilterOptions& o) {
-  f.update(f.innovation(z, weight, o), weight, o);
+  f.update(f.innovation(z, weight, o), o);
 }
 
 TEST(BallFilter, InitSetsStateAndCovariance) {
@@ -148,7 +148,7 @@ TEST(BallFilter, FirstUpdateAveragesEqualVariances) {
   EXPECT_NEAR(in.y.y(), -0.003, 1e-15);
   EXPECT_NEAR(in.S(0, 0), 2.0 * 9e-6, 1e-18);
   EXPECT_NEAR(in.nis, (0.004 * 0.004 + 0.003 * 0.003) / (2.0 * 9e-6), 1e-9);
-  f.update(in, 1.0, o);
+  f.update(in, o);
   EXPECT_NEAR(f.position().x(), 1.002, 1e-12);
   EXPECT_NEAR(f.position().y(), 0.9985, 1e-12);
   EXPECT_NEAR(f.covariance()(0, 0), 4.5e-6, 1e-18);
@@ -163,7 +163,7 @@ TEST(BallFilter, WeightScalesMeasurementNoise) {
   f.init(Eigen::Vector2d::Zero(), 0.0, o);
   const auto in = f.innovation(Eigen::Vector2d(0.004, 0.0), 3.0, o);
   EXPECT_NEAR(in.S(0, 0), 9e-6 + 3e-6, 1e-18);
-  f.update(in, 3.0, o);
+  f.update(in, o);
   EXPECT_NEAR(f.position().x(), 0.003, 1e-12);
   EXPECT_NEAR(f.covariance()(0, 0), 9e-6 * 3e-6 / 12e-6, 1e-18);
 }
@@ -424,7 +424,7 @@ TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
     for (int k = 1; k <= 30; ++k) {  // converge on a clean track first
       f.predict(k / 60.0, model, o);
       const Eigen::Vector2d z = f.position();
-      f.update(f.innovation(z, 1.0, o), 1.0, o);
+      f.update(f.innovation(z, 1.0, o), o);
     }
     f.predict(30 / 60.0 + 0.5, model, o);
     return std::sqrt(f.covariance()(1, 1));  // across the motion

@@ -251,7 +251,7 @@ void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eige
   if (!imm()) {
     kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
     H.leftCols<3>() = camera.projection_jacobian(s_.position());
-    kalman::apply_update<6, 2>(s_.x, s_.P, H, R_px2, in);
+    kalman::apply_update<6, 2>(s_.x, s_.P, H, in);
     return;
   }
   // `in` is one model's innovation (pixel_innovation's choice): recover the
@@ -276,7 +276,7 @@ void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eige
     const auto in_j = pixel_innovation_of(m_[j], camera, pixel, R_px2, &H);
     if (!in_j) continue;
     ll[j] = log_gaussian(in_j->nis, in_j->S.determinant(), 2);
-    kalman::apply_update<6, 2>(m_[j].x, m_[j].P, H, R_px2, *in_j);
+    kalman::apply_update<6, 2>(m_[j].x, m_[j].P, H, *in_j);
   }
   weigh(ll);
   combine();
@@ -297,7 +297,7 @@ void BallisticFilter::apply_position_update(const Eigen::Matrix3d& R_m2,
                                             const kalman::Innovation<3>& in) {
   const kalman::Mat<3, 6> H = position_H();
   if (!imm()) {
-    kalman::apply_update<6, 3>(s_.x, s_.P, H, R_m2, in);
+    kalman::apply_update<6, 3>(s_.x, s_.P, H, in);
     return;
   }
   // As for pixels: recover the point from the model `in` belongs to.
@@ -315,7 +315,7 @@ void BallisticFilter::apply_position_update(const Eigen::Vector3d& z_m, const Ei
   for (std::size_t j = 0; j < 2; ++j) {
     const auto in_j = kalman::innovation<6, 3>(z_m - m_[j].position(), m_[j].P, H, R_m2);
     ll[j] = log_gaussian(in_j.nis, in_j.S.determinant(), 3);
-    kalman::apply_update<6, 3>(m_[j].x, m_[j].P, H, R_m2, in_j);
+    kalman::apply_update<6, 3>(m_[j].x, m_[j].P, H, in_j);
   }
   weigh(ll);
   combine();

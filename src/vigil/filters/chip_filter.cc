@@ -15,6 +15,11 @@ double time_to_contact(double dz, double vz, double g) {
   return (vz + std::sqrt(disc)) / g;
 }
 
+// Horizontal speed kept by the bounce after `hops` earlier floor contacts.
+double damping_xy(const BallModelChipFixedLoss& model, int hops) {
+  return hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
+}
+
 void flight_step(kalman::Vec<6>& x, kalman::Mat<6>* P, double dt, double g, double accel_sigma) {
   x.head<3>() += x.tail<3>() * dt;
   x(2) -= 0.5 * g * dt * dt;
@@ -67,15 +72,15 @@ ChipFilter::Motion ChipFilter::advance(const Motion& m0, TimeS t0, double dt, co
     m.t_bounce = t0;
     m.impact_speed_xy = m.x.segment<2>(3).norm();
     // The bounce.
-    const double damping_xy = m.hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
+    const double kept_xy = damping_xy(model, m.hops);
     m.impact_vz = m.x(5);
     m.x(2) = contact_z_m_;
-    m.x.segment<2>(3) *= damping_xy;
+    m.x.segment<2>(3) *= kept_xy;
     m.x(5) = -model.damping_z * m.x(5);
     ++m.hops;
     if (with_covariance) {
       Mat6 F = Mat6::Identity();
-      F(3, 3) = F(4, 4) = damping_xy;
+      F(3, 3) = F(4, 4) = kept_xy;
       F(5, 5) = -model.damping_z;
       F(2, 2) = 0.0;  // the height at contact is known
       m.P = F * m.P * F.transpose();
@@ -133,7 +138,7 @@ ChipFilter::Landing ChipFilter::landing(const BallModelChipFixedLoss& model, con
     const double dt = time_to_contact(z, vz, g);
     l.t_s += dt;
     l.p_m += l.v_m_s * dt;
-    l.v_m_s *= hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
+    l.v_m_s *= damping_xy(model, hops);
     vz = -model.damping_z * (vz - g * dt);
     z = 0.0;
     ++hops;
@@ -151,12 +156,10 @@ kalman::Innovation<2> ChipFilter::innovation(const Eigen::Vector2d& g_F_m, const
                                   s2 * kalman::Mat<2>::Identity());
 }
 
-void ChipFilter::update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in, double weight,
-                        const ChipFilterOptions& o) {
+void ChipFilter::update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in) {
   kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
   H.leftCols<3>() = ground_projection_jacobian(x_.head<3>(), c_F_m, contact_z_m_);
-  const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
-  kalman::apply_update<6, 2>(x_, P_, H, s2 * kalman::Mat<2>::Identity(), in);
+  kalman::apply_update<6, 2>(x_, P_, H, in);
   if (landed_) {  // rolling: the height is the floor's
     x_(2) = contact_z_m_;
     x_(5) = 0.0;

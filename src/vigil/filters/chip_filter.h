@@ -59,8 +59,8 @@ class ChipFilter {
   /// camera centre c); weight scales 1/R as in the rolling filter.
   kalman::Innovation<2> innovation(const Eigen::Vector2d& g_F_m, const Eigen::Vector3d& c_F_m, double weight,
                                    const ChipFilterOptions& o) const;
-  void update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in, double weight,
-              const ChipFilterOptions& o);
+  /// Commits an innovation of a sighting from the camera at c_F_m.
+  void update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in);
 
   Eigen::Vector3d position() const { return x_.head<3>(); }
   Eigen::Vector3d velocity() const { return x_.tail<3>(); }

@@ -239,7 +239,7 @@ TEST(ChipFilter, LandsAfterEnoughHopsOnTheContactHeight) {
   // An update while landed keeps it on the floor.
   const Eigen::Vector2d g = ground_projection(f.position(), kCamA, kRadius) + Eigen::Vector2d(0.004, -0.002);
   const auto in = f.innovation(g, kCamA, 1.0, o);
-  f.update(kCamA, in, 1.0, o);
+  f.update(kCamA, in);
   EXPECT_DOUBLE_EQ(f.position().z(), kRadius);
   EXPECT_DOUBLE_EQ(f.velocity().z(), 0.0);
 }
@@ -358,7 +358,7 @@ FlightErrors fly(unsigned seed) {
     const Eigen::Vector2d ga = sight(t, kCamA), gb = sight(t, kCamB);
     for (const auto& [g, c] : {std::pair{ga, kCamA}, std::pair{gb, kCamB}}) {
       const kalman::Innovation<2> in = filtered.innovation(g, c, 1.0, o);
-      filtered.update(c, in, 1.0, o);
+      filtered.update(c, in);
       EXPECT_GE(filtered.position().z(), kRadius);
     }
     const Eigen::Vector3d p_true = truth.at(t).p;
@@ -441,7 +441,7 @@ TEST(ChipFilter, InnovationDoesNotChangeTheStateAndWeightScalesIt) {
   EXPECT_NEAR(in1.y.x(), 0.01, 1e-12);
   EXPECT_LT(in_low.nis, in1.nis);  // a low weight widens R
   // The update moves the projection towards the sighting and shrinks P.
-  f.update(kCamB, in1, 1.0, o);
+  f.update(kCamB, in1);
   const double before = 0.01;
   const double after = (g - ground_projection(f.position(), kCamB, kRadius)).norm();
   EXPECT_LT(after, before);

@@ -236,24 +236,20 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
 
 }  // namespace
 
-FlatFit fit_kicked(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
-                   const ChipFitOptions& o) {
+SlideFit fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
+                                const BallModelStraightTwoPhase& model, const ChipFitOptions& o, double lo,
+                                double hi) {
   const FlatFit start = fit_flat(s, t0_s, o);
-  if (!start.ok) return start;
-  return fit_rolling_phase(s, t0_s, model, o, start, 1.0);
-}
-
-std::pair<double, double> fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
-                                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
-                                                 double lo, double hi) {
-  const FlatFit start = fit_flat(s, t0_s, o);
-  auto chi2 = [&](double a) {
+  auto fit_at = [&](double a) {
     BallModelStraightTwoPhase m = model;
     m.acc_slide_m_s2 = a;
-    const FlatFit f = fit_rolling_phase(s, t0_s, m, o, start, 1.0);
+    return fit_rolling_phase(s, t0_s, m, o, start, 1.0);
+  };
+  auto chi2 = [&](double a) {
+    const FlatFit f = fit_at(a);
     return f.ok ? f.chi2 : std::numeric_limits<double>::infinity();
   };
-  if (!start.ok) return {0.5 * (lo + hi), std::numeric_limits<double>::infinity()};
+  if (!start.ok) return {0.5 * (lo + hi), start};
   // chi2 of the slide deceleration is unimodal over the plausible range.
   const double r = 0.5 * (std::sqrt(5.0) - 1.0);
   double a = lo, b = hi;
@@ -274,7 +270,8 @@ std::pair<double, double> fit_slide_acceleration(std::span<const GroundSighting>
       f2 = chi2(x2);
     }
   }
-  return f1 < f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
+  const double best = f1 < f2 ? x1 : x2;
+  return {best, fit_at(best)};
 }
 
 FlatFit fit_rolling(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,

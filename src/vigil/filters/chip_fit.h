@@ -31,7 +31,6 @@
 
 #include <optional>
 #include <span>
-#include <utility>
 
 namespace vigil {
 
@@ -94,17 +93,17 @@ struct FlatFit {
 BallisticFit fit_ballistic(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
 FlatFit fit_flat(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
 
-/// The sightings of a ball kicked at t0 (still sliding then), under model.
-FlatFit fit_kicked(std::span<const GroundSighting> sightings, TimeS t0_s, const BallModelStraightTwoPhase& model,
-                   const ChipFitOptions& o);
-
 /// The slide deceleration that best explains the sightings of a ball kicked
-/// at t0 (model's acc_roll and k_switch held): a golden-section search of
-/// fit_kicked's chi2 over [lo, hi] m/s^2 (negative). Returns it and the
-/// chi2 reached.
-std::pair<double, double> fit_slide_acceleration(std::span<const GroundSighting> sightings, TimeS t0_s,
-                                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
-                                                 double lo_m_s2 = -30.0, double hi_m_s2 = -0.5);
+/// at t0 (still sliding then; model's acc_roll and k_switch held): a
+/// golden-section search of the two-phase fit's chi2 over [lo, hi] m/s^2
+/// (negative), and that fit.
+struct SlideFit {
+  double acc_slide_m_s2 = 0.0;
+  FlatFit fit;  // p0, v0 and chi2 at acc_slide_m_s2
+};
+SlideFit fit_slide_acceleration(std::span<const GroundSighting> sightings, TimeS t0_s,
+                                const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
+                                double lo_m_s2 = -30.0, double hi_m_s2 = -0.5);
 
 /// The same sightings explained by the tracker's own rolling model: kicked
 /// at t0 with velocity v0 from p0, then sliding and rolling as `model` says

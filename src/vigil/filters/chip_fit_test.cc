@@ -514,7 +514,8 @@ TEST(ChipFit, SlideDecelerationOfAKickIsRecovered) {
     const double s = speed(rng), a = dir(rng);
     const TwoPhaseRoll r{{0.5, 0.3}, {s * std::cos(a), s * std::sin(a)}, truth, 0.0};
     const std::vector<GroundSighting> g = sightings(r, 1.0, 12, {kCamA, kCamB}, 0.003, &rng);
-    const auto [acc, chi2] = fit_slide_acceleration(g, 1.0, published, o);
+    const SlideFit f = fit_slide_acceleration(g, 1.0, published, o);
+    const double acc = f.acc_slide_m_s2, chi2 = f.fit.chi2;
     EXPECT_LT(chi2, 2.0 * (2.0 * g.size() - 5.0)) << "seed " << seed;
     sum += acc;
     ++n;
@@ -522,7 +523,8 @@ TEST(ChipFit, SlideDecelerationOfAKickIsRecovered) {
   EXPECT_NEAR(sum / n, -10.0, 1.0);
   // Noise-free: exact to the search's resolution.
   const TwoPhaseRoll r{{0.5, 0.3}, {4.0, 1.0}, truth, 0.0};
-  const auto [acc, chi2] = fit_slide_acceleration(sightings(r, 1.0, 12, {kCamA, kCamB}, 0.0, nullptr), 1.0, published, o);
+  const SlideFit f = fit_slide_acceleration(sightings(r, 1.0, 12, {kCamA, kCamB}, 0.0, nullptr), 1.0, published, o);
+  const double acc = f.acc_slide_m_s2, chi2 = f.fit.chi2;
   EXPECT_NEAR(acc, -10.0, 0.1);
   EXPECT_LT(chi2, 1e-2);
 }

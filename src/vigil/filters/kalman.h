@@ -65,10 +65,9 @@ inline Innovation<M> innovation(const Vec<M>& y, const Mat<N>& P, const Mat<M, N
 }
 
 /// Applies an update whose innovation was computed by innovation().
+/// R is not needed here: it is in S already.
 template <int N, int M>
-inline void apply_update(Vec<N>& x, Mat<N>& P, const Mat<M, N>& H, const Mat<M>& R,
-                         const Innovation<M>& in) {
-  (void)R;  // in S already; kept in the signature so every caller states its model
+inline void apply_update(Vec<N>& x, Mat<N>& P, const Mat<M, N>& H, const Innovation<M>& in) {
   const Mat<M, N> HP = H * P;
   const Mat<N, M> K = HP.transpose() * in.S_inv;  // P H^T S^-1 (P symmetric)
   x += K * in.y;

@@ -73,9 +73,9 @@ kalman::Innovation<3> RobotFilter::innovation_pose(const Eigen::Vector2d& p_m, d
   return kalman::innovation<6, 3>(y, P_, pose_jacobian(), pose_noise(weight, o));
 }
 
-void RobotFilter::update_pose(const kalman::Innovation<3>& in, double weight, const RobotFilterOptions& o) {
+void RobotFilter::update_pose(const kalman::Innovation<3>& in, const RobotFilterOptions& o) {
   nis_.add(in.nis);
-  kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), pose_noise(weight, o), in);
+  kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), in);
   finish_update(o);
 }
 
@@ -84,7 +84,7 @@ void RobotFilter::update_position(const Eigen::Vector2d& p_m, double weight, con
   const kalman::Mat<2> R = pose_noise(weight, o).topLeftCorner<2, 2>();
   const auto in = kalman::innovation<6, 2>(p_m - x_.head<2>(), P_, H, R);
   nis_.add(in.nis * 1.5);  // scaled to the 3-dof expectation
-  kalman::apply_update<6, 2>(x_, P_, H, R, in);
+  kalman::apply_update<6, 2>(x_, P_, H, in);
   finish_update(o);
 }
 

@@ -46,7 +46,7 @@ class RobotFilter {
   /// Innovation of a full pose (position and orientation).
   kalman::Innovation<3> innovation_pose(const Eigen::Vector2d& p_m, double theta_rad, double weight,
                                         const RobotFilterOptions& o) const;
-  void update_pose(const kalman::Innovation<3>& in, double weight, const RobotFilterOptions& o);
+  void update_pose(const kalman::Innovation<3>& in, const RobotFilterOptions& o);
   /// Position only (vision sent no orientation).
   void update_position(const Eigen::Vector2d& p_m, double weight, const RobotFilterOptions& o);
 

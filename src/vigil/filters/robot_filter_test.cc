@@ -23,7 +23,7 @@ constexpr double kDt60 = 1.0 / 60.0;
 double angle_diff(double a, double b) { return std::atan2(std::sin(a - b), std::cos(a - b)); }
 
 void pose_update(RobotFilter& f, const Eigen::Vector2d& p, double theta, double w, const RobotFilterOptions& o) {
-  f.update_pose(f.innovation_pose(p, theta, w, o), w, o);
+  f.update_pose(f.innovation_pose(p, theta, w, o), o);
 }
 
 TEST(RobotFilter, InitWrapsOrientation) {
@@ -69,7 +69,7 @@ TEST(RobotFilter, OrientationInnovationIsWrapped) {
   const auto in = f.innovation_pose(Eigen::Vector2d::Zero(), -3.1, 1.0, o);
   EXPECT_NEAR(in.y(2), 2.0 * kPi_ - 6.1, 1e-12);
   // Equal variances: the update lands half way, on the short arc.
-  f.update_pose(in, 1.0, o);
+  f.update_pose(in, o);
   EXPECT_NEAR(f.orientation(), 3.0 + (2.0 * kPi_ - 6.1) / 2.0, 1e-12);
 }
 

@@ -303,14 +303,14 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       slot.dribbler_robot = -1;
       finish_rolling_fit(c, slot);
       ++d.counters.kicks;
-      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), w, o.ball_filter);
+      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), o.ball_filter);
       if (p.track == d.primary) {
         record_kick(c, slot);
         start_kick_watch(c.chip, slot);
       }
       start_chip_watch(c.chip, slot);  // the new motion may be a chip
     } else {
-      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), w, o.ball_filter);
+      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), o.ball_filter);
     }
     slot.seen_this_step = true;
     watch_for_chip(c.chip, slot, p.observation);

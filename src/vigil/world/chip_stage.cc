@@ -132,20 +132,20 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
       const Eigen::Vector2d g = ground_projection(f.filter.position(), centre, c.o.contact.ball_radius_m);
       if (c.cameras.covers(cam, g, c.step.t_s)) expected = true;
       int best = -1;
-      double best_nis = c.o.chips.gate_chi2;
+      kalman::Innovation<2> best_in;
+      best_in.nis = c.o.chips.gate_chi2;
       for (int i = 0; i < n; ++i) {
         const BallSighting& s = c.step.ball_sightings[i];
         if (s.camera_slot != cam || used[i]) continue;
-        const double nis = f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter).nis;
-        if (nis < best_nis) {
-          best_nis = nis;
+        const auto in = f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter);
+        if (in.nis < best_in.nis) {
+          best_in = in;
           best = i;
         }
       }
       if (best < 0) continue;
       const BallSighting& s = c.step.ball_sightings[best];
-      const double w = sighting_weight(c, s);
-      f.filter.update(centre, f.filter.innovation(s.p_F_m, centre, w, c.o.chips.filter), w, c.o.chips.filter);
+      f.filter.update(centre, best_in);
       used[best] = true;
       if (s.joined >= 0 && s.joined < static_cast<int>(claimed.size())) claimed[s.joined] = true;
       seen = true;
@@ -217,8 +217,9 @@ void learn_slide(const ChipContext& c, const KickWatch& k) {
   if (m < 12) return;
   const std::span<const GroundSighting> s(sightings.data(), m);
   ChipFitOptions fit = fit_options(c);
-  const auto [acc, chi2] = fit_slide_acceleration(s, t0, c.d.ball_model, fit);
-  const FlatFit kicked = fit_kicked(s, t0, c.d.ball_model, fit);
+  const SlideFit slide = fit_slide_acceleration(s, t0, c.d.ball_model, fit);
+  const FlatFit& kicked = slide.fit;
+  const double acc = slide.acc_slide_m_s2, chi2 = kicked.chi2;
   // Only clean kicks: consistent with the noise, fast enough to slide for
   // a few frames, and not at the search's ends.
   if (!kicked.ok || !(chi2 <= 2.0 * (2 * m - 5)) || kicked.v0_m_s.norm() < 1.5 || acc < -29.0 || acc > -1.0) return;

@@ -44,8 +44,7 @@ void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const 
       t.active = true;
       t.visibility = 1.0;
     } else if (has_theta) {
-      t.filter.update_pose(t.filter.innovation_pose(jr.p_F_m, jr.orientation_rad, w, o.robot_filter), w,
-                           o.robot_filter);
+      t.filter.update_pose(t.filter.innovation_pose(jr.p_F_m, jr.orientation_rad, w, o.robot_filter), o.robot_filter);
     } else {
       t.filter.update_position(jr.p_F_m, w, o.robot_filter);
     }
