@@ -13,6 +13,7 @@ void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptio
   const double sv = o.init_velocity_sigma_m_s;
   P_.diagonal() << sp * sp, sp * sp, sv * sv, sv * sv;
   t_ = t;
+  t_updated_ = t;
   s_kick_m_s_ = 0.0;
   nis_ = {};
 }
@@ -61,7 +62,22 @@ kalman::Innovation<2> BallFilter::innovation(const Eigen::Vector2d& z_m, double 
 
 void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions& o) {
   nis_.add(in.nis);
-  kalman::apply_update<4, 2>(x_, P_, position_jacobian(), in);
+  const double since_update = t_ - t_updated_;
+  if (o.manoeuvre_nis > 0.0 && in.nis > o.manoeuvre_nis && since_update > 0.0 &&
+      since_update <= o.manoeuvre_max_gap_s) {
+    // R is what S holds beyond the predicted position covariance.
+    const kalman::Mat<2> R = in.S - P_.topLeftCorner<2, 2>();
+    const double q = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
+    // Over the time since the last update: the manoeuvre happened somewhere
+    // in it. (Over one frame only, after a gap of lost frames, the velocity
+    // would take the whole position innovation as if it arose in that frame.)
+    P_ += kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), since_update);
+    const auto widened = kalman::innovation<4, 2>(in.y, P_, position_jacobian(), R);
+    kalman::apply_update<4, 2>(x_, P_, position_jacobian(), widened);
+  } else {
+    kalman::apply_update<4, 2>(x_, P_, position_jacobian(), in);
+  }
+  t_updated_ = t_;
   const double s = x_.tail<2>().norm();
   if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
   // A ball that speeds up without a kick being declared (slow push by a
@@ -87,6 +103,7 @@ void BallFilter::take_over(const Vec4& x, const Mat4& P, TimeS t, double kick_sp
   x_ = x;
   P_ = 0.5 * (P + P.transpose());
   t_ = t;
+  t_updated_ = t;
   s_kick_m_s_ = kick_speed_m_s;
   nis_ = {};
 }

@@ -24,11 +24,13 @@ struct BallFilterOptions {
   /// 1-sigma noise of one detection, per axis. SSL-Vision: 2-5 mm.
   double measurement_sigma_m = 0.003;
   /// Unmodelled acceleration (carpet bumps, spin, model error), 1-sigma
-  /// over one second. Small: a rolling ball is very predictable.
-  double accel_sigma_m_s2 = 0.6;
+  /// over one second. Small: a rolling ball is very predictable, and what
+  /// the model does not know (a push, a curve) the manoeuvre re-update and
+  /// the running NIS scale below take up.
+  double accel_sigma_m_s2 = 0.2;
   /// ...at this speed and above; slower balls get proportionally less (down
   /// to a tenth), a ball at rest stays put. 0: the same noise at any speed.
-  double full_noise_speed_m_s = 1.0;
+  double full_noise_speed_m_s = 3.0;
   /// Velocity uncertainty of a new track or after a kick.
   double init_velocity_sigma_m_s = 3.0;
   /// No legal kick is faster (6.5 m/s rule limit, plus margin).
@@ -36,6 +38,19 @@ struct BallFilterOptions {
   /// Process noise may grow this much (variance) while innovations show the
   /// model lagging (a push, a curve, a wrong deceleration).
   double max_noise_scale = 25.0;
+  /// Manoeuvre re-update: an innovation beyond this NIS (chi-squared, 2
+  /// dof; 9.2 is the 1 % tail) is not believed to be noise. The covariance
+  /// is widened by manoeuvre_accel_sigma_m_s2 over the time since the last
+  /// update and the same measurement is applied against it, so a push, a
+  /// curve or a hop is followed in the frame it shows instead of after the
+  /// running NIS average has caught up. Only after a short gap (at most
+  /// manoeuvre_max_gap_s since the last update): after a longer one the
+  /// prediction is uncertain already, and widening it further hands the
+  /// velocity to one noisy measurement (measured: it costs the lost-frame
+  /// experiment more than it gains). 0 turns it off.
+  double manoeuvre_nis = 9.2;
+  double manoeuvre_accel_sigma_m_s2 = 4.0;
+  double manoeuvre_max_gap_s = 0.04;
 };
 
 class BallFilter {
@@ -89,6 +104,7 @@ class BallFilter {
   Mat4 P_ = Mat4::Identity();
   TimeS t_ = 0.0;
   double s_kick_m_s_ = 0.0;  // speed at the last kick: decides slide vs roll
+  TimeS t_updated_ = 0.0;    // time of the last update (manoeuvre re-update)
   kalman::NisMonitor nis_;
 };
 

@@ -429,8 +429,70 @@ TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
     f.predict(30 / 60.0 + 0.5, model, o);
     return std::sqrt(f.covariance()(1, 1));  // across the motion
   };
-  const double at_rest = spread_after_gap(0.0), rolling = spread_after_gap(1.5);
-  EXPECT_LT(at_rest, 0.2 * rolling) << at_rest << " vs " << rolling;
+  // (Less than a tenth of the noise; the spread also carries the velocity
+  // uncertainty both tracks converged to: measured 6.7 vs 29.9 mm.)
+  const double at_rest = spread_after_gap(0.0), rolling = spread_after_gap(o.full_noise_speed_m_s);
+  EXPECT_LT(at_rest, 0.3 * rolling) << at_rest << " vs " << rolling;
+}
+
+// A ball rolls at constant velocity along x, seen without noise every frame,
+// and is pushed sideways (0.5 m/s) at t = 1 s. Returns the sum of squared
+// position errors over the 15 frames after the push.
+double squared_error_after_push(const BallFilterOptions& o) {
+  const BallModelStraightTwoPhase model = constant_velocity_model();
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  const Eigen::Vector2d v_before(2.0, 0.0), v_after(2.0, 0.5);
+  const double t_push = 1.0;
+  double sum = 0.0;
+  for (int k = 1; k <= 75; ++k) {
+    const double t = k * kDt60;
+    const Eigen::Vector2d truth =
+        t <= t_push ? Eigen::Vector2d(v_before * t) : Eigen::Vector2d(v_before * t_push + v_after * (t - t_push));
+    f.predict(t, model, o);
+    f.update(f.innovation(truth, 1.0, o), o);
+    if (t > t_push) sum += (f.position() - truth).squaredNorm();
+  }
+  return sum;
+}
+
+TEST(BallFilter, AManoeuvreIsFollowedInTheFrameItShows) {
+  BallFilterOptions on;
+  BallFilterOptions off = on;
+  off.manoeuvre_nis = 0.0;
+  const double with = squared_error_after_push(on), without = squared_error_after_push(off);
+  EXPECT_LT(with, 0.6 * without) << with << " vs " << without;
+}
+
+TEST(BallFilter, AfterAGapTheManoeuvreReUpdateStaysOut) {
+  // Across lost frames the prediction is uncertain already: a surprising
+  // measurement after the gap is taken as by the plain filter.
+  BallFilterOptions on;
+  BallFilterOptions off = on;
+  off.manoeuvre_nis = 0.0;
+  const BallModelStraightTwoPhase model = constant_velocity_model();
+  BallFilter a, b;
+  a.init(Eigen::Vector2d::Zero(), 0.0, on);
+  b.init(Eigen::Vector2d::Zero(), 0.0, off);
+  for (int k = 1; k <= 60; ++k) {
+    const Eigen::Vector2d z(1.0 * k * kDt60, 0.0);
+    a.predict(k * kDt60, model, on);
+    b.predict(k * kDt60, model, off);
+    a.update(a.innovation(z, 1.0, on), on);
+    b.update(b.innovation(z, 1.0, off), off);
+  }
+  // 10 frames unseen (predicted every frame, as the tracker does), then a
+  // measurement 10 cm off the straight line.
+  for (int k = 61; k <= 71; ++k) {
+    a.predict(k * kDt60, model, on);
+    b.predict(k * kDt60, model, off);
+  }
+  const Eigen::Vector2d z(71 * kDt60, 0.1);
+  const auto in = a.innovation(z, 1.0, on);
+  ASSERT_GT(in.nis, on.manoeuvre_nis);
+  a.update(in, on);
+  b.update(b.innovation(z, 1.0, off), off);
+  EXPECT_NEAR((a.state() - b.state()).norm(), 0.0, 1e-12);
 }
 
 }  // namespace

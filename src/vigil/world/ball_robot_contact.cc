@@ -98,4 +98,12 @@ bool hidden_by_robot(const Eigen::Vector2d& p_ball_m, const Eigen::Vector3d& p_F
   return false;
 }
 
+bool touching_robot(const Eigen::Vector2d& p_ball_m, std::span<const RobotBody> robots, const ContactOptions& o,
+                    double margin_m) {
+  const double reach = o.robot_radius_m + o.ball_radius_m + margin_m;
+  for (const RobotBody& r : robots)
+    if ((r.p_F_m - p_ball_m).squaredNorm() < reach * reach) return true;
+  return false;
+}
+
 }  // namespace vigil

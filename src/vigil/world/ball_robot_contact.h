@@ -65,6 +65,10 @@ std::optional<Dribbled> find_dribbler_contact(const Eigen::Vector2d& p_m, const 
 Eigen::Vector2d dribbled_position(const RobotBody& robot, const Eigen::Vector2d& offset_R_m);
 Eigen::Vector2d dribbled_velocity(const RobotBody& robot, const Eigen::Vector2d& offset_R_m);
 
+/// Whether the ball at p touches some robot's hull (within margin).
+bool touching_robot(const Eigen::Vector2d& p_ball_m, std::span<const RobotBody> robots, const ContactOptions& o,
+                    double margin_m);
+
 /// Whether some robot blocks the camera at p_FC from seeing a ball at p.
 bool hidden_by_robot(const Eigen::Vector2d& p_ball_m, const Eigen::Vector3d& p_FC_m,
                      std::span<const RobotBody> robots, const ContactOptions& o);

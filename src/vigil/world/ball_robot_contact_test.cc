@@ -242,5 +242,18 @@ TEST(OcclusionProperty, MatchesBruteForceLineOfSightThroughCylinder) {
   EXPECT_GT(visible, 100);
 }
 
+TEST(BallRobotContact, TouchingMeansWithinHullPlusBallPlusMargin) {
+  ContactOptions o;
+  RobotBody robot;
+  robot.p_F_m = Eigen::Vector2d(1.0, 1.0);
+  const std::vector<RobotBody> robots{robot};
+  const double touch = o.robot_radius_m + o.ball_radius_m;
+  EXPECT_TRUE(touching_robot(Eigen::Vector2d(1.0 + touch - 0.001, 1.0), robots, o, 0.0));
+  EXPECT_FALSE(touching_robot(Eigen::Vector2d(1.0 + touch + 0.001, 1.0), robots, o, 0.0));
+  EXPECT_TRUE(touching_robot(Eigen::Vector2d(1.0, 1.0 + touch + 0.015), robots, o, 0.02));
+  EXPECT_FALSE(touching_robot(Eigen::Vector2d(1.0, 1.0 + touch + 0.025), robots, o, 0.02));
+  EXPECT_FALSE(touching_robot(Eigen::Vector2d(1.0, 1.0), {}, o, 0.02));
+}
+
 }  // namespace
 }  // namespace vigil

@@ -242,6 +242,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
   scratch.bodies.clear();
   scratch.body_track.clear();
   robot_bodies_at(d, step.t_s, scratch.bodies, &scratch.body_track);
+  c.chip.bodies = scratch.bodies;
 
   for (BallSlot& slot : d.balls) {
     if (!slot.active) continue;

@@ -103,6 +103,14 @@ void measure_bounce(const ChipContext& c, FlightState& f) {
   if (e.xy_other_n >= n) m.damping_xy_other_hops = e.xy_other_sum / e.xy_other_n;
 }
 
+// A ball pushed or dribbled by a robot is on the floor, however well a
+// parabola fits its path (it keeps its speed, as a chip's ground projection
+// does and a rolling ball does not). A chip flying long enough to be
+// recognised is well clear of its kicker.
+bool on_robot(const ChipContext& c, const BallSlot& slot) {
+  return slot.dribbler_robot >= 0 || touching_robot(slot.filter.position(), c.bodies, c.o.contact, 0.02);
+}
+
 }  // namespace
 
 bool predict_flight(const ChipContext& c, BallSlot& slot) {
@@ -176,6 +184,7 @@ void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
   for (const BallSighting& s : c.step.ball_sightings)
     if (s.joined == observation && std::isnan(s.z_m)) w.add(c.step.t_s, s.p_F_m, s.camera_slot);
   if (!w.watching(c.step.t_s, c.o.chips.watch_s)) return;
+  if (on_robot(c, slot)) return;
 
   const ChipFitOptions fit = fit_options(c);
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
@@ -277,6 +286,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   if (!kicked && c.d.primary >= 0) kicked = &c.d.balls[c.d.primary];
   k.active = false;
   if (!kicked || kicked->flight.active) return;  // gone, or another watch saw it first
+  if (on_robot(c, *kicked)) return;
   take_off(c, *kicked, decision.ballistic, k.watch.anchors[0]);
   kicked->seen_this_step = true;
 }

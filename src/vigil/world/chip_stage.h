@@ -19,6 +19,7 @@
 
 #include "vigil/association/camera_registry.h"
 #include "vigil/association/joiner.h"
+#include "vigil/world/ball_robot_contact.h"
 #include "vigil/world/tracker_data.h"
 #include "vigil/world/tracker_options.h"
 
@@ -31,6 +32,7 @@ struct ChipContext {
   const CameraRegistry& cameras;
   const JoinedStep& step;
   TrackerData& d;
+  std::span<const RobotBody> bodies;  // the robots at the step's instant
 };
 
 /// Step 1: predict a flying slot to the step's instant; hands it back to the

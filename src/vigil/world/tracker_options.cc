@@ -11,6 +11,9 @@ bool TrackerOptions::IsValid(std::string* error) const {
   };
   if (!(ball_filter.measurement_sigma_m > 0)) return fail("ball_filter.measurement_sigma_m", ball_filter.measurement_sigma_m, "must be > 0");
   if (!(ball_filter.accel_sigma_m_s2 > 0)) return fail("ball_filter.accel_sigma_m_s2", ball_filter.accel_sigma_m_s2, "must be > 0");
+  if (!(ball_filter.manoeuvre_nis >= 0)) return fail("ball_filter.manoeuvre_nis", ball_filter.manoeuvre_nis, "must be >= 0 (0: off)");
+  if (!(ball_filter.manoeuvre_accel_sigma_m_s2 >= 0)) return fail("ball_filter.manoeuvre_accel_sigma_m_s2", ball_filter.manoeuvre_accel_sigma_m_s2, "must be >= 0");
+  if (!(ball_filter.manoeuvre_max_gap_s >= 0)) return fail("ball_filter.manoeuvre_max_gap_s", ball_filter.manoeuvre_max_gap_s, "must be >= 0 s");
   if (!(robot_filter.position_sigma_m > 0)) return fail("robot_filter.position_sigma_m", robot_filter.position_sigma_m, "must be > 0");
   if (!(balls.initial_score > 0 && balls.initial_score < 1)) return fail("balls.initial_score", balls.initial_score, "must be in (0, 1)");
   if (!(balls.seen_gain > 0 && balls.seen_gain <= 1)) return fail("balls.seen_gain", balls.seen_gain, "must be in (0, 1]");

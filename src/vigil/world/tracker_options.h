@@ -123,6 +123,9 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("ball_filter.init_velocity_sigma_m_s", o.ball_filter.init_velocity_sigma_m_s);
   v("ball_filter.max_speed_m_s", o.ball_filter.max_speed_m_s);
   v("ball_filter.max_noise_scale", o.ball_filter.max_noise_scale);
+  v("ball_filter.manoeuvre_nis", o.ball_filter.manoeuvre_nis);
+  v("ball_filter.manoeuvre_accel_sigma_m_s2", o.ball_filter.manoeuvre_accel_sigma_m_s2);
+  v("ball_filter.manoeuvre_max_gap_s", o.ball_filter.manoeuvre_max_gap_s);
   v("chips.enabled", o.chips.enabled);
   v("chips.watch_s", o.chips.watch_s);
   v("chips.gate_chi2", o.chips.gate_chi2);

@@ -1,0 +1,83 @@
+// The chip stage's take-off decision, driven step by step with one camera's
+// ground projections of a real (simulated) chip.
+#include "vigil/world/chip_stage.h"
+
+#include "vigil/filters/ground_projection.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace vigil {
+namespace {
+
+struct ChipRun {
+  bool took_off = false;
+  int frames = 0;
+};
+
+// A chip launched from the origin at (2, 0.5) m/s horizontally and 3 m/s up,
+// seen at 60 Hz by one camera 4 m above (1, 2). Each step the rolling filter
+// takes the ground projection (as the ball stage does before the chip test),
+// then watch_for_chip decides. With push_robot, a robot stands against the
+// rolling estimate all along, as if it pushed the ball.
+ChipRun run_chip(bool push_robot) {
+  TrackerOptions o;
+  FieldGeometry geometry;
+  geometry.cameras.emplace_back(0, Eigen::Vector3d(1.0, 2.0, 4.0), std::nullopt);
+  CameraRegistry cameras;
+  cameras.set_calibration(geometry);
+  TrackerData d;
+  BallSlot& slot = d.balls[0];
+  slot.active = true;
+  const double r = o.contact.ball_radius_m;
+  const Eigen::Vector3d centre = cameras.centre(0);
+  const Eigen::Vector3d p0(0.0, 0.0, r), v0(2.0, 0.5, 3.0);
+  const double g = o.chips.filter.gravity_m_s2;
+
+  ChipRun run;
+  for (int k = 0; k < 30 && !run.took_off; ++k) {
+    const TimeS t = k / 60.0;
+    Eigen::Vector3d p = p0 + v0 * t;
+    p.z() -= 0.5 * g * t * t;
+    const Eigen::Vector2d seen = ground_projection(p, centre, r);
+    JoinedStep step;
+    step.t_s = t;
+    step.camera_mask = 1u;
+    step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, std::numeric_limits<double>::quiet_NaN(), 1u});
+    step.ball_sightings.push_back(BallSighting{seen, 0, 0});
+    if (k == 0) {
+      slot.filter.init(seen, t, o.ball_filter);
+    } else {
+      slot.filter.predict(t, d.ball_model, o.ball_filter);
+      slot.filter.update(slot.filter.innovation(seen, 1.0, o.ball_filter), o.ball_filter);
+    }
+    std::vector<RobotBody> bodies;
+    if (push_robot) {
+      RobotBody robot;
+      robot.p_F_m = slot.filter.position() - Eigen::Vector2d(o.contact.robot_radius_m + r, 0.0);
+      bodies.push_back(robot);
+    }
+    const ChipContext c{o, cameras, step, d, bodies};
+    if (k == 0) start_chip_watch(c, slot);
+    watch_for_chip(c, slot, 0);
+    run.took_off = slot.flight.active;
+    run.frames = k + 1;
+  }
+  return run;
+}
+
+TEST(ChipStage, AChipSeenByOneCameraTakesOff) {
+  const ChipRun run = run_chip(/*push_robot=*/false);
+  EXPECT_TRUE(run.took_off);
+  EXPECT_LE(run.frames, 20);
+}
+
+TEST(ChipStage, ABallAgainstARobotNeverTakesOff) {
+  // The same sightings: a ball pushed along by a robot keeps its speed as a
+  // chip's projection does, and is on the floor however well a parabola fits.
+  EXPECT_FALSE(run_chip(/*push_robot=*/true).took_off);
+}
+
+}  // namespace
+}  // namespace vigil
