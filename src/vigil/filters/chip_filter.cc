@@ -32,17 +32,21 @@ void flight_step(kalman::Vec<6>& x, kalman::Mat<6>* P, double dt, double g, doub
 
 }  // namespace
 
-void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
-                      const ChipFilterOptions& o) {
+void ChipFilter::reset_flight(TimeS t, double contact_z_m) {
   contact_z_m_ = contact_z_m;
-  x_ << fit.p0_m, fit.v0_m_s;
-  P_ = fit.covariance;
-  t_ = fit.t0_s;
+  t_ = t;
   hops_ = 0;
   landed_ = false;
   impact_vz_m_s_ = 0.0;
   impact_speed_xy_m_s_ = 0.0;
-  t_bounce_s_ = fit.t0_s;
+  t_bounce_s_ = t;
+}
+
+void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
+                      const ChipFilterOptions& o) {
+  reset_flight(fit.t0_s, contact_z_m);
+  x_ << fit.p0_m, fit.v0_m_s;
+  P_ = fit.covariance;
   // A fit can start a little below the floor (noise on a low kick): the
   // flight starts on it.
   x_(2) = std::max(x_(2), contact_z_m_);
@@ -156,16 +160,45 @@ kalman::Innovation<2> ChipFilter::innovation(const Eigen::Vector2d& g_F_m, const
                                   s2 * kalman::Mat<2>::Identity());
 }
 
-void ChipFilter::update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in) {
-  kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
-  H.leftCols<3>() = ground_projection_jacobian(x_.head<3>(), c_F_m, contact_z_m_);
-  kalman::apply_update<6, 2>(x_, P_, H, in);
+void ChipFilter::init_state(const Vec6& x, const Mat6& P, TimeS t, double contact_z_m) {
+  reset_flight(t, contact_z_m);
+  x_ = x;
+  P_ = 0.5 * (P + P.transpose());
+  keep_above_floor();
+}
+
+void ChipFilter::keep_above_floor() {
   if (landed_) {  // rolling: the height is the floor's
     x_(2) = contact_z_m_;
     x_(5) = 0.0;
   } else if (x_(2) < contact_z_m_) {
     x_(2) = contact_z_m_;
   }
+}
+
+void ChipFilter::update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in) {
+  kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
+  H.leftCols<3>() = ground_projection_jacobian(x_.head<3>(), c_F_m, contact_z_m_);
+  kalman::apply_update<6, 2>(x_, P_, H, in);
+  keep_above_floor();
+}
+
+namespace {
+const kalman::Mat<3, 6>& point_jacobian() {
+  static const kalman::Mat<3, 6> H = (kalman::Mat<3, 6>() << kalman::Mat<3>::Identity(), kalman::Mat<3>::Zero()).finished();
+  return H;
+}
+}  // namespace
+
+kalman::Innovation<3> ChipFilter::innovation_point(const Eigen::Vector3d& p_F_m, double weight,
+                                                   const ChipFilterOptions& o) const {
+  const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
+  return kalman::innovation<6, 3>(p_F_m - x_.head<3>(), P_, point_jacobian(), s2 * kalman::Mat<3>::Identity());
+}
+
+void ChipFilter::update_point(const kalman::Innovation<3>& in) {
+  kalman::apply_update<6, 3>(x_, P_, point_jacobian(), in);
+  keep_above_floor();
 }
 
 }  // namespace vigil

@@ -16,7 +16,8 @@
 // Measurement model: one camera's ground projection of the centre, an
 // extended Kalman update with the projection's Jacobian. Two cameras that
 // see the ball at two places are thus one consistent measurement of its
-// height.
+// height. A source that reports the height (grSim without projection, a
+// stereo system) gives the centre itself: a linear update, H = [I 0].
 #pragma once
 
 #include "vigil/common/time.h"
@@ -32,7 +33,10 @@ struct ChipFilterOptions {
   double gravity_m_s2 = 9.81;
   double measurement_sigma_m = 0.003;
   /// Unmodelled acceleration in flight (spin, drag), 1-sigma over a second.
-  double accel_sigma_m_s2 = 0.5;
+  /// (Measured on the grSim captures and the simulator's chips: 0.2 against
+  /// 0.5 takes chips_noproj from 3.26 to 3.12 mm and the simulated chips
+  /// from 38.3 to 31.0 mm; chips_proj stays at 42.6-42.9 mm.)
+  double accel_sigma_m_s2 = 0.2;
   /// How wrong the bounce model may be, added to the velocity at a bounce.
   double bounce_velocity_sigma_m_s = 0.25;
   /// A hop lower than this (its apex above the floor contact height) ends
@@ -49,6 +53,10 @@ class ChipFilter {
   void init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
             const ChipFilterOptions& o);
 
+  /// From a state of the ball measured in flight (a source that reports
+  /// heights): mean and covariance as given, at t.
+  void init_state(const Vec6& x, const Mat6& P, TimeS t, double contact_z_m);
+
   /// Moves the state to t (t >= time()), bouncing as often as it must.
   void predict(TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o);
 
@@ -61,6 +69,12 @@ class ChipFilter {
                                    const ChipFilterOptions& o) const;
   /// Commits an innovation of a sighting from the camera at c_F_m.
   void update(const Eigen::Vector3d& c_F_m, const kalman::Innovation<2>& in);
+
+  /// The same for a measured centre p (x, y and the reported height z);
+  /// weight scales 1/R.
+  kalman::Innovation<3> innovation_point(const Eigen::Vector3d& p_F_m, double weight,
+                                         const ChipFilterOptions& o) const;
+  void update_point(const kalman::Innovation<3>& in);
 
   Eigen::Vector3d position() const { return x_.head<3>(); }
   Eigen::Vector3d velocity() const { return x_.tail<3>(); }
@@ -100,6 +114,8 @@ class ChipFilter {
   };
   Motion advance(const Motion& m, TimeS t0, double dt, const BallModelChipFixedLoss& model, const ChipFilterOptions& o,
                  bool with_covariance) const;
+  void reset_flight(TimeS t, double contact_z_m);
+  void keep_above_floor();
 
   Vec6 x_ = Vec6::Zero();
   Mat6 P_ = Mat6::Identity();

@@ -476,5 +476,51 @@ TEST(ChipFilter, LandingAgreesWithPredictingUntilLanded) {
   EXPECT_LT((l.v_m_s - g.velocity().head<2>()).norm(), 1e-9);
 }
 
+TEST(ChipFilter, MeasuredCentresAreFollowedThroughABounce) {
+  // A source that reports heights: the centre itself, with 3 mm noise per
+  // axis, at 60 Hz, through the first bounce. The filter starts from a
+  // rough state (velocity 1 m/s off) and ends within the noise.
+  ChipFilterOptions o;
+  BallModelChipFixedLoss model;
+  const double r = 0.0215, g = o.gravity_m_s2;
+  const Eigen::Vector3d p0(0.0, 0.0, r), v0(2.0, 1.0, 3.0);
+  auto truth = [&](double t) {
+    // One hop, then the bounce with the model's damping.
+    const double t_land = 2.0 * v0.z() / g;
+    if (t <= t_land) return Eigen::Vector3d(p0 + v0 * t - Eigen::Vector3d(0, 0, 0.5 * g * t * t));
+    const Eigen::Vector3d p1 = p0 + v0.cwiseProduct(Eigen::Vector3d(t_land, t_land, 0.0));
+    const double dt = t - t_land;
+    const Eigen::Vector3d v1(v0.x() * model.damping_xy_first_hop, v0.y() * model.damping_xy_first_hop,
+                             v0.z() * model.damping_z);
+    return Eigen::Vector3d(p1 + v1 * dt - Eigen::Vector3d(0, 0, 0.5 * g * dt * dt));
+  };
+  ChipFilter f;
+  ChipFilter::Vec6 x;
+  x << p0, v0 + Eigen::Vector3d(1.0, 0.0, -0.5);
+  ChipFilter::Mat6 P = ChipFilter::Mat6::Identity() * 4.0;
+  P.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * 1e-4;
+  f.init_state(x, P, 0.0, r);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  double sum2 = 0.0;
+  int n = 0;
+  // The hop and 12 frames of the next (which lasts 17).
+  const int frames = static_cast<int>((2.0 * v0.z() / g) * 60.0) + 12;
+  for (int k = 1; k <= frames; ++k) {
+    const double t = k / 60.0;
+    f.predict(t, model, o);
+    const Eigen::Vector3d z = truth(t) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    const auto in = f.innovation_point(z, 1.0, o);
+    EXPECT_LT(in.nis, 30.0) << "frame " << k;
+    f.update_point(in);
+    if (k > 10) {
+      sum2 += (f.position() - truth(t)).squaredNorm();
+      ++n;
+    }
+  }
+  EXPECT_EQ(f.hops(), 1);
+  EXPECT_LT(std::sqrt(sum2 / n), 0.003 * std::sqrt(3.0));  // better than one raw measurement
+}
+
 }  // namespace
 }  // namespace vigil

@@ -297,10 +297,12 @@ class World {
     const std::vector<RobotBody> b = bodies();
     ContactOptions contact;
     contact.robot_height_m = o_.robot_height_m;
-    const std::optional<Eigen::Vector2d> seen = observe(cam, ball_.p_m, kBallRadius_m, cam.ball_noise_px);
+    const double ball_plane_z_m = o_.report_ball_height ? ball_.p_m.z() : kBallRadius_m;
+    const std::optional<Eigen::Vector2d> seen = observe(cam, ball_.p_m, ball_plane_z_m, cam.ball_noise_px);
     if (seen && !hidden(ball_.p_m, cam.model.centre_F_m(), b, contact)) {
       BallDetection d;
       d.p_F_m = *seen;
+      if (o_.report_ball_height) d.z_m = ball_.p_m.z();
       d.confidence = uniform(0.85, 1.0);
       // The blob of a 43 mm ball at that distance.
       const double range_m = (ball_.p_m - cam.model.centre_F_m()).norm();

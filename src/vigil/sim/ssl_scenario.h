@@ -68,6 +68,10 @@ struct ScenarioOptions {
   /// noise covers more ground (longer and slanted rays), as in real vision.
   double noise_xy_m = 0.003;
   double noise_angle_rad = 0.035;
+  /// The vision reports each ball's height and the point straight below it
+  /// (as grSim does with its projection of airborne balls turned off),
+  /// instead of the ground projection of a flying ball.
+  bool report_ball_height = false;
   double ball_vanish_p = 0.0;     // per camera and frame
   double robot_vanish_p = 0.0;
   double false_ball_rate_hz = 0.0;  // bursts per second

@@ -12,6 +12,10 @@ namespace vigil {
 namespace {
 
 constexpr int kMaxSightings = 64;
+// A measured centre has one more degree of freedom than a ground
+// projection: the same tail of chi-squared lies this much further out
+// (99.97 %: 16.0 for 2 dof, about 18.6 for 3).
+constexpr double kPointGateExtra = 2.6;
 
 ChipFitOptions fit_options(const ChipContext& c) {
   ChipFitOptions f;
@@ -132,7 +136,8 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
     FlightState& f = slot.flight;
     bool expected = false;
     bool seen = false;
-    // One camera at a time: each has its own projection of the same ball.
+    // One camera at a time: each has its own projection of the same ball
+    // (or reports the ball's centre itself, with its height).
     for (int cam = 0; cam < kMaxCameras; ++cam) {
       if (!(c.step.camera_mask >> cam & 1u)) continue;
       const Eigen::Vector3d centre = c.cameras.centre(cam);
@@ -142,18 +147,36 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
       int best = -1;
       kalman::Innovation<2> best_in;
       best_in.nis = c.o.chips.gate_chi2;
+      int best_point = -1;
+      kalman::Innovation<3> best_point_in;
+      best_point_in.nis = c.o.chips.gate_chi2 + kPointGateExtra;
       for (int i = 0; i < n; ++i) {
         const BallSighting& s = c.step.ball_sightings[i];
         if (s.camera_slot != cam || used[i]) continue;
+        if (!std::isnan(s.z_m)) {
+          const Eigen::Vector3d p(s.p_F_m.x(), s.p_F_m.y(), s.z_m);
+          const auto in = f.filter.innovation_point(p, sighting_weight(c, s), c.o.chips.filter);
+          if (in.nis < best_point_in.nis) {
+            best_point_in = in;
+            best_point = i;
+          }
+          continue;
+        }
         const auto in = f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter);
         if (in.nis < best_in.nis) {
           best_in = in;
           best = i;
         }
       }
-      if (best < 0) continue;
+      if (best_point >= 0) {
+        best = best_point;
+        f.filter.update_point(best_point_in);
+      } else if (best >= 0) {
+        f.filter.update(centre, best_in);
+      } else {
+        continue;
+      }
       const BallSighting& s = c.step.ball_sightings[best];
-      f.filter.update(centre, best_in);
       used[best] = true;
       if (s.joined >= 0 && s.joined < static_cast<int>(claimed.size())) claimed[s.joined] = true;
       seen = true;
@@ -174,9 +197,41 @@ void start_chip_watch(const ChipContext& c, BallSlot& slot) {
   slot.chip_watch.anchor(c.step.t_s);
 }
 
+// A source that reports heights shows the ball off the floor: it flies
+// from the rolling state, its height measured. The velocity is as unknown
+// as after a kick (the ball just left the floor, often off a robot); the
+// next sightings pin it down.
+void take_off_measured(const ChipContext& c, BallSlot& slot, double z_m) {
+  const BallFilter::Vec4& x4 = slot.filter.state();
+  const BallFilter::Mat4& P4 = slot.filter.covariance();
+  ChipFilter::Vec6 x;
+  x << x4(0), x4(1), z_m, x4(2), x4(3), 0.0;
+  ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
+  const int planar[4] = {0, 1, 3, 4};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) P(planar[i], planar[j]) = P4(i, j);
+  const double sz = c.o.chips.filter.measurement_sigma_m, sv = c.o.ball_filter.init_velocity_sigma_m_s;
+  P(2, 2) = sz * sz;
+  for (int k = 3; k < 6; ++k) P(k, k) += sv * sv;
+  slot.flight.active = true;
+  slot.flight.filter.init_state(x, P, slot.filter.time(), c.o.contact.ball_radius_m);
+  slot.flight.t_kick_s = slot.t_last_seen_s;
+  slot.flight.missed_frames = 0;
+  slot.flight.seen_this_step = true;
+  slot.dribbler_robot = -1;
+  slot.chip_watch.clear();
+  ++c.d.counters.flights_from_heights;
+}
+
 void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
   ChipWatch& w = slot.chip_watch;
   if (!c.o.chips.enabled || slot.flight.active) return;
+  for (const BallSighting& s : c.step.ball_sightings) {
+    if (s.joined == observation && s.z_m > c.o.contact.ball_radius_m + c.o.chips.reported_lift_m) {
+      take_off_measured(c, slot, s.z_m);
+      return;
+    }
+  }
   // Sightings are kept all the time (cheap): the anchor they are fitted
   // from may come after them only in order, never in time.
   // A source that reports heights (grSim without projection) shows a

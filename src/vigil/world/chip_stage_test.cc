@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <vector>
 
 namespace vigil {
@@ -14,6 +16,8 @@ namespace {
 struct ChipRun {
   bool took_off = false;
   int frames = 0;
+  double z_error_m = 0.0;  // of the flight's height at take-off
+  TrackerCounters counters;
 };
 
 // A chip launched from the origin at (2, 0.5) m/s horizontally and 3 m/s up,
@@ -21,7 +25,9 @@ struct ChipRun {
 // takes the ground projection (as the ball stage does before the chip test),
 // then watch_for_chip decides. With push_robot, a robot stands against the
 // rolling estimate all along, as if it pushed the ball.
-ChipRun run_chip(bool push_robot) {
+// With report_height, the source reports the ball's centre (its height and
+// the point below it) instead of the ground projection.
+ChipRun run_chip(bool push_robot, bool report_height = false) {
   TrackerOptions o;
   FieldGeometry geometry;
   geometry.cameras.emplace_back(0, Eigen::Vector3d(1.0, 2.0, 4.0), std::nullopt);
@@ -40,12 +46,13 @@ ChipRun run_chip(bool push_robot) {
     const TimeS t = k / 60.0;
     Eigen::Vector3d p = p0 + v0 * t;
     p.z() -= 0.5 * g * t * t;
-    const Eigen::Vector2d seen = ground_projection(p, centre, r);
+    const Eigen::Vector2d seen = report_height ? Eigen::Vector2d(p.head<2>()) : ground_projection(p, centre, r);
+    const double z_m = report_height ? p.z() : std::numeric_limits<double>::quiet_NaN();
     JoinedStep step;
     step.t_s = t;
     step.camera_mask = 1u;
-    step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, std::numeric_limits<double>::quiet_NaN(), 1u});
-    step.ball_sightings.push_back(BallSighting{seen, 0, 0});
+    step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, z_m, 1u});
+    step.ball_sightings.push_back(BallSighting{seen, 0, 0, z_m});
     if (k == 0) {
       slot.filter.init(seen, t, o.ball_filter);
     } else {
@@ -63,6 +70,8 @@ ChipRun run_chip(bool push_robot) {
     watch_for_chip(c, slot, 0);
     run.took_off = slot.flight.active;
     run.frames = k + 1;
+    run.z_error_m = run.took_off ? std::abs(slot.flight.filter.position().z() - p.z()) : 0.0;
+    run.counters = d.counters;
   }
   return run;
 }
@@ -77,6 +86,17 @@ TEST(ChipStage, ABallAgainstARobotNeverTakesOff) {
   // The same sightings: a ball pushed along by a robot keeps its speed as a
   // chip's projection does, and is on the floor however well a parabola fits.
   EXPECT_FALSE(run_chip(/*push_robot=*/true).took_off);
+}
+
+TEST(ChipStage, AReportedHeightStartsAFlightAtOnce) {
+  // The second frame is 49 mm up: the flight starts there, at the measured
+  // height, without a chip test.
+  const ChipRun run = run_chip(/*push_robot=*/false, /*report_height=*/true);
+  EXPECT_TRUE(run.took_off);
+  EXPECT_EQ(run.frames, 2);
+  EXPECT_LT(run.z_error_m, 1e-3);
+  EXPECT_EQ(run.counters.flights_from_heights, 1u);
+  EXPECT_EQ(run.counters.chips_detected, 0u);
 }
 
 }  // namespace

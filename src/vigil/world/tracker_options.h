@@ -72,6 +72,10 @@ struct ChipOptions {
   /// kicks seen from their first frames (0: never). The sightings of a kick
   /// watch that found no chip are fitted with the two-phase model.
   int learn_slide_after = 5;
+  /// A source that reports heights: a sighting this far above the floor
+  /// contact height starts a flight at once (no chip test: the height is
+  /// measured), followed in 3D by the chip filter until it rolls again.
+  double reported_lift_m = 0.01;
 };
 
 struct RobotTrackingOptions {
@@ -128,6 +132,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("ball_filter.manoeuvre_max_gap_s", o.ball_filter.manoeuvre_max_gap_s);
   v("chips.enabled", o.chips.enabled);
   v("chips.watch_s", o.chips.watch_s);
+  v("chips.reported_lift_m", o.chips.reported_lift_m);
   v("chips.gate_chi2", o.chips.gate_chi2);
   v("chips.max_missed_frames", o.chips.max_missed_frames);
   v("chips.learn_damping_after", o.chips.learn_damping_after);

@@ -80,6 +80,45 @@ TEST(Tracker, ChipKicksAreFollowedInTheAirFromGroundProjections) {
   EXPECT_GT(chip_kicks, 0);
 }
 
+TEST(Tracker, ReportedHeightsAreFollowedInTheAir) {
+  // A source that reports heights (grSim without projection): each flight
+  // starts from its first sighting off the floor and the chip filter
+  // follows it, bounces included, instead of the rolling filter smoothing
+  // a ball that flies without friction.
+  sim::ScenarioOptions so = sim::scenario("chips", 7, 20.0);
+  so.report_ball_height = true;
+  const sim::SimOutput s = sim::run_scenario(so);
+  TrackerOptions off;
+  off.chips.enabled = false;
+  const TrackRun with = track(s, s.packets);
+  const TrackRun without = track(s, s.packets, off);
+  EXPECT_GT(with.counters.flights_from_heights, 2u);
+  EXPECT_EQ(with.counters.chips_detected, 0u);  // nothing to detect: the heights are measured
+  // Measured 2.84 against 3.02 mm: the scenario's chips are a small share
+  // of its 20 s.
+  EXPECT_LT(with.report.ball_position_physical_m.rmse, 0.97 * without.report.ball_position_physical_m.rmse)
+      << with.report.ball_position_physical_m.rmse << " vs " << without.report.ball_position_physical_m.rmse;
+  EXPECT_GE(with.report.within_share(), without.report.within_share());
+
+  // The published height is the measured flight's, to a few millimetres.
+  Tracker tracker;
+  tracker.set_geometry(s.geometry);
+  double sum2 = 0.0;
+  int airborne = 0;
+  for (const sim::SimPacket& p : s.packets) {
+    tracker.add_frame(p.frame);
+    const long row = s.truth.ball_at(p.frame.t_capture_s);
+    if (row < 0 || s.truth.balls[row].p_m.z() < 0.1) continue;
+    const WorldState w = tracker.state_at(p.frame.t_capture_s);
+    ASSERT_FALSE(w.balls.empty());
+    const double dz = w.balls.front().p_F_m.z() - s.truth.balls[row].p_m.z();
+    sum2 += dz * dz;
+    ++airborne;
+  }
+  ASSERT_GT(airborne, 30);
+  EXPECT_LT(std::sqrt(sum2 / airborne), 0.01) << "over " << airborne << " airborne packets";
+}
+
 TEST(Tracker, FalseBallBurstsNeverTakeOverWhileTheBallIsSeen) {
   sim::ScenarioOptions o = sim::scenario("false-balls", 11, 40.0);
   const sim::SimOutput s = sim::run_scenario(o);
