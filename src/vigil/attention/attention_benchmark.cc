@@ -55,10 +55,14 @@ std::vector<WindowRequest> requests(int camera) {
 
 // (a) Place and measure the windows of one stereo field. Arg: pixel budget
 // per window; the second argument scales the prediction sigma (1: a ball
-// tracked well; 4: one recovering from misses, whose windows subsample).
+// tracked well; 4: one recovering from misses, whose windows subsample);
+// the third is 1 for the sub-pixel centroid's support moments (at this
+// scene's background, 24 DN, plus 5 x its 7 DN noise), 0 for the binary
+// moments alone.
 void BM_WindowWork(benchmark::State& state) {
   WindowOptions o;
   o.pixel_budget = state.range(0);
+  o.support_threshold = state.range(2) ? 60 : 0;
   const WindowManager wm(o);
   std::vector<WindowRequest> q[2] = {requests(0), requests(1)};
   for (auto& cam : q)
@@ -85,7 +89,12 @@ void BM_WindowWork(benchmark::State& state) {
   state.counters["bytes/s"] = benchmark::Counter(static_cast<double>(pixels) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["fields/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_WindowWork)->Args({1200, 1})->Args({4096, 1})->Args({4096, 4});
+BENCHMARK(BM_WindowWork)
+    ->Args({1200, 1, 1})
+    ->Args({4096, 1, 0})
+    ->Args({4096, 1, 1})
+    ->Args({4096, 4, 0})
+    ->Args({4096, 4, 1});
 
 // (b) What a conventional pipeline does every field. Args: OpenCV threads
 // (1, or -1 for its default pool) and the labelling algorithm: the default

@@ -161,11 +161,13 @@ WindowMeasurement WindowManager::measure_one(const ImageView& image, const Windo
     m.moments.step = window.step;
     return m;
   }
-  m.moments = window_moments(image, inside, window.step, options_.threshold, window.excised);
+  m.moments = window_moments(image, inside, window.step, options_.threshold, window.excised,
+                             options_.support_threshold);
   m.verdict = judge(m.moments, options_.ballness, window.expected);
-  m.centroid_px = Eigen::Vector2d(m.moments.cx_px, m.moments.cy_px);
-  const double sigma = centroid_sigma_px(m.moments, options_.centroid_noise);
-  m.covariance_px2 = Eigen::Matrix2d::Identity() * (sigma * sigma);
+  const SubpixelCentroid c = subpixel_centroid(m.moments, options_.threshold, options_.centroid_noise);
+  m.centroid_px = c.centre_px;
+  m.extrapolated = c.extrapolated;
+  m.covariance_px2 = Eigen::Matrix2d::Identity() * (c.sigma_px * c.sigma_px);
   return m;
 }
 

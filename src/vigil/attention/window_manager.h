@@ -48,6 +48,7 @@
 
 #include "vigil/attention/ballness.h"
 #include "vigil/attention/image_view.h"
+#include "vigil/attention/subpixel_centroid.h"
 #include "vigil/attention/window_moments.h"
 
 namespace vigil {
@@ -95,6 +96,14 @@ struct WindowOptions {
   /// paper's size-only rule, kept to reproduce its failure in tests.
   bool in_frame_first = true;
   std::uint8_t threshold = 128;  // bright: value >= threshold
+  /// Support threshold of the sub-pixel centroid (subpixel_centroid.h): just
+  /// above the background's noise, so that noise alone (almost) never
+  /// reaches it: the rig's cameras read 14 DN with 2 DN noise, and 24 is 5
+  /// sigma above. 0, or a value >= threshold: the binary centroid at
+  /// threshold (the paper's). Off by default: on the renders it removes
+  /// the lamp bias, but on `high` the observer then shows large post-impact
+  /// and re-entry errors not yet understood (docs/results.md, issue 5).
+  std::uint8_t support_threshold = 0;
   BallnessLimits ballness;
   CentroidNoise centroid_noise;
 
@@ -119,7 +128,9 @@ struct WindowMeasurement {
   int ball_id = -1;
   WindowVerdict verdict = WindowVerdict::kEmpty;
   /// The centroid (filled whenever something was bright, but a measurement
-  /// only when verdict is kValid), and its covariance from CentroidNoise.
+  /// only when verdict is kValid): the sub-pixel centroid extrapolated to
+  /// the background when the support moments allow it, else the binary one;
+  /// its covariance from CentroidNoise.
   Eigen::Vector2d centroid_px = Eigen::Vector2d::Zero();
   Eigen::Matrix2d covariance_px2 = Eigen::Matrix2d::Identity();
   BlobMoments moments;
@@ -129,6 +140,8 @@ struct WindowMeasurement {
   /// The ball is cut by the image border and the centroid is its centre
   /// inferred from the visible part (edge_cut_ball), not the blob's centroid.
   bool edge_cut = false;
+  /// The centroid is extrapolated from two thresholds (subpixel_centroid).
+  bool extrapolated = false;
 };
 
 class WindowManager {

@@ -25,6 +25,13 @@
 // Second moments are normalised by the area: for a filled disc of radius r,
 // mu20 = mu02 = r^2 / 4 and mu11 = 0. That makes them comparable across
 // window sizes and steps, and with Blob (full_frame_search.h).
+//
+// Support moments. Optionally the same pass also takes the area and first
+// moments at a second, lower threshold (just above the background noise),
+// and the mean grey level of the samples below it (the window's own
+// background). subpixel_centroid.h combines the two centroids into one
+// without the binary centroid's lean towards the lit side of a shaded ball.
+// The shape tests keep using the moments at `threshold`.
 
 #include <cstdint>
 #include <span>
@@ -53,6 +60,22 @@ struct BlobMoments {
   /// A bright sample is next to (within one step of) an excised rectangle:
   /// the blob may continue into pixels given to another window.
   bool touches_excised = false;
+
+  /// Support moments at the lower threshold (all zero when it is 0):
+  /// samples >= support_threshold, their area and centroid (as above).
+  std::uint8_t support_threshold = 0;
+  long support_samples = 0;
+  double support_m00_px = 0.0;
+  double support_cx_px = 0.0;
+  double support_cy_px = 0.0;
+  /// A support sample lies on the window's outermost ring or next to an
+  /// excised rectangle: the support blob may be cut (or hold a neighbour's
+  /// rim), so its centroid is not that of one whole ball.
+  bool support_touches = false;
+  /// Mean grey level of the samples below support_threshold, DN; NaN when
+  /// there were none.
+  double background_dn = 0.0;
+  long background_samples = 0;
 };
 
 /// Moments of the pixels >= threshold inside `window`, reading every
@@ -70,7 +93,10 @@ struct BlobMoments {
 /// @param threshold  a pixel is bright when its value >= threshold.
 /// @param excised    rectangles whose pixels belong to other windows; may
 ///                   overlap each other and extend beyond the window.
+/// @param support_threshold  0: no support moments; otherwise the lower
+///                   threshold of the support moments, < threshold.
 BlobMoments window_moments(const ImageView& image, const PixelRect& window, int step,
-                           std::uint8_t threshold, std::span<const PixelRect> excised = {});
+                           std::uint8_t threshold, std::span<const PixelRect> excised = {},
+                           std::uint8_t support_threshold = 0);
 
 }  // namespace vigil

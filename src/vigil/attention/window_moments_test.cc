@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "vigil/attention/ballness.h"
+#include "vigil/attention/subpixel_centroid.h"
 #include "vigil/attention/test_scene.h"
 
 namespace vigil {
@@ -237,6 +238,182 @@ TEST(WindowMoments, ThresholdIsInclusive) {
   EXPECT_EQ(m.bright_samples, 2);
   EXPECT_DOUBLE_EQ(m.cx_px, 17.5);
   EXPECT_DOUBLE_EQ(m.cy_px, 6.0);
+}
+
+// The support moments (second threshold) and the background mean, by
+// definition, on the same grid as brute_force.
+struct SupportTruth {
+  long samples = 0;
+  double cx = 0, cy = 0, background = 0;
+  long background_samples = 0;
+};
+SupportTruth brute_force_support(const TestImage& img, PixelRect w, int step, std::uint8_t support,
+                                 const std::vector<PixelRect>& excised) {
+  w = w.intersect(PixelRect{0, 0, img.width, img.height});
+  SupportTruth t;
+  const int nx = (w.width() + step - 1) / step, ny = (w.height() + step - 1) / step;
+  const int gx = w.x0 + ((w.width() - 1) - (nx - 1) * step) / 2;
+  const int gy = w.y0 + ((w.height() - 1) - (ny - 1) * step) / 2;
+  double sx = 0, sy = 0, sb = 0;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int x = gx + i * step, y = gy + j * step;
+      bool cut = false;
+      for (const PixelRect& e : excised) cut = cut || e.contains(x, y);
+      if (cut) continue;
+      if (img.at(x, y) < support) {
+        sb += img.at(x, y);
+        ++t.background_samples;
+        continue;
+      }
+      ++t.samples;
+      sx += x;
+      sy += y;
+    }
+  }
+  if (t.samples > 0) t.cx = sx / t.samples, t.cy = sy / t.samples;
+  if (t.background_samples > 0) t.background = sb / t.background_samples;
+  return t;
+}
+
+// The two-level pass gives the same moments at the threshold as the
+// one-level pass, and the support moments and background by definition,
+// for every step, odd window sizes and excisions (the SIMD blocks start and
+// end everywhere).
+TEST(WindowMoments, SupportMomentsMatchBruteForce) {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int scene = 0; scene < 12; ++scene) {
+    TestImage img(173 + scene, 131, 0, /*padding=*/scene % 2 * 5);
+    attention_testing::fill_noise(img, 30.0, 20.0, rng);
+    for (int b = 0; b < 3; ++b)
+      attention_testing::render_ball(img, 20 + 130 * u(rng), 20 + 90 * u(rng), 4 + 10 * u(rng), 200.0);
+    for (int trial = 0; trial < 10; ++trial) {
+      const int x0 = static_cast<int>(u(rng) * 100) - 10, y0 = static_cast<int>(u(rng) * 80) - 10;
+      const PixelRect w{x0, y0, x0 + 17 + static_cast<int>(u(rng) * 90), y0 + 13 + static_cast<int>(u(rng) * 70)};
+      std::vector<PixelRect> excised;
+      if (trial % 3 == 0) excised.push_back(PixelRect{x0 + 5, y0 + 4, x0 + 21, y0 + 15});
+      const int step = 1 + trial % 5;
+      const std::uint8_t support = static_cast<std::uint8_t>(40 + trial * 3), threshold = 110;
+      const BlobMoments one = window_moments(img.view(), w, step, threshold, excised);
+      const BlobMoments two = window_moments(img.view(), w, step, threshold, excised, support);
+      SCOPED_TRACE(::testing::Message() << "scene " << scene << " trial " << trial);
+      expect_same_moments(two, one, "two-level vs one-level");
+      EXPECT_EQ(two.touches_window_edge, one.touches_window_edge);
+      EXPECT_EQ(two.touches_excised, one.touches_excised);
+      const SupportTruth t = brute_force_support(img, w, step, support, excised);
+      EXPECT_EQ(two.support_threshold, support);
+      EXPECT_EQ(two.support_samples, t.samples);
+      EXPECT_DOUBLE_EQ(two.support_m00_px, static_cast<double>(t.samples) * step * step);
+      EXPECT_EQ(two.background_samples, t.background_samples);
+      if (t.samples > 0) {
+        EXPECT_NEAR(two.support_cx_px, t.cx, 1e-9);
+        EXPECT_NEAR(two.support_cy_px, t.cy, 1e-9);
+      }
+      if (t.background_samples > 0) EXPECT_NEAR(two.background_dn, t.background, 1e-9);
+      EXPECT_EQ(one.support_samples, 0);  // none asked for
+    }
+  }
+}
+
+// A ball as the rig's cameras see it: Lambertian plus ambient under a lamp
+// above (towards -y in the image), on a 14 DN background, anti-aliased by
+// 4 x 4 supersampling and smeared by (blur_dx, blur_dy) during the exposure.
+// (cx, cy) is the centre at mid-exposure. Sensor noise is added afterwards.
+void render_lit_ball(TestImage& img, double cx, double cy, double r, double blur_dx, double blur_dy) {
+  const double background = 14.0, lit = 235.0 - background, ambient = 0.35;
+  const Eigen::Vector3d lamp = Eigen::Vector3d(0.2, -0.75, 0.6).normalized();  // x right, y down, z to the camera
+  const int n_time = 12;
+  const double reach = r + 0.5 * std::hypot(blur_dx, blur_dy) + 1.0;
+  for (int y = static_cast<int>(cy - reach); y <= static_cast<int>(cy + reach) + 1; ++y) {
+    for (int x = static_cast<int>(cx - reach); x <= static_cast<int>(cx + reach) + 1; ++x) {
+      double sum = 0.0;
+      for (int t = 0; t < n_time; ++t) {
+        const double f = (t + 0.5) / n_time - 0.5;
+        for (int sy = 0; sy < 4; ++sy) {
+          for (int sx = 0; sx < 4; ++sx) {
+            const double px = (x - 0.5 + (sx + 0.5) / 4.0 - cx - f * blur_dx) / r;
+            const double py = (y - 0.5 + (sy + 0.5) / 4.0 - cy - f * blur_dy) / r;
+            const double d2 = px * px + py * py;
+            if (d2 > 1.0) continue;
+            const Eigen::Vector3d n(px, py, std::sqrt(1.0 - d2));
+            sum += lit * (ambient + (1.0 - ambient) * std::max(0.0, n.dot(lamp)));
+          }
+        }
+      }
+      img.at(x, y) = attention_testing::clamp_u8(background + sum / (16.0 * n_time));
+    }
+  }
+}
+
+// The binary centroid of a lamp-lit ball leans towards the lamp (its lit rim
+// passes the threshold at a lower coverage than its shadowed rim, and the
+// blur stretches that); the centroid extrapolated to the background does
+// not. Random sub-pixel positions, radii, blurs and noise.
+TEST(SubpixelCentroid, LampLitBlurredBallIsNotPulledTowardsTheLamp) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int trials = 200;
+  Eigen::Vector2d bias_binary = Eigen::Vector2d::Zero(), bias_sub = Eigen::Vector2d::Zero();
+  double sq_sub = 0.0;
+  int extrapolated = 0;
+  for (int t = 0; t < trials; ++t) {
+    TestImage img(96, 96, 0);
+    attention_testing::fill_noise(img, 14.0, 2.0, rng);
+    const double cx = 46 + u(rng), cy = 46 + u(rng), r = 10 + 8 * u(rng);
+    const double blur = 6.0 * u(rng), angle = 2.0 * std::numbers::pi * u(rng);
+    TestImage ball = img;
+    render_lit_ball(ball, cx, cy, r, blur * std::cos(angle), blur * std::sin(angle));
+    // Noise on the ball too: re-add it where the ball was drawn.
+    std::normal_distribution<double> noise(0.0, 2.0);
+    for (int y = 0; y < 96; ++y)
+      for (int x = 0; x < 96; ++x)
+        if (ball.at(x, y) != img.at(x, y)) ball.at(x, y) = attention_testing::clamp_u8(ball.at(x, y) + noise(rng));
+    const BlobMoments m = window_moments(ball.view(), PixelRect{8, 8, 88, 88}, 1, 40, {}, 24);
+    ASSERT_GT(m.bright_samples, 0);
+    const SubpixelCentroid c = subpixel_centroid(m, 40);
+    extrapolated += c.extrapolated;
+    bias_binary += (Eigen::Vector2d(m.cx_px, m.cy_px) - Eigen::Vector2d(cx, cy)) / trials;
+    bias_sub += (c.centre_px - Eigen::Vector2d(cx, cy)) / trials;
+    sq_sub += (c.centre_px - Eigen::Vector2d(cx, cy)).squaredNorm() / (2.0 * trials);
+    EXPECT_NEAR(c.sigma_px, centroid_sigma_px(m), 1e-12);
+  }
+  SCOPED_TRACE(::testing::Message() << "binary bias (" << bias_binary.x() << ", " << bias_binary.y()
+                                    << ") px, extrapolated (" << bias_sub.x() << ", " << bias_sub.y()
+                                    << ") px, rms " << std::sqrt(sq_sub));
+  // A rare noise pixel on the window's outer ring makes a trial fall back.
+  EXPECT_GE(extrapolated, trials * 95 / 100);
+  // The binary centroid fails the bound below by three times (the renders
+  // show the same: -0.32 px against -0.06 px towards the lamp).
+  EXPECT_LT(bias_binary.y(), -0.2);
+  EXPECT_LT(bias_sub.norm(), 0.08);
+  EXPECT_LT(std::sqrt(sq_sub), 0.15);
+}
+
+// Without support moments, or with a support blob that may be cut, the
+// centroid is the binary one.
+TEST(SubpixelCentroid, FallsBackToTheBinaryCentroid) {
+  TestImage img(80, 80, 14);
+  render_lit_ball(img, 40.3, 39.6, 12.0, 3.0, 1.0);
+  const PixelRect window{10, 10, 70, 70};
+  const BlobMoments binary = window_moments(img.view(), window, 1, 40);
+  const SubpixelCentroid a = subpixel_centroid(binary, 40);
+  EXPECT_FALSE(a.extrapolated);
+  EXPECT_DOUBLE_EQ(a.centre_px.x(), binary.cx_px);
+  EXPECT_DOUBLE_EQ(a.centre_px.y(), binary.cy_px);
+  // A support threshold at or above the threshold is no support.
+  EXPECT_FALSE(subpixel_centroid(window_moments(img.view(), window, 1, 40, {}, 40), 40).extrapolated);
+  // The support reaches an excised rectangle (its rim continues there).
+  const std::vector<PixelRect> excised{PixelRect{10, 10, 70, 27}};
+  const BlobMoments cut = window_moments(img.view(), window, 1, 40, excised, 24);
+  EXPECT_TRUE(cut.support_touches);
+  EXPECT_FALSE(subpixel_centroid(cut, 40).extrapolated);
+  // Whole: extrapolated, and away from the binary centroid (below it: the
+  // lamp is above).
+  const BlobMoments whole = window_moments(img.view(), window, 1, 40, {}, 24);
+  const SubpixelCentroid c = subpixel_centroid(whole, 40);
+  EXPECT_TRUE(c.extrapolated);
+  EXPECT_GT(c.centre_px.y(), binary.cy_px + 0.05);
 }
 
 }  // namespace

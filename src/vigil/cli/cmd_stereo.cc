@@ -27,6 +27,13 @@ struct StereoArgs {
   double tolerance_s = 0.002;
   int balls = 0;
   int threshold = 40;
+  int support_threshold = 0;  // opt-in: on `high` it adds post-impact and re-entry outliers (docs/results.md)
+  /// The renders' centroid scatter at full resolution: the sub-pixel
+  /// centroid against the true projections on `two` reads 0.09 / 0.15 px
+  /// (x / y, step 1), the binary one 0.08 / 0.13 px, both far above
+  /// CentroidNoise's 0.05 px default (made for hard-edged test discs). An
+  /// R below the real scatter makes the observer follow each centroid.
+  double centroid_sigma_px = 0.12;
   double ball_radius_m = 0.035;
   double drag_per_m = 0.0;
   double accel_sigma_m_s2 = 0.5;
@@ -102,6 +109,8 @@ int run_stereo_command(const StereoArgs& a) {
   o.flight.accel_sigma_m_s2 = a.accel_sigma_m_s2;
   o.flight.restitution = a.restitution;
   o.windows.threshold = static_cast<std::uint8_t>(a.threshold);
+  o.windows.support_threshold = static_cast<std::uint8_t>(a.support_threshold);
+  o.windows.centroid_noise.sigma0_px = a.centroid_sigma_px;
   o.search.threshold = static_cast<std::uint8_t>(a.threshold);
   o.detect_impacts = !a.no_impact_detection;
   std::unique_ptr<StereoTracker> tracker;
@@ -169,6 +178,15 @@ void setup_stereo(CLI::App& app) {
   cmd->add_option("--tolerance", a->tolerance_s, "cameras' frames within this are one field, s")->capture_default_str();
   cmd->add_option("--balls", a->balls, "balls expected (0: unknown; searches while fewer are tracked)");
   cmd->add_option("--threshold", a->threshold, "grey level of ball pixels")->check(CLI::Range(1, 255))->capture_default_str();
+  cmd->add_option("--support-threshold", a->support_threshold,
+                  "grey level just above the background noise: the centroid is extrapolated from it and "
+                  "--threshold to the background (0: the binary centroid at --threshold)")
+      ->check(CLI::Range(0, 255))
+      ->capture_default_str();
+  cmd->add_option("--centroid-sigma", a->centroid_sigma_px,
+                  "centroid error at full resolution beyond quantisation, 1-sigma, px")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--ball-radius", a->ball_radius_m, "ball radius, m")->capture_default_str();
   cmd->add_option("--drag", a->drag_per_m, "quadratic air drag k, 1/m (a = -k|v|v)")->capture_default_str();
   cmd->add_option("--accel-noise", a->accel_sigma_m_s2, "unmodelled acceleration, 1-sigma, m/s^2 (spin, drag error)")->capture_default_str();
