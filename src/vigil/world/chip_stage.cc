@@ -115,6 +115,45 @@ bool on_robot(const ChipContext& c, const BallSlot& slot) {
   return slot.dribbler_robot >= 0 || touching_robot(slot.filter.position(), c.bodies, c.o.contact, 0.02);
 }
 
+// A flying ball seen by a source that reports heights, but not where its
+// flight goes: it was hit in the air (by a robot, or kicked again). Its
+// nearest measured centre within reach starts the flight anew, the
+// velocity as unknown as after a kick. (From ground projections alone a
+// sighting off the flight says nothing certain about the height: those
+// flights are given up after max_missed_frames instead.)
+bool restart_flight_at_measured_centre(const ChipContext& c, BallSlot& slot, std::span<bool> used,
+                                       std::span<bool> claimed) {
+  FlightState& f = slot.flight;
+  const double reach = c.o.ball_filter.max_speed_m_s * (c.step.t_s - slot.t_last_seen_s) + c.o.balls.kick_reach_margin_m;
+  int best = -1;
+  double best_d = reach;
+  for (int i = 0; i < static_cast<int>(used.size()); ++i) {
+    const BallSighting& s = c.step.ball_sightings[i];
+    if (used[i] || std::isnan(s.z_m)) continue;
+    if (s.joined >= 0 && s.joined < static_cast<int>(claimed.size()) && claimed[s.joined]) continue;
+    const double d = (Eigen::Vector3d(s.p_F_m.x(), s.p_F_m.y(), s.z_m) - f.filter.position()).norm();
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  if (best < 0) return false;
+  const BallSighting& s = c.step.ball_sightings[best];
+  ChipFilter::Vec6 x = f.filter.state();
+  x.head<3>() << s.p_F_m, std::max(s.z_m, c.o.contact.ball_radius_m);
+  const double sp = c.o.chips.filter.measurement_sigma_m, sv = c.o.ball_filter.init_velocity_sigma_m_s;
+  ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
+  P.diagonal() << sp * sp, sp * sp, sp * sp, sv * sv, sv * sv, sv * sv;
+  f.filter.init_state(x, P, c.step.t_s, c.o.contact.ball_radius_m);
+  f.t_kick_s = slot.t_last_seen_s;
+  used[best] = true;
+  for (int i = 0; i < static_cast<int>(used.size()); ++i)  // the other cameras' views of the same centre
+    if (c.step.ball_sightings[i].joined == s.joined) used[i] = true;
+  if (s.joined >= 0 && s.joined < static_cast<int>(claimed.size())) claimed[s.joined] = true;
+  ++c.d.counters.flights_restarted;
+  return true;
+}
+
 }  // namespace
 
 bool predict_flight(const ChipContext& c, BallSlot& slot) {
@@ -181,6 +220,7 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
       if (s.joined >= 0 && s.joined < static_cast<int>(claimed.size())) claimed[s.joined] = true;
       seen = true;
     }
+    if (!seen) seen = restart_flight_at_measured_centre(c, slot, std::span(used.data(), n), claimed);
     if (seen) {
       f.missed_frames = 0;
       f.seen_this_step = true;

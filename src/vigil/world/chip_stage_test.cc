@@ -6,12 +6,27 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
 
 namespace vigil {
 namespace {
+
+// The tracker's state around one ball slot (active), seen by one camera
+// 4 m above (1, 2).
+struct OneCameraWorld {
+  TrackerOptions o;
+  CameraRegistry cameras;
+  TrackerData d;
+  OneCameraWorld() {
+    FieldGeometry geometry;
+    geometry.cameras.emplace_back(0, Eigen::Vector3d(1.0, 2.0, 4.0), std::nullopt);
+    cameras.set_calibration(geometry);
+    d.balls[0].active = true;
+  }
+};
 
 struct ChipRun {
   bool took_off = false;
@@ -28,14 +43,11 @@ struct ChipRun {
 // With report_height, the source reports the ball's centre (its height and
 // the point below it) instead of the ground projection.
 ChipRun run_chip(bool push_robot, bool report_height = false) {
-  TrackerOptions o;
-  FieldGeometry geometry;
-  geometry.cameras.emplace_back(0, Eigen::Vector3d(1.0, 2.0, 4.0), std::nullopt);
-  CameraRegistry cameras;
-  cameras.set_calibration(geometry);
-  TrackerData d;
+  OneCameraWorld w;
+  const TrackerOptions& o = w.o;
+  const CameraRegistry& cameras = w.cameras;
+  TrackerData& d = w.d;
   BallSlot& slot = d.balls[0];
-  slot.active = true;
   const double r = o.contact.ball_radius_m;
   const Eigen::Vector3d centre = cameras.centre(0);
   const Eigen::Vector3d p0(0.0, 0.0, r), v0(2.0, 0.5, 3.0);
@@ -97,6 +109,66 @@ TEST(ChipStage, AReportedHeightStartsAFlightAtOnce) {
   EXPECT_LT(run.z_error_m, 1e-3);
   EXPECT_EQ(run.counters.flights_from_heights, 1u);
   EXPECT_EQ(run.counters.chips_detected, 0u);
+}
+
+TEST(ChipStage, AFlightHitInTheAirStartsAgainFromTheMeasuredCentre) {
+  // Reported heights: a ball flies, and at frame 12 (still in the air) a
+  // robot sends it back the way it came. The flight goes on from the
+  // measured centre instead of being lost and replaced by a new hypothesis.
+  OneCameraWorld w;
+  const TrackerOptions& o = w.o;
+  const CameraRegistry& cameras = w.cameras;
+  TrackerData& d = w.d;
+  BallSlot& slot = d.balls[0];
+  const double r = o.contact.ball_radius_m, g = o.chips.filter.gravity_m_s2;
+  const Eigen::Vector3d p0(0.0, 0.0, r), v0(2.0, 0.5, 3.0);
+  const double t_hit = 12 / 60.0;
+  auto truth = [&](double t) {
+    const double th = std::min(t, t_hit);
+    Eigen::Vector3d p = p0 + v0 * th;
+    p.z() -= 0.5 * g * th * th;
+    if (t > t_hit) {  // after the hit: horizontal velocity reversed and halved, vertical kept
+      const double dt = t - t_hit;
+      const Eigen::Vector3d v(-1.0, -0.25, v0.z() - g * t_hit);
+      p += v * dt;
+      p.z() -= 0.5 * g * dt * dt;
+    }
+    return p;
+  };
+  double last_error = 1.0;
+  for (int k = 0; k < 24; ++k) {
+    const TimeS t = k / 60.0;
+    const Eigen::Vector3d p = truth(t);
+    JoinedStep step;
+    step.t_s = t;
+    step.camera_mask = 1u;
+    step.balls.push_back(JoinedBall{p.head<2>(), o.cameras.max_confidence, p.z(), 1u});
+    step.ball_sightings.push_back(BallSighting{p.head<2>(), 0, 0, p.z()});
+    const ChipContext c{o, cameras, step, d, {}};
+    if (slot.flight.active) {
+      slot.seen_this_step = false;
+      ASSERT_TRUE(predict_flight(c, slot)) << "landed at frame " << k;
+      std::array<bool, 1> claimed{};
+      associate_flights(c, claimed);
+      EXPECT_TRUE(claimed[0]) << "frame " << k;
+      ASSERT_TRUE(slot.flight.active) << "lost in the air at frame " << k;
+      last_error = (slot.flight.filter.position() - p).norm();
+    } else if (k == 0) {
+      slot.filter.init(p.head<2>(), t, o.ball_filter);
+      start_chip_watch(c, slot);
+      watch_for_chip(c, slot, 0);
+      slot.seen_this_step = true;
+    } else {
+      slot.filter.predict(t, d.ball_model, o.ball_filter);
+      slot.filter.update(slot.filter.innovation(p.head<2>(), 1.0, o.ball_filter), o.ball_filter);
+      watch_for_chip(c, slot, 0);
+      slot.seen_this_step = true;
+    }
+    if (slot.seen_this_step) slot.t_last_seen_s = t;
+  }
+  EXPECT_EQ(d.counters.flights_from_heights, 1u);
+  EXPECT_EQ(d.counters.flights_restarted, 1u);
+  EXPECT_LT(last_error, 0.005);
 }
 
 }  // namespace
