@@ -8,6 +8,8 @@
 namespace vigil {
 namespace {
 
+constexpr double kDragStep_s = 1.0 / 60.0;
+
 // Time until a centre at height z (above the contact height, by dz) moving
 // up at vz comes down to the contact height; +inf if it never does.
 double time_to_contact(double dz, double vz, double g) {
@@ -20,12 +22,33 @@ double damping_xy(const BallModelChipFixedLoss& model, int hops) {
   return hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
 }
 
-void flight_step(kalman::Vec<6>& x, kalman::Mat<6>* P, double dt, double g, double accel_sigma) {
-  x.head<3>() += x.tail<3>() * dt;
-  x(2) -= 0.5 * g * dt * dt;
-  x(5) -= g * dt;
+// Free flight over dt: gravity, quadratic air drag a = -k |v| v (k per
+// metre), white-acceleration noise. The drag is integrated in steps of at
+// most a frame (k |v| dt stays below a few per cent) by the midpoint rule; the covariance takes
+// the constant-velocity Jacobian, the drag's own being a small correction.
+void flight_step(kalman::Vec<6>& x, kalman::Mat<6>* P, double dt, const ChipFilterOptions& o) {
+  const double g = o.gravity_m_s2;
+  if (o.drag_per_m > 0.0) {
+    const int steps = std::max(1, static_cast<int>(std::ceil(dt / kDragStep_s)));
+    const double h = dt / steps;
+    auto accel = [&](const Eigen::Vector3d& v) {
+      Eigen::Vector3d a = -o.drag_per_m * v.norm() * v;
+      a.z() -= g;
+      return a;
+    };
+    for (int k = 0; k < steps; ++k) {  // midpoint rule: second order in h
+      const Eigen::Vector3d v = x.tail<3>();
+      const Eigen::Vector3d a = accel(v + 0.5 * h * accel(v));
+      x.head<3>() += v * h + 0.5 * a * h * h;
+      x.tail<3>() += a * h;
+    }
+  } else {
+    x.head<3>() += x.tail<3>() * dt;
+    x(2) -= 0.5 * g * dt * dt;
+    x(5) -= g * dt;
+  }
   if (P) {
-    const double q = accel_sigma * accel_sigma;
+    const double q = o.accel_sigma_m_s2 * o.accel_sigma_m_s2;
     kalman::predict_covariance_cv<3>(*P, dt, kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(q, q, q), dt));
   }
 }
@@ -60,17 +83,17 @@ ChipFilter::Motion ChipFilter::advance(const Motion& m0, TimeS t0, double dt, co
   int guard = 0;
   while (dt > 0.0 && guard++ < 64) {
     if (m.landed) {  // on the floor: straight on until the rolling filter takes over
-      flight_step(m.x, with_covariance ? &m.P : nullptr, dt, g, o.accel_sigma_m_s2);
+      flight_step(m.x, with_covariance ? &m.P : nullptr, dt, o);
       m.x(2) = contact_z_m_;
       m.x(5) = 0.0;
       break;
     }
     const double t_hit = time_to_contact(m.x(2) - contact_z_m_, m.x(5), g);
     if (!(t_hit < dt)) {
-      flight_step(m.x, with_covariance ? &m.P : nullptr, dt, g, o.accel_sigma_m_s2);
+      flight_step(m.x, with_covariance ? &m.P : nullptr, dt, o);
       break;
     }
-    flight_step(m.x, with_covariance ? &m.P : nullptr, t_hit, g, o.accel_sigma_m_s2);
+    flight_step(m.x, with_covariance ? &m.P : nullptr, t_hit, o);
     dt -= t_hit;
     t0 += t_hit;
     m.t_bounce = t0;

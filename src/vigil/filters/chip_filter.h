@@ -37,6 +37,13 @@ struct ChipFilterOptions {
   /// 0.5 takes chips_noproj from 3.26 to 3.12 mm and the simulated chips
   /// from 38.3 to 31.0 mm; chips_proj stays at 42.6-42.9 mm.)
   double accel_sigma_m_s2 = 0.2;
+  /// Quadratic air drag a = -k |v| v, k in 1/m. Off by default: landing()
+  /// and the chip fit are closed-form ballistic, and SSL's golf ball drags
+  /// little (rho C_d A / (2 m) = 1.2 kg/m^3 * 0.4 * 1.45e-3 m^2 / (2 *
+  /// 0.046 kg) = 0.0075 /m: chips_proj 42.9 -> 42.5 mm). grSim's ball slows
+  /// about five times as much: 0.039 /m fits its flights and gives
+  /// chips_proj 39.8 mm.
+  double drag_per_m = 0.0;
   /// How wrong the bounce model may be, added to the velocity at a bounce.
   double bounce_velocity_sigma_m_s = 0.25;
   /// A hop lower than this (its apex above the floor contact height) ends

@@ -522,5 +522,32 @@ TEST(ChipFilter, MeasuredCentresAreFollowedThroughABounce) {
   EXPECT_LT(std::sqrt(sum2 / n), 0.003 * std::sqrt(3.0));  // better than one raw measurement
 }
 
+TEST(ChipFilter, AirDragSlowsTheFlightAsAQuadraticDragWould) {
+  // With drag_per_m, one long prediction follows a = -k |v| v - g: the
+  // same flight integrated in 1000 small steps by hand.
+  ChipFilterOptions o;
+  o.drag_per_m = 0.04;
+  BallModelChipFixedLoss model;
+  ChipFilter f;
+  ChipFilter::Vec6 x;
+  x << 0.0, 0.0, 0.3, 4.0, 1.0, 3.0;
+  f.init_state(x, ChipFilter::Mat6::Identity() * 1e-4, 0.0, 0.0215);
+  const double T = 0.4;
+  f.predict(T, model, o);
+  Eigen::Vector3d p = x.head<3>(), v = x.tail<3>();
+  const int n = 1000;
+  for (int k = 0; k < n; ++k) {
+    Eigen::Vector3d a = -o.drag_per_m * v.norm() * v;
+    a.z() -= o.gravity_m_s2;
+    p += v * (T / n) + 0.5 * a * (T / n) * (T / n);
+    v += a * (T / n);
+  }
+  ASSERT_EQ(f.hops(), 0);
+  EXPECT_LT((f.position() - p).norm(), 2e-4);
+  EXPECT_LT((f.velocity() - v).norm(), 2e-3);
+  // ...and it does slow: 4 m/s lose about k |v| vx T = 0.3 m/s.
+  EXPECT_LT(f.velocity().x(), 3.8);
+}
+
 }  // namespace
 }  // namespace vigil

@@ -145,6 +145,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.detect.min_chi2_gain", o.chips.detect.min_chi2_gain);
   v("chips.detect.max_chi2_per_dof", o.chips.detect.max_chi2_per_dof);
   v("chips.filter.accel_sigma_m_s2", o.chips.filter.accel_sigma_m_s2);
+  v("chips.filter.drag_per_m", o.chips.filter.drag_per_m);
   v("chips.filter.bounce_velocity_sigma_m_s", o.chips.filter.bounce_velocity_sigma_m_s);
   v("chips.filter.min_hop_height_m", o.chips.filter.min_hop_height_m);
   v("robot_filter.position_sigma_m", o.robot_filter.position_sigma_m);
