@@ -13,6 +13,7 @@ void RobotFilter::init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, co
   const double sv = o.init_velocity_sigma_m_s, sw = o.init_angular_velocity_sigma_rad_s;
   P_.diagonal() << sp * sp, sp * sp, sa * sa, sv * sv, sv * sv, sw * sw;
   t_ = t;
+  t_updated_ = t;
   nis_ = {};
 }
 
@@ -75,7 +76,19 @@ kalman::Innovation<3> RobotFilter::innovation_pose(const Eigen::Vector2d& p_m, d
 
 void RobotFilter::update_pose(const kalman::Innovation<3>& in, const RobotFilterOptions& o) {
   nis_.add(in.nis);
-  kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), in);
+  const double since_update = t_ - t_updated_;
+  if (o.manoeuvre_nis > 0.0 && in.nis > o.manoeuvre_nis && since_update > 0.0 &&
+      since_update <= o.manoeuvre_max_gap_s) {
+    // The same measurement against a covariance widened by a manoeuvre
+    // somewhere since the last update (ball_filter.cc says why).
+    const kalman::Mat<3> R = in.S - P_.topLeftCorner<3, 3>();
+    const double qa = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
+    const double qw = o.manoeuvre_angular_accel_sigma_rad_s2 * o.manoeuvre_angular_accel_sigma_rad_s2;
+    P_ += kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(qa, qa, qw), since_update);
+    kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), kalman::innovation<6, 3>(in.y, P_, pose_jacobian(), R));
+  } else {
+    kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), in);
+  }
   finish_update(o);
 }
 
@@ -89,6 +102,7 @@ void RobotFilter::update_position(const Eigen::Vector2d& p_m, double weight, con
 }
 
 void RobotFilter::finish_update(const RobotFilterOptions& o) {
+  t_updated_ = t_;
   x_(2) = wrap_angle(x_(2));
   const double s = x_.segment<2>(3).norm();
   if (s > o.max_speed_m_s) x_.segment<2>(3) *= o.max_speed_m_s / s;

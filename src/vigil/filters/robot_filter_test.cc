@@ -187,6 +187,32 @@ TEST(RobotFilter, SpeedIsClamped) {
   EXPECT_NEAR(f.velocity().norm(), o.max_speed_m_s, 1e-9);
 }
 
+// A robot drives at 1 m/s along x and at t = 1 s is hit sideways (1.5 m/s
+// at once), seen without noise every frame. Returns the sum of squared
+// position errors over the 20 frames after the hit.
+double squared_error_after_hit(const RobotFilterOptions& o) {
+  RobotFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, 0.0, o);
+  double sum = 0.0;
+  for (int k = 1; k <= 80; ++k) {
+    const double t = k * kDt60;
+    const double ts = std::max(t - 1.0, 0.0);
+    const Eigen::Vector2d truth(1.0 * t, 1.5 * ts);
+    f.predict(t, o);
+    f.update_pose(f.innovation_pose(truth, 0.0, 1.0, o), o);
+    if (t > 1.0) sum += (f.position() - truth).squaredNorm();
+  }
+  return sum;
+}
+
+TEST(RobotFilter, TheManoeuvreReUpdateFollowsAHitSooner) {
+  RobotFilterOptions off;
+  RobotFilterOptions on = off;
+  on.manoeuvre_nis = 11.3;
+  const double with = squared_error_after_hit(on), without = squared_error_after_hit(off);
+  EXPECT_LT(with, 0.7 * without) << with << " vs " << without;
+}
+
 TEST(RobotFilterProperty, CovarianceStaysSymmetricPsd) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> u01(0.0, 1.0), angle(-10.0, 10.0);

@@ -154,6 +154,10 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("robot_filter.angular_accel_sigma_rad_s2", o.robot_filter.angular_accel_sigma_rad_s2);
   v("robot_filter.max_speed_m_s", o.robot_filter.max_speed_m_s);
   v("robot_filter.max_noise_scale", o.robot_filter.max_noise_scale);
+  v("robot_filter.manoeuvre_nis", o.robot_filter.manoeuvre_nis);
+  v("robot_filter.manoeuvre_accel_sigma_m_s2", o.robot_filter.manoeuvre_accel_sigma_m_s2);
+  v("robot_filter.manoeuvre_angular_accel_sigma_rad_s2", o.robot_filter.manoeuvre_angular_accel_sigma_rad_s2);
+  v("robot_filter.manoeuvre_max_gap_s", o.robot_filter.manoeuvre_max_gap_s);
   v("balls.initial_score", o.balls.initial_score);
   v("balls.seen_gain", o.balls.seen_gain);
   v("balls.miss_penalty", o.balls.miss_penalty);
