@@ -65,15 +65,13 @@ void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions
   const double since_update = t_ - t_updated_;
   if (o.manoeuvre_nis > 0.0 && in.nis > o.manoeuvre_nis && since_update > 0.0 &&
       since_update <= o.manoeuvre_max_gap_s) {
-    // R is what S holds beyond the predicted position covariance.
-    const kalman::Mat<2> R = in.S - P_.topLeftCorner<2, 2>();
+    // Widened over the time since the last update: the manoeuvre happened
+    // somewhere in it. (Over one frame only, after a gap of lost frames,
+    // the velocity would take the whole position innovation as if it arose
+    // in that frame.)
     const double q = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
-    // Over the time since the last update: the manoeuvre happened somewhere
-    // in it. (Over one frame only, after a gap of lost frames, the velocity
-    // would take the whole position innovation as if it arose in that frame.)
-    P_ += kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), since_update);
-    const auto widened = kalman::innovation<4, 2>(in.y, P_, position_jacobian(), R);
-    kalman::apply_update<4, 2>(x_, P_, position_jacobian(), widened);
+    kalman::apply_update_widened<4, 2>(x_, P_, position_jacobian(), in,
+                                       kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), since_update));
   } else {
     kalman::apply_update<4, 2>(x_, P_, position_jacobian(), in);
   }

@@ -435,6 +435,24 @@ TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
   EXPECT_LT(at_rest, 0.3 * rolling) << at_rest << " vs " << rolling;
 }
 
+TEST(Kalman, AWidenedUpdateIsTheUpdateAgainstTheWidenedCovariance) {
+  // apply_update_widened recovers R from S: with Q_extra it must equal a
+  // plain update computed against P + Q_extra from the start.
+  Mat4 P = Mat4::Identity() * 1e-4;
+  P(0, 2) = P(2, 0) = 2e-5;
+  Vec4 x(1.0, 2.0, 0.5, -0.5);
+  const kalman::Mat<2, 4> H = (kalman::Mat<2, 4>() << 1, 0, 0, 0, 0, 1, 0, 0).finished();
+  const kalman::Mat<2> R = kalman::Mat<2>::Identity() * 9e-6;
+  const Mat4 Q = kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(16.0, 16.0), 1.0 / 60.0);
+  const kalman::Vec<2> y(0.02, -0.01);
+  Vec4 xa = x, xb = x;
+  Mat4 Pa = P, Pb = P + Q;
+  kalman::apply_update_widened<4, 2>(xa, Pa, H, kalman::innovation<4, 2>(y, P, H, R), Q);
+  kalman::apply_update<4, 2>(xb, Pb, H, kalman::innovation<4, 2>(y, Pb, H, R));
+  EXPECT_LT((xa - xb).norm(), 1e-12);
+  EXPECT_LT((Pa - Pb).norm(), 1e-15);
+}
+
 // A ball rolls at constant velocity along x, seen without noise every frame,
 // and is pushed sideways (0.5 m/s) at t = 1 s. Returns the sum of squared
 // position errors over the 15 frames after the push.

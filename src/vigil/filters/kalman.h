@@ -75,6 +75,17 @@ inline void apply_update(Vec<N>& x, Mat<N>& P, const Mat<M, N>& H, const Innovat
   P = 0.5 * (P + P.transpose());
 }
 
+/// A manoeuvre re-update: applies the innovation `in` (computed against P)
+/// against P + Q_extra instead, for an innovation too large to be noise.
+/// The measurement noise R is recovered from S = H P H^T + R.
+template <int N, int M>
+inline void apply_update_widened(Vec<N>& x, Mat<N>& P, const Mat<M, N>& H, const Innovation<M>& in,
+                                 const Mat<N>& Q_extra) {
+  const Mat<M> R = in.S - H * P * H.transpose();
+  P += Q_extra;
+  apply_update<N, M>(x, P, H, innovation<N, M>(in.y, P, H, R));
+}
+
 /// Continuous white-acceleration noise of spectral density q (m^2/s^3)
 /// integrated over dt for one axis of a [position, velocity] pair.
 inline Mat<2> white_acceleration_q(double q, double dt) {

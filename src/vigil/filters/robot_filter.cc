@@ -81,11 +81,10 @@ void RobotFilter::update_pose(const kalman::Innovation<3>& in, const RobotFilter
       since_update <= o.manoeuvre_max_gap_s) {
     // The same measurement against a covariance widened by a manoeuvre
     // somewhere since the last update (ball_filter.cc says why).
-    const kalman::Mat<3> R = in.S - P_.topLeftCorner<3, 3>();
     const double qa = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
     const double qw = o.manoeuvre_angular_accel_sigma_rad_s2 * o.manoeuvre_angular_accel_sigma_rad_s2;
-    P_ += kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(qa, qa, qw), since_update);
-    kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), kalman::innovation<6, 3>(in.y, P_, pose_jacobian(), R));
+    kalman::apply_update_widened<6, 3>(x_, P_, pose_jacobian(), in,
+                                       kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(qa, qa, qw), since_update));
   } else {
     kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), in);
   }
