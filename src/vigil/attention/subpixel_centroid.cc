@@ -11,6 +11,10 @@ namespace {
 // blur) is in the support, and its centroid would pull.
 constexpr double kMaxSupportOverBright = 2.0;
 
+// The binary centroid's lean towards the lamp per grey level of threshold
+// above the background: 0.32 px at 40 over 14 DN on `two` (more with blur).
+constexpr double kBinaryLeanPxPerDn = 0.012;
+
 }  // namespace
 
 SubpixelCentroid subpixel_centroid(const BlobMoments& m, std::uint8_t threshold, const CentroidNoise& noise) {
@@ -24,7 +28,22 @@ SubpixelCentroid subpixel_centroid(const BlobMoments& m, std::uint8_t threshold,
                       m.support_samples >= m.bright_samples && !m.support_touches &&
                       m.background_samples > 0 && std::isfinite(m.background_dn) && m.background_dn < s_level &&
                       m.support_m00_px <= kMaxSupportOverBright * m.m00_px;
-  if (!usable) return out;
+  if (!usable) {
+    // Asked for but not possible (the support blob cut by the window or the
+    // image border, a dim neighbour in it): the binary centroid then carries
+    // the lean the extrapolated centroids of the same track do not, a jump
+    // of 0.3 px as a ball leaves the view, which becomes a velocity error
+    // over the flight above it. Its size goes into the noise, so that these
+    // fields weigh accordingly.
+    if (m.support_threshold > 0 && m.support_threshold < threshold) {
+      const double background = std::isfinite(m.background_dn) && m.background_samples > 0 && m.background_dn < t_level
+                                    ? m.background_dn
+                                    : static_cast<double>(m.support_threshold) - 0.5;
+      const double lean = kBinaryLeanPxPerDn * (t_level - background);
+      out.sigma_px = std::hypot(sigma_t, lean);
+    }
+    return out;
+  }
 
   const double k = (s_level - m.background_dn) / (t_level - s_level);
   const Eigen::Vector2d c_s(m.support_cx_px, m.support_cy_px);

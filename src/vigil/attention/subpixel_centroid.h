@@ -49,7 +49,9 @@ namespace vigil {
 
 struct SubpixelCentroid {
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
-  double sigma_px = 0.0;  // 1-sigma per axis, from CentroidNoise
+  /// 1-sigma per axis, from CentroidNoise; when support moments were asked
+  /// for but unusable, with the binary centroid's lean added in quadrature.
+  double sigma_px = 0.0;
   /// False: the binary centroid at the threshold, because there were no
   /// usable support moments (none taken; the support blob is cut by the
   /// window or an excision; no background samples; a background at or

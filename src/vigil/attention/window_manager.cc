@@ -168,7 +168,46 @@ WindowMeasurement WindowManager::measure_one(const ImageView& image, const Windo
   m.centroid_px = c.centre_px;
   m.extrapolated = c.extrapolated;
   m.covariance_px2 = Eigen::Matrix2d::Identity() * (c.sigma_px * c.sigma_px);
+  if (options_.refocus) refocus(image, window, inside, m);
   return m;
+}
+
+void WindowManager::refocus(const ImageView& image, const Window& window, const PixelRect& inside,
+                            WindowMeasurement& m) const {
+  if (m.verdict != WindowVerdict::kValid && m.verdict != WindowVerdict::kNotABall) return;
+  if (!(window.expected.radius_px > 0.0)) return;
+  const double half = window.expected.radius_px + 0.5 * window.expected.blur_px + options_.refocus_margin_px;
+  // Twice at most: a glint pulls the first centroid, so the first focus
+  // rectangle may still hold part of it.
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::Vector2d c = m.centroid_px;
+    const PixelRect focus = PixelRect{static_cast<int>(std::floor(c.x() - half)), static_cast<int>(std::floor(c.y() - half)),
+                                      static_cast<int>(std::ceil(c.x() + half)) + 1,
+                                      static_cast<int>(std::ceil(c.y() + half)) + 1}
+                                .intersect(inside);
+    const PixelRect& b = m.moments.bright_bbox;
+    const bool outside = b.x0 < focus.x0 || b.y0 < focus.y0 || b.x1 > focus.x1 || b.y1 > focus.y1;
+    if (focus.empty() || !outside) return;
+    const int step = step_for_budget(focus.width(), focus.height(), options_.pixel_budget);
+    BlobMoments again = window_moments(image, focus, step, options_.threshold, window.excised,
+                                       options_.support_threshold);
+    const long read = m.moments.pixels_examined;
+    const WindowVerdict verdict = judge(again, options_.ballness, window.expected);
+    again.pixels_examined += read;
+    // The focus rectangle's own edge cuts nothing of one ball: a blob that
+    // reaches it is the ball merged with something else, keep the first.
+    if (verdict != WindowVerdict::kValid || again.touches_window_edge) {
+      m.moments.pixels_examined = again.pixels_examined;
+      return;
+    }
+    const SubpixelCentroid sc = subpixel_centroid(again, options_.threshold, options_.centroid_noise);
+    m.moments = again;
+    m.verdict = verdict;
+    m.centroid_px = sc.centre_px;
+    m.extrapolated = sc.extrapolated;
+    m.covariance_px2 = Eigen::Matrix2d::Identity() * (sc.sigma_px * sc.sigma_px);
+    m.refocused = true;
+  }
 }
 
 void WindowManager::measure_into(const ImageView& image, std::span<const Window> windows,

@@ -100,10 +100,19 @@ struct WindowOptions {
   /// above the background's noise, so that noise alone (almost) never
   /// reaches it: the rig's cameras read 14 DN with 2 DN noise, and 24 is 5
   /// sigma above. 0, or a value >= threshold: the binary centroid at
-  /// threshold (the paper's). Off by default: on the renders it removes
-  /// the lamp bias, but on `high` the observer then shows large post-impact
-  /// and re-entry errors not yet understood (docs/results.md, issue 5).
+  /// threshold (the paper's). Off here, on in StereoTrackerOptions (24 for
+  /// the rig's 14 DN background), where the observer averages it down.
   std::uint8_t support_threshold = 0;
+  /// Refocus: when bright samples lie outside the ball's own extent around
+  /// the centroid (a glint or a neighbour's rim inside a large window), the
+  /// ball is measured again in a rectangle of that extent (radius, half the
+  /// blur and refocus_margin_px each side), at full resolution when the
+  /// budget allows; the result replaces the first when its shape passes.
+  /// Every bright pixel in a window pulls its centroid: after an impact the
+  /// window is large and the moving glint on the robot's arm sits inside
+  /// it, 2-3 px off with the support centroid, which extrapolates it too.
+  bool refocus = true;
+  double refocus_margin_px = 3.0;
   BallnessLimits ballness;
   CentroidNoise centroid_noise;
 
@@ -142,6 +151,8 @@ struct WindowMeasurement {
   bool edge_cut = false;
   /// The centroid is extrapolated from two thresholds (subpixel_centroid).
   bool extrapolated = false;
+  /// Measured again in the ball's own extent (WindowOptions::refocus).
+  bool refocused = false;
 };
 
 class WindowManager {
@@ -173,6 +184,8 @@ class WindowManager {
   static int step_for_budget(int width, int height, long budget);
 
  private:
+  /// WindowOptions::refocus on a measurement of `window` (read in `inside`).
+  void refocus(const ImageView& image, const Window& window, const PixelRect& inside, WindowMeasurement& m) const;
   WindowOptions options_;
 };
 

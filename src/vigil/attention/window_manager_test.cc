@@ -247,6 +247,48 @@ TEST(WindowManager, FindsTheBallForAnyErrorWithinTheModel) {
   }
 }
 
+// A glint inside a large window (after an impact the window is large and the
+// robot arm's moving glint lies in it) pulls the whole-window centroid; the
+// refocus measures the ball again in its own extent.
+TEST(WindowManager, RefocusDropsAGlintInsideTheWindow) {
+  std::mt19937 rng(5);
+  TestImage img(400, 400);
+  attention_testing::fill_noise(img, 14.0, 2.0, rng);
+  const Eigen::Vector2d truth(200.3, 199.6);
+  const double r = 12.0;
+  attention_testing::render_ball(img, truth.x(), truth.y(), r);
+  attention_testing::paint_disc(img, truth.x() + 26.0, truth.y() + 22.0, 2.5, 220);
+  const WindowRequest q = request(0, truth.x() + 3.0, truth.y() - 2.0, 12.0, r);
+  for (const bool refocus : {false, true}) {
+    WindowOptions o;
+    o.refocus = refocus;
+    const WindowManager wm(o);
+    const std::vector<Window> w = wm.place(std::span(&q, 1), 400, 400);
+    ASSERT_TRUE(w[0].rect.contains(static_cast<int>(truth.x() + 26.0), static_cast<int>(truth.y() + 22.0)));
+    const WindowMeasurement m = wm.measure(img.view(), w)[0];
+    SCOPED_TRACE(refocus);
+    EXPECT_EQ(m.refocused, refocus);
+    if (refocus) {
+      ASSERT_EQ(m.verdict, WindowVerdict::kValid) << to_string(m.verdict);
+      EXPECT_LT((m.centroid_px - truth).norm(), 0.25);
+      EXPECT_GT(m.moments.pixels_examined, w[0].rect.area() / (w[0].step * w[0].step));
+    } else {
+      // The glint's pull: a centroid off by its share of the area, or a
+      // shape the ballness test rejects.
+      EXPECT_TRUE(m.verdict != WindowVerdict::kValid || (m.centroid_px - truth).norm() > 0.5);
+    }
+  }
+  // A ball alone is measured once.
+  TestImage clean(400, 400);
+  attention_testing::fill_noise(clean, 14.0, 2.0, rng);
+  attention_testing::render_ball(clean, truth.x(), truth.y(), r);
+  const WindowManager wm;
+  const std::vector<Window> w = wm.place(std::span(&q, 1), 400, 400);
+  const WindowMeasurement m = wm.measure(clean.view(), w)[0];
+  EXPECT_EQ(m.verdict, WindowVerdict::kValid);
+  EXPECT_FALSE(m.refocused);
+}
+
 TEST(WindowManager, PlaceAndMeasureIntoReuseStorage) {
   std::mt19937 rng(9);
   TestImage img(640, 480);

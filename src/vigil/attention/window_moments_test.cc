@@ -376,7 +376,8 @@ TEST(SubpixelCentroid, LampLitBlurredBallIsNotPulledTowardsTheLamp) {
     bias_binary += (Eigen::Vector2d(m.cx_px, m.cy_px) - Eigen::Vector2d(cx, cy)) / trials;
     bias_sub += (c.centre_px - Eigen::Vector2d(cx, cy)) / trials;
     sq_sub += (c.centre_px - Eigen::Vector2d(cx, cy)).squaredNorm() / (2.0 * trials);
-    EXPECT_NEAR(c.sigma_px, centroid_sigma_px(m), 1e-12);
+    // Extrapolated: the binary centroid's noise (a fallback adds its lean).
+    if (c.extrapolated) EXPECT_NEAR(c.sigma_px, centroid_sigma_px(m), 1e-12);
   }
   SCOPED_TRACE(::testing::Message() << "binary bias (" << bias_binary.x() << ", " << bias_binary.y()
                                     << ") px, extrapolated (" << bias_sub.x() << ", " << bias_sub.y()
@@ -407,7 +408,12 @@ TEST(SubpixelCentroid, FallsBackToTheBinaryCentroid) {
   const std::vector<PixelRect> excised{PixelRect{10, 10, 70, 27}};
   const BlobMoments cut = window_moments(img.view(), window, 1, 40, excised, 24);
   EXPECT_TRUE(cut.support_touches);
-  EXPECT_FALSE(subpixel_centroid(cut, 40).extrapolated);
+  const SubpixelCentroid fallback = subpixel_centroid(cut, 40);
+  EXPECT_FALSE(fallback.extrapolated);
+  // Asked for, not possible: the binary centroid's lean (0.012 px per grey
+  // level over the background) joins its noise; not asked for, it does not.
+  EXPECT_NEAR(fallback.sigma_px, std::hypot(centroid_sigma_px(cut), 0.012 * (39.5 - cut.background_dn)), 1e-9);
+  EXPECT_NEAR(a.sigma_px, centroid_sigma_px(binary), 1e-12);
   // Whole: extrapolated, and away from the binary centroid (below it: the
   // lamp is above).
   const BlobMoments whole = window_moments(img.view(), window, 1, 40, {}, 24);

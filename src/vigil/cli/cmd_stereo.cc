@@ -27,7 +27,7 @@ struct StereoArgs {
   double tolerance_s = 0.002;
   int balls = 0;
   int threshold = 40;
-  int support_threshold = 0;  // opt-in: on `high` it adds post-impact and re-entry outliers (docs/results.md)
+  int support_threshold = StereoTrackerOptions{}.windows.support_threshold;  // 0: the binary centroid
   /// The renders' centroid scatter at full resolution: the sub-pixel
   /// centroid against the true projections on `two` reads 0.09 / 0.15 px
   /// (x / y, step 1), the binary one 0.08 / 0.13 px, both far above
@@ -36,9 +36,13 @@ struct StereoArgs {
   double centroid_sigma_px = 0.12;
   double ball_radius_m = 0.035;
   double drag_per_m = 0.0;
-  double accel_sigma_m_s2 = 0.5;
+  double accel_sigma_m_s2 = BallisticFilterOptions{}.accel_sigma_m_s2;
   double restitution = 0.8;
+  double restitution_sigma = BallisticFilterOptions{}.restitution_sigma;
+  double impact_velocity_sigma_m_s = BallisticFilterOptions{}.impact_velocity_sigma_m_s;
+  double manoeuvre_sigma_m_s = StereoTrackerOptions{}.manoeuvre_velocity_sigma_m_s;
   bool no_impact_detection = false;
+  bool no_held_mode = false;
   bool quiet = false;
 };
 
@@ -108,11 +112,15 @@ int run_stereo_command(const StereoArgs& a) {
   o.flight.drag_per_m = a.drag_per_m;
   o.flight.accel_sigma_m_s2 = a.accel_sigma_m_s2;
   o.flight.restitution = a.restitution;
+  o.flight.restitution_sigma = a.restitution_sigma;
+  o.flight.impact_velocity_sigma_m_s = a.impact_velocity_sigma_m_s;
+  o.manoeuvre_velocity_sigma_m_s = a.manoeuvre_sigma_m_s;
   o.windows.threshold = static_cast<std::uint8_t>(a.threshold);
   o.windows.support_threshold = static_cast<std::uint8_t>(a.support_threshold);
   o.windows.centroid_noise.sigma0_px = a.centroid_sigma_px;
   o.search.threshold = static_cast<std::uint8_t>(a.threshold);
   o.detect_impacts = !a.no_impact_detection;
+  o.flight.held.enabled = !a.no_held_mode;
   std::unique_ptr<StereoTracker> tracker;
   try {
     tracker = std::make_unique<StereoTracker>(rig.rig, o);
@@ -149,7 +157,8 @@ int run_stereo_command(const StereoArgs& a) {
               << "; second looks at cut blobs " << s.second_looks << ", of them cut by the image border "
               << s.edge_cuts << ")\n"
               << "  balls: acquired " << s.acquired << ", lost " << s.lost << ", re-acquired " << s.reacquired
-              << "; impacts reported " << s.impacts_reported << ", detected " << s.impacts_detected << "\n";
+              << "; impacts reported " << s.impacts_reported << ", detected " << s.impacts_detected
+              << "; manoeuvre retries " << s.manoeuvres << "\n";
     for (const auto& src : matcher.sources()) {
       const ImageSourceStats& st = src->stats();
       std::cout << "  " << src->describe() << ": " << st.frames << " frames";
@@ -191,7 +200,21 @@ void setup_stereo(CLI::App& app) {
   cmd->add_option("--drag", a->drag_per_m, "quadratic air drag k, 1/m (a = -k|v|v)")->capture_default_str();
   cmd->add_option("--accel-noise", a->accel_sigma_m_s2, "unmodelled acceleration, 1-sigma, m/s^2 (spin, drag error)")->capture_default_str();
   cmd->add_option("--restitution", a->restitution, "ball-paddle restitution for impacts with the paddle's state")->capture_default_str();
+  cmd->add_option("--restitution-sigma", a->restitution_sigma, "uncertainty of the restitution, 1-sigma")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--impact-velocity-sigma", a->impact_velocity_sigma_m_s,
+                  "velocity error a reported impact leaves beyond the restitution's, 1-sigma, m/s")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--manoeuvre-sigma", a->manoeuvre_sigma_m_s,
+                  "velocity widening of the retry when one camera's centroid fails the gate and another's "
+                  "passes, 1-sigma, m/s (0: no retry)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--no-impact-detection", a->no_impact_detection, "trust the impacts file alone");
+  cmd->add_flag("--no-held-mode", a->no_held_mode,
+                "balls only fly (a bat-juggling robot's): no hand model in the observer");
   cmd->add_flag("--quiet", a->quiet, "no summary");
   cmd->callback([a] {
     if (const int rc = run_stereo_command(*a); rc != 0) throw CLI::RuntimeError(rc);

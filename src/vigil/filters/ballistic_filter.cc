@@ -31,6 +31,27 @@ constexpr double kImpossibleLogLikelihood = -1e6;
 
 }  // namespace
 
+ExposureModel exposure_model_for_impact(double t_mid_s, double exposure_s, double t_impact_s,
+                                        const Eigen::Vector3d& v_before_m_s, const Eigen::Vector3d& v_after_m_s) {
+  ExposureModel e;
+  const double half = 0.5 * exposure_s;
+  const double d = t_impact_s - t_mid_s;
+  if (!(exposure_s > 0.0) || !(std::abs(d) < half)) return e;
+  // Average of (v_far - v_near)(t - t_impact) over the far part [t_impact,
+  // t_impact + L] of the exposure, divided by e: (v_far - v_near) L^2 / (2e).
+  e.sigma_m = (v_after_m_s - v_before_m_s).norm() * exposure_s / 16.0;
+  if (d <= 0.0) {  // the state is after the impact: the far part is before it
+    const double L = t_impact_s - (t_mid_s - half);
+    const double w = L * L / (2.0 * exposure_s);
+    e.velocity_gain_s = w;
+    e.offset_m = -w * v_before_m_s;
+  } else {  // the state is before the impact: the far part is after it
+    const double L = t_mid_s + half - t_impact_s;
+    e.offset_m = L * L / (2.0 * exposure_s) * (v_after_m_s - v_before_m_s);
+  }
+  return e;
+}
+
 bool HeldModelOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& what) {
     if (error) *error = "HeldModelOptions: " + what;
@@ -216,14 +237,18 @@ namespace {
 
 std::optional<kalman::Innovation<2>> pixel_innovation_of(const BallisticState& s, const PinholeCamera& camera,
                                                          const Eigen::Vector2d& pixel,
-                                                         const Eigen::Matrix2d& R_px2,
+                                                         const Eigen::Matrix2d& R_px2, const ExposureModel& e,
                                                          kalman::Mat<2, 6>* H_out = nullptr) {
-  const auto predicted = camera.project(s.position());
+  const Eigen::Vector3d seen = s.position() + e.velocity_gain_s * s.velocity() + e.offset_m;
+  const auto predicted = camera.project(seen);
   if (!predicted) return std::nullopt;
   kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
-  H.leftCols<3>() = camera.projection_jacobian(s.position());
+  const Eigen::Matrix<double, 2, 3> J = camera.projection_jacobian(seen);
+  H.leftCols<3>() = J;
+  H.rightCols<3>() = e.velocity_gain_s * J;
   if (H_out) *H_out = H;
-  return kalman::innovation<6, 2>(pixel - *predicted, s.P, H, R_px2);
+  const Eigen::Matrix2d R = R_px2 + (e.sigma_m * e.sigma_m) * J * J.transpose();
+  return kalman::innovation<6, 2>(pixel - *predicted, s.P, H, R);
 }
 
 kalman::Mat<3, 6> position_H() {
@@ -234,23 +259,35 @@ kalman::Mat<3, 6> position_H() {
 
 }  // namespace
 
-std::optional<kalman::Innovation<2>> BallisticFilter::pixel_innovation(
-    const PinholeCamera& camera, const Eigen::Vector2d& pixel, const Eigen::Matrix2d& R_px2) const {
-  if (!imm()) return pixel_innovation_of(s_, camera, pixel, R_px2);
+std::optional<kalman::Innovation<2>> BallisticFilter::pixel_innovation(const PinholeCamera& camera,
+                                                                      const Eigen::Vector2d& pixel,
+                                                                      const Eigen::Matrix2d& R_px2,
+                                                                      const ExposureModel& exposure) const {
+  if (!imm()) return pixel_innovation_of(s_, camera, pixel, R_px2, exposure);
   std::optional<kalman::Innovation<2>> best;
   for (std::size_t j = 0; j < 2; ++j) {
     if (mu_[j] < o_.held.gate_min_probability) continue;
-    const auto in = pixel_innovation_of(m_[j], camera, pixel, R_px2);
+    const auto in = pixel_innovation_of(m_[j], camera, pixel, R_px2, exposure);
     if (in && (!best || in->nis < best->nis)) best = in;
   }
   return best;
 }
 
+namespace {
+
+Eigen::Vector3d seen_position(const BallisticState& s, const ExposureModel& e) {
+  return s.position() + e.velocity_gain_s * s.velocity() + e.offset_m;
+}
+
+}  // namespace
+
 void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eigen::Matrix2d& R_px2,
-                                         const kalman::Innovation<2>& in) {
+                                         const kalman::Innovation<2>& in, const ExposureModel& exposure) {
   if (!imm()) {
     kalman::Mat<2, 6> H = kalman::Mat<2, 6>::Zero();
-    H.leftCols<3>() = camera.projection_jacobian(s_.position());
+    const Eigen::Matrix<double, 2, 3> J = camera.projection_jacobian(seen_position(s_, exposure));
+    H.leftCols<3>() = J;
+    H.rightCols<3>() = exposure.velocity_gain_s * J;
     kalman::apply_update<6, 2>(s_.x, s_.P, H, in);
     return;
   }
@@ -259,21 +296,22 @@ void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eige
   std::optional<Eigen::Vector2d> pixel;
   double best = 1e300;
   for (const BallisticState& m : m_) {
-    const auto p = camera.project(m.position());
+    const auto p = camera.project(seen_position(m, exposure));
     if (!p) continue;
-    const auto again = pixel_innovation_of(m, camera, in.y + *p, R_px2);
+    const auto again = pixel_innovation_of(m, camera, in.y + *p, R_px2, exposure);
     if (again && std::abs(again->nis - in.nis) < best) best = std::abs(again->nis - in.nis), pixel = in.y + *p;
   }
-  if (pixel) apply_pixel_update(camera, *pixel, R_px2, in);
+  if (pixel) apply_pixel_update(camera, *pixel, R_px2, in, exposure);
 }
 
 void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eigen::Vector2d& pixel,
-                                         const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in) {
-  if (!imm()) return apply_pixel_update(camera, R_px2, in);
+                                         const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in,
+                                         const ExposureModel& exposure) {
+  if (!imm()) return apply_pixel_update(camera, R_px2, in, exposure);
   std::array<double, 2> ll{kImpossibleLogLikelihood, kImpossibleLogLikelihood};
   for (std::size_t j = 0; j < 2; ++j) {
     kalman::Mat<2, 6> H;
-    const auto in_j = pixel_innovation_of(m_[j], camera, pixel, R_px2, &H);
+    const auto in_j = pixel_innovation_of(m_[j], camera, pixel, R_px2, exposure, &H);
     if (!in_j) continue;
     ll[j] = log_gaussian(in_j->nis, in_j->S.determinant(), 2);
     kalman::apply_update<6, 2>(m_[j].x, m_[j].P, H, *in_j);
@@ -329,29 +367,48 @@ void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
   combine();
 }
 
+void BallisticFilter::widen_velocity(double sigma_m_s) {
+  const Eigen::Matrix3d Q = Eigen::Matrix3d::Identity() * sigma_m_s * sigma_m_s;
+  if (!imm()) {
+    s_.P.bottomRightCorner<3, 3>() += Q;
+    return;
+  }
+  for (BallisticState& m : m_) m.P.bottomRightCorner<3, 3>() += Q;
+  combine();
+}
+
 void BallisticFilter::impact(const BallisticFilterOptions& o, BallisticState& s,
                              const std::optional<StrikingBody>& body) {
-  // The velocity after an impact is (nearly) independent of the one before:
-  // the cross-covariance with the position is dropped with it.
-  double sigma = o.unknown_impact_velocity_sigma_m_s;
-  if (body) {
-    // Restitution along the body's motion (a bat moves along its face's
-    // normal): the relative normal velocity reverses and loses (1 - e);
-    // the tangential part is kept.
-    const Eigen::Vector3d v_body = body->velocity_m_s;
-    const double body_speed = v_body.norm();
-    Eigen::Vector3d n = body_speed > 1e-6 ? Eigen::Vector3d(v_body / body_speed)
-                                          : Eigen::Vector3d(0.0, 0.0, 1.0);
-    const Eigen::Vector3d v_rel = s.velocity() - v_body;
-    const double v_n = v_rel.dot(n);
-    if (v_n < 0.0) {  // approaching: otherwise there is nothing to reverse
-      s.x.tail<3>() = v_body + v_rel - (1.0 + o.restitution) * v_n * n;
-    }
-    sigma = o.impact_velocity_sigma_m_s;
+  if (!body) {
+    // Nothing known about the hit: the velocity after it is (nearly)
+    // independent of the one before, the cross-covariance with the
+    // position is dropped with it.
+    const double sigma = o.unknown_impact_velocity_sigma_m_s;
+    s.P.topRightCorner<3, 3>().setZero();
+    s.P.bottomLeftCorner<3, 3>().setZero();
+    s.P.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * sigma * sigma;
+    return;
   }
-  s.P.topRightCorner<3, 3>().setZero();
-  s.P.bottomLeftCorner<3, 3>().setZero();
-  s.P.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * sigma * sigma;
+  // Restitution along the body's motion (a bat moves along its face's
+  // normal): the relative normal velocity reverses and loses (1 - e); the
+  // tangential part is kept. v <- v_body + A (v - v_body), A = I - (1 + e) n n^T.
+  const Eigen::Vector3d v_body = body->velocity_m_s;
+  const double body_speed = v_body.norm();
+  const Eigen::Vector3d n = body_speed > 1e-6 ? Eigen::Vector3d(v_body / body_speed) : Eigen::Vector3d(0.0, 0.0, 1.0);
+  const Eigen::Vector3d v_rel = s.velocity() - v_body;
+  const double v_n = v_rel.dot(n);
+  Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
+  if (v_n < 0.0) {  // approaching: otherwise there is nothing to reverse
+    A -= (1.0 + o.restitution) * n * n.transpose();
+    s.x.tail<3>() = v_body + A * v_rel;
+  }
+  Mat6 Phi = Mat6::Identity();
+  Phi.bottomRightCorner<3, 3>() = A;
+  s.P = Phi * s.P * Phi.transpose();
+  const double se = o.restitution_sigma * std::min(v_n, 0.0);  // dv/de = -v_n n
+  s.P.bottomRightCorner<3, 3>() += se * se * n * n.transpose() +
+                                   Eigen::Matrix3d::Identity() * o.impact_velocity_sigma_m_s * o.impact_velocity_sigma_m_s;
+  s.P = 0.5 * (s.P + s.P.transpose());
 }
 
 }  // namespace vigil

@@ -95,14 +95,33 @@ struct BallisticFilterOptions {
   /// 0 for heavy juggling balls over short flights; a table-tennis ball has
   /// about 0.1-0.2.
   double drag_per_m = 0.0;
-  /// Unmodelled acceleration, 1-sigma over one second (q = sigma^2).
-  double accel_sigma_m_s2 = 0.5;
+  /// Unmodelled acceleration, 1-sigma over one second (q = sigma^2). Low,
+  /// so that a flight averages its measurements down (at 0.5 the position
+  /// diffused 0.6 mm a field at 60 Hz, as much as the raw triangulation's
+  /// noise): impacts are events (reported: restitution map; unreported:
+  /// the innovations), and a manoeuvre the model misses is caught by the
+  /// tracker's retry with a widened velocity. 0.1 leaves room for a real
+  /// ball's drag error and spin (a juggling ball's drag at 4 m/s is about
+  /// 0.2 m/s^2, which --drag models).
+  double accel_sigma_m_s2 = 0.1;
   /// Uncertainty of a fresh track's velocity (thrown balls reach ~8 m/s).
   double init_velocity_sigma_m_s = 4.0;
   /// Impact with the striking body's state: restitution along the body's
-  /// motion, and the uncertainty left in the new velocity.
+  /// motion. The new velocity is a linear function of the old one (and of
+  /// the body's), so its covariance is carried through that map, cross-
+  /// covariance with the position included: what the flight before the
+  /// impact taught about the velocity is kept. On top of it, the
+  /// restitution's own uncertainty (1-sigma, along the normal, times the
+  /// approach speed) and an isotropic residual for the body's velocity
+  /// error, friction and spin. Neither is measured on real hardware: the
+  /// rendered scenarios' impacts follow the model exactly, so these are
+  /// assumptions (a paddle's restitution varies by a few per cent with the
+  /// contact point; an arm's velocity from its encoders is good to about
+  /// 0.1 m/s). The manoeuvre retry (StereoTracker) catches impacts worse
+  /// than that.
   double restitution = 0.8;
-  double impact_velocity_sigma_m_s = 0.6;
+  double restitution_sigma = 0.03;
+  double impact_velocity_sigma_m_s = 0.15;
   /// Impact without the body's state (times only, or found from the
   /// innovations): the velocity is this uncertain afterwards.
   double unknown_impact_velocity_sigma_m_s = 4.0;
@@ -110,6 +129,36 @@ struct BallisticFilterOptions {
   /// balls only fly.
   HeldModelOptions held;
 };
+
+/// What a centroid measures. An image is the average of the ball's path over
+/// the exposure; in flight that is the mid-exposure position (the parabola's
+/// average is off by g e^2 / 24, 7 um at 4 ms). An impact inside the
+/// exposure bends the path into a V: the image then shows
+///   p + velocity_gain_s * v + offset_m
+/// with p, v the state at mid-exposure (see exposure_model_for_impact).
+/// A thresholded centroid is not quite the time average, though: its mask is
+/// the region the ball swept, whose centroid is the middle of the V's
+/// extent (up to |dv| e / 16 from the time average, at an impact at
+/// mid-exposure; 1.2 mm measured on `two`). sigma_m carries that, per axis,
+/// added to the centroid's noise through the projection.
+struct ExposureModel {
+  double velocity_gain_s = 0.0;
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();
+  double sigma_m = 0.0;
+  bool trivial() const { return velocity_gain_s == 0.0 && offset_m.isZero() && sigma_m == 0.0; }
+};
+
+/// The exposure model of a field of exposure `exposure_s` centred on
+/// t_mid_s, with an impact at t_impact_s that changed the velocity from
+/// v_before to v_after. The part of the exposure on the far side of the
+/// impact, L, adds (v_far - v_near) L^2 / (2 e) to the average:
+///   impact before mid-exposure (the state is after it): gain L^2 / (2e),
+///     offset -v_before L^2 / (2e) (the state's own velocity enters);
+///   impact after mid-exposure (the state is before it): offset
+///     (v_after - v_before) L^2 / (2e), v_after from the restitution model.
+/// An impact outside the exposure: the trivial model.
+ExposureModel exposure_model_for_impact(double t_mid_s, double exposure_s, double t_impact_s,
+                                        const Eigen::Vector3d& v_before_m_s, const Eigen::Vector3d& v_after_m_s);
 
 struct BallisticState {
   double t_s = 0.0;
@@ -145,16 +194,20 @@ class BallisticFilter {
   /// innovation of the model that explains the centroid best (smallest
   /// NIS), so that gating on it is the union of the models' gates; the
   /// update recomputes each model's own innovation.
+  /// `exposure`: what the centroid measures (ExposureModel; default the
+  /// mid-exposure position); the update must be given the same.
   std::optional<kalman::Innovation<2>> pixel_innovation(const PinholeCamera& camera,
                                                         const Eigen::Vector2d& pixel,
-                                                        const Eigen::Matrix2d& R_px2) const;
+                                                        const Eigen::Matrix2d& R_px2,
+                                                        const ExposureModel& exposure = {}) const;
   void apply_pixel_update(const PinholeCamera& camera, const Eigen::Matrix2d& R_px2,
-                          const kalman::Innovation<2>& in);
+                          const kalman::Innovation<2>& in, const ExposureModel& exposure = {});
   /// The same with the centroid itself, which the held mode needs to form
   /// each model's innovation (the three-argument form recovers it from the
   /// model whose innovation `in` is).
   void apply_pixel_update(const PinholeCamera& camera, const Eigen::Vector2d& pixel,
-                          const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in);
+                          const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in,
+                          const ExposureModel& exposure = {});
 
   kalman::Innovation<3> position_innovation(const Eigen::Vector3d& z_m,
                                             const Eigen::Matrix3d& R_m2) const;
@@ -164,6 +217,12 @@ class BallisticFilter {
 
   /// An impact at the current time (predict() to the impact time first).
   void apply_impact(const std::optional<StrikingBody>& body);
+  /// A manoeuvre at the current time: the velocity may have changed by
+  /// about sigma_m_s (1-sigma per axis) in a way the process noise does not
+  /// cover (a glancing or mis-modelled impact, a hand's touch). Unlike an
+  /// impact it keeps the velocity and its correlations and only adds the
+  /// uncertainty, so measurements that agree with the old velocity keep it.
+  void widen_velocity(double sigma_m_s);
 
   /// The estimate: with the held mode, the mixture of the two models.
   const BallisticState& state() const { return s_; }

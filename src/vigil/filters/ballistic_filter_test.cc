@@ -1,5 +1,7 @@
 #include "vigil/filters/ballistic_filter.h"
 
+#include "vigil/cameras/camera_rig.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -112,7 +114,14 @@ TEST(BallisticFilter, ImpactWithAPaddleReversesTheApproachingVelocity) {
   // Relative normal velocity -4 becomes +3.2; paddle moves at +1.
   EXPECT_NEAR(f.state().velocity().z(), 1.0 + 3.2, 1e-12);
   EXPECT_NEAR(f.state().velocity().x(), 0.3, 1e-12);
-  EXPECT_NEAR(std::sqrt(f.state().P(5, 5)), o.impact_velocity_sigma_m_s, 1e-12);
+  // The covariance goes through the restitution map (vz scaled by -e),
+  // plus the restitution's and the residual's uncertainty; x is kept.
+  const double approach = 4.0, prior = 0.05;
+  EXPECT_NEAR(f.state().P(5, 5),
+              0.64 * prior * prior + std::pow(o.restitution_sigma * approach, 2) +
+                  std::pow(o.impact_velocity_sigma_m_s, 2),
+              1e-12);
+  EXPECT_NEAR(f.state().P(3, 3), prior * prior + std::pow(o.impact_velocity_sigma_m_s, 2), 1e-12);
   // Without the body the mean stays, the velocity is uncertain again.
   f.apply_impact(std::nullopt);
   EXPECT_NEAR(f.state().velocity().z(), 4.2, 1e-12);
@@ -277,6 +286,142 @@ TEST(BallisticFilter, PixelUpdatesFromTwoCamerasAreConsistent) {
   EXPECT_GT(nees, 4.5);
   EXPECT_LT(nees, 8.0);
   EXPECT_LT(final_error_m, 0.002);
+}
+
+
+TEST(BallisticFilter, WidenVelocityAddsOnlyToTheVelocityCovariance) {
+  for (const bool held : {false, true}) {
+    BallisticFilterOptions o;
+    o.held.enabled = held;
+    BallisticFilter f(o);
+    f.init(0.0, Eigen::Vector3d(0, 0, 1), Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d(0, 0, 2), 0.1);
+    f.predict(0.1);  // correlates position and velocity
+    const BallisticState before = f.state();
+    f.widen_velocity(0.5);
+    EXPECT_TRUE(f.state().x.isApprox(before.x));
+    const kalman::Mat<6> added = f.state().P - before.P;
+    EXPECT_LT(added.topRows<3>().norm(), 1e-15);
+    EXPECT_LT((added.bottomRightCorner<3, 3>() - 0.25 * Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  }
+}
+
+// The exposure average of a V-shaped path, by brute force.
+Eigen::Vector3d average_of_v_path(double t_mid, double e, double t_impact, const Eigen::Vector3d& p_impact,
+                                  const Eigen::Vector3d& v1, const Eigen::Vector3d& v2) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double t = t_mid - 0.5 * e + (i + 0.5) * e / n;
+    sum += p_impact + (t < t_impact ? v1 : v2) * (t - t_impact);
+  }
+  return sum / n;
+}
+
+TEST(BallisticFilter, ExposureModelIsTheAverageOfTheBentPath) {
+  const double e = 0.004;
+  const Eigen::Vector3d p_i(0.1, 0.0, 0.4), v1(0.2, 0.1, -4.0), v2(-0.1, 0.05, 3.5);
+  for (const double d : {-0.0015, -0.0002, 0.0, 0.0007, 0.0019}) {
+    const double t_mid = 1.0, t_i = t_mid + d;
+    const ExposureModel m = exposure_model_for_impact(t_mid, e, t_i, v1, v2);
+    // The state at mid-exposure is on the side of the impact it lies on.
+    const bool after = t_i <= t_mid;
+    const Eigen::Vector3d v = after ? v2 : v1;
+    const Eigen::Vector3d p = p_i + v * (t_mid - t_i);
+    const Eigen::Vector3d seen = p + m.velocity_gain_s * v + m.offset_m;
+    SCOPED_TRACE(d);
+    EXPECT_LT((seen - average_of_v_path(t_mid, e, t_i, p_i, v1, v2)).norm(), 1e-6);
+    EXPECT_NEAR(m.sigma_m, (v2 - v1).norm() * e / 16.0, 1e-15);
+  }
+  // Outside the exposure nothing changes.
+  EXPECT_TRUE(exposure_model_for_impact(1.0, e, 1.0021, v1, v2).trivial());
+  EXPECT_TRUE(exposure_model_for_impact(1.0, 0.0, 1.0, v1, v2).trivial());
+}
+
+// A ball batted by a paddle, seen by two cameras at 60 Hz with 0.15 px noise,
+// the impact 0.5 ms after one field's mid-exposure: that image is the average
+// of a V. The observer of issue 5 (low process noise, the impact's
+// restitution map carrying the covariance, the exposure model) must average
+// the noise down where the earlier one (0.5 m/s^2, the velocity reset to
+// 0.6 m/s at the impact, the image taken for the mid-exposure position)
+// follows the raw measurements. Scored from the impact on.
+double batted_flight_rmse_m(bool new_observer, double* raw_rmse_m) {
+  const PinholeCamera left = looking_at_origin({-1.0, -2.5, 1.2});
+  const PinholeCamera right = looking_at_origin({1.0, -2.5, 1.2});
+  const double e = 0.004, field = 1.0 / 60.0, t_i = 20 * field + 0.0005;
+  const Eigen::Vector3d p_i(0.05, 0.0, 0.5), v1(0.1, 0.05, -3.0);
+  const StrikingBody bat{p_i, Eigen::Vector3d(0, 0, 1.0)};
+  BallisticFilterOptions o;
+  o.restitution = 0.7;
+  if (new_observer) {
+    o.accel_sigma_m_s2 = 0.05;
+  } else {
+    o.accel_sigma_m_s2 = 0.5;
+    o.restitution_sigma = 0.0;
+    o.impact_velocity_sigma_m_s = 0.6;
+  }
+  const Eigen::Vector3d g = o.gravity_m_s2;
+  // The truth: ballistic into the bat, the restitution law out of it.
+  const Eigen::Vector3d v_rel = v1 - bat.velocity_m_s;
+  const Eigen::Vector3d v2 = bat.velocity_m_s + v_rel - (1.0 + o.restitution) * v_rel.z() * Eigen::Vector3d::UnitZ();
+  auto truth = [&](double t) -> Eigen::Vector3d {
+    const double d = t - t_i;
+    return p_i + (d < 0 ? v1 : v2) * d + 0.5 * d * d * g;
+  };
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.15);
+  const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * 0.15 * 0.15;
+  double sq = 0.0, raw_sq = 0.0;
+  int n = 0;
+  for (int run = 0; run < 40; ++run) {
+    BallisticFilter f(o);
+    f.init(field, truth(field) + Eigen::Vector3d(0.002, -0.002, 0.001), Eigen::Matrix3d::Identity() * 4e-6,
+           v1 + g * (field - t_i), 0.3);
+    bool hit = false;
+    for (int k = 2; k <= 60; ++k) {
+      const double t = k * field;
+      if (!hit && t_i <= t) {
+        f.predict(t_i);
+        f.apply_impact(bat);
+        hit = true;
+      }
+      f.predict(t);
+      // The image: the exposure average of the path.
+      Eigen::Vector3d avg = Eigen::Vector3d::Zero();
+      for (int j = 0; j < 64; ++j) avg += truth(t - 0.5 * e + (j + 0.5) * e / 64) / 64.0;
+      ExposureModel m;
+      if (new_observer && std::abs(t_i - t) < 0.5 * e) {
+        m = exposure_model_for_impact(t, e, t_i, v1, v2);
+      }
+      std::vector<PixelObservation> obs;
+      for (const PinholeCamera* cam : {&left, &right}) {
+        const Eigen::Vector2d z = *cam->project(avg) + Eigen::Vector2d(noise(rng), noise(rng));
+        const auto in = f.pixel_innovation(*cam, z, R, m);
+        f.apply_pixel_update(*cam, z, R, *in, m);
+        obs.push_back({cam == &left ? 0 : 1, z, 0.15});
+      }
+      if (t < t_i) continue;  // from the impact on, where the earlier observer forgot the flight
+      sq += (f.state().position() - truth(t)).squaredNorm();
+      // The raw reference: the least-squares point of the two rays.
+      const CameraRig rig({left, right});
+      if (const auto tri = rig.triangulate(obs)) raw_sq += (tri->position_m - truth(t)).squaredNorm();
+      ++n;
+    }
+  }
+  if (raw_rmse_m) *raw_rmse_m = std::sqrt(raw_sq / n);
+  return std::sqrt(sq / n);
+}
+
+TEST(BallisticFilter, BattedFlightIsAveragedDownThroughTheImpact) {
+  double raw = 0.0;
+  const double now = batted_flight_rmse_m(true, &raw);
+  const double before = batted_flight_rmse_m(false, nullptr);
+  std::printf("batted flight: raw %.3f mm, before %.3f mm, now %.3f mm\n", raw * 1e3, before * 1e3, now * 1e3);
+  // Measured: raw 0.82, before 0.72, now 0.53 mm (the residual impact
+  // uncertainty, 0.15 m/s and 3 % of the restitution, is nearly a velocity
+  // reset, so the 40 fields after the impact average like a fresh track).
+  EXPECT_LT(now, 0.7 * raw);
+  EXPECT_GT(before, 0.85 * raw);
+  EXPECT_LT(now, 0.8 * before);
 }
 
 }  // namespace

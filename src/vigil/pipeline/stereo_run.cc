@@ -56,6 +56,7 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
     s.out_of_frame += r.out_of_frame;
     s.impacts_reported += r.impacts_reported;
     s.impacts_detected += r.impacts_detected;
+    s.manoeuvres += r.manoeuvres;
     s.searches += r.searched;
     s.acquired += r.acquired;
     s.reacquired += r.reacquired;

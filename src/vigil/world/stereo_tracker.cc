@@ -20,6 +20,8 @@ bool StereoTrackerOptions::IsValid(std::string* error) const {
   if (max_missed_fields < 1) return fail("max_missed_fields must be >= 1, got " + std::to_string(max_missed_fields));
   if (search_interval_fields < 1)
     return fail("search_interval_fields must be >= 1, got " + std::to_string(search_interval_fields));
+  if (!(manoeuvre_velocity_sigma_m_s >= 0.0))
+    return fail("manoeuvre_velocity_sigma_m_s must be >= 0, got " + std::to_string(manoeuvre_velocity_sigma_m_s));
   if (expected_balls < 0) return fail("expected_balls must be >= 0, got " + std::to_string(expected_balls));
   std::string sub;
   if (!windows.IsValid(&sub)) return fail(sub);
@@ -85,11 +87,37 @@ void StereoTracker::apply_impacts_until(double t_s, FieldReport& report) {
     const ImpactReport& impact = pending_impacts_[n];
     if (Track* track = track_for_impact(impact, tracks_)) {
       track->filter.predict(impact.t_s);
+      Track::AppliedImpact applied{impact.t_s, track->filter.state().velocity(), Eigen::Vector3d::Zero()};
       track->filter.apply_impact(impact.body);
+      applied.v_after_m_s = track->filter.state().velocity();
+      track->last_impact = applied;
       ++report.impacts_reported;
     }
   }
   pending_impacts_.erase(pending_impacts_.begin(), pending_impacts_.begin() + static_cast<long>(n));
+}
+
+ExposureModel StereoTracker::exposure_model(Track& track, double t_mid_s) {
+  const double half = 0.5 * o_.exposure_s;
+  if (!(half > 0.0)) return {};
+  // Applied already (at or before mid-exposure): the state is after it.
+  if (track.last_impact && t_mid_s - track.last_impact->t_s < half)
+    return exposure_model_for_impact(t_mid_s, o_.exposure_s, track.last_impact->t_s,
+                                     track.last_impact->v_before_m_s, track.last_impact->v_after_m_s);
+  // Still pending (after mid-exposure, inside it): the state is before it;
+  // the velocity after it from the same restitution model that will apply it.
+  for (const ImpactReport& impact : pending_impacts_) {
+    if (impact.t_s <= t_mid_s) continue;
+    if (impact.t_s >= t_mid_s + half) break;
+    const Track* target = track_for_impact(impact, tracks_);
+    if (!target || target->id != track.id) continue;
+    BallisticFilter f = track.filter;
+    f.predict(impact.t_s);
+    const Eigen::Vector3d v_before = f.state().velocity();
+    f.apply_impact(impact.body);
+    return exposure_model_for_impact(t_mid_s, o_.exposure_s, impact.t_s, v_before, f.state().velocity());
+  }
+  return {};
 }
 
 FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView> images) {
@@ -121,6 +149,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
     const bool flying = track.status == Status::kTracked;
     const Track saved = track;
     const int gated_before = report.gated_out;
+    bool impact_found = false;
     update_track(track, t_mid, mine, report);
     // Every valid centroid failed the gate of a confirmed ball: a hit nobody
     // reported. Assume it halfway between the last field and this one, with
@@ -148,6 +177,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
       const long used = std::count_if(mine.begin(), mine.end(), [](const WindowRecord* r) { return r->used; });
       if (used >= 2) {
         ++report.impacts_detected;
+        impact_found = true;
       } else {  // not an impact after all: keep the plain prediction
         track = first;
         report.gated_out = gated_first;
@@ -157,6 +187,8 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
         report.track_points.push_back(first_point);
       }
     }
+    if (flying && !impact_found && o_.manoeuvre_velocity_sigma_m_s > 0.0)
+      retry_manoeuvre(track, saved, before[k], gated_before, t_mid, mine, report);
   }
 
   // 6. search, 7. prune
@@ -164,6 +196,45 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
   prune(t_mid, report);
   for (const Track& t : tracks_) report.tracked += t.status == Status::kTracked ? 1 : 0;
   return report;
+}
+
+void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const BallisticFilter& last,
+                                    int gated_before, double t_mid_s, std::span<WindowRecord* const> records,
+                                    FieldReport& report) {
+  auto count_used = [&] {
+    return std::count_if(records.begin(), records.end(), [](const WindowRecord* r) { return r->used; });
+  };
+  const long valid = std::count_if(records.begin(), records.end(), [](const WindowRecord* r) {
+    return r->verdict == WindowVerdict::kValid;
+  });
+  const long used = count_used();
+  // Only a ball another camera confirms: with no centroid used the impact
+  // retry has decided; with all used there is nothing to retry.
+  if (used == 0 || used >= valid) return;
+  const Track first = track;
+  const int gated_first = report.gated_out;
+  const FieldReport::TrackPoint first_point = report.track_points.back();
+  std::vector<bool> used_first;
+  for (const WindowRecord* r : records) used_first.push_back(r->used);
+  // From the state before this field's prediction (after its impacts), so
+  // that the velocity change shows in the predicted position as well.
+  track = pre_update;
+  track.filter = last;
+  track.filter.widen_velocity(o_.manoeuvre_velocity_sigma_m_s);
+  if (pre_update.out_of_view) track.filter.predict_in_flight(t_mid_s);
+  else track.filter.predict(t_mid_s);
+  report.gated_out = gated_before;
+  for (WindowRecord* r : records) r->used = false;
+  update_track(track, t_mid_s, records, report);
+  if (count_used() > used) {
+    ++report.manoeuvres;
+    return;
+  }
+  track = first;
+  report.gated_out = gated_first;
+  for (std::size_t i = 0; i < records.size(); ++i) records[i]->used = used_first[i];
+  std::erase_if(report.track_points, [&](const FieldReport::TrackPoint& p) { return p.track_id == track.id; });
+  report.track_points.push_back(first_point);
 }
 
 void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> images,
@@ -299,6 +370,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   bool any_in_frame = false;
   const Eigen::Vector3d predicted_m = track.filter.state().position();
   std::vector<PixelObservation> raw;
+  const ExposureModel exposure = exposure_model(track, t_mid_s);
   for (WindowRecord* r : records) {
     r->used = false;
     // A window of a ball predicted outside the image may still overlap it;
@@ -306,12 +378,12 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
     if (r->window.predicted_in_frame) any_in_frame = true;
     if (r->verdict != WindowVerdict::kValid) continue;
     const PinholeCamera& camera = rig_.camera(r->camera);
-    const auto in = track.filter.pixel_innovation(camera, r->centroid_px, r->covariance_px2);
+    const auto in = track.filter.pixel_innovation(camera, r->centroid_px, r->covariance_px2, exposure);
     if (!in || in->nis > o_.gate_chi2) {
       ++report.gated_out;
       continue;
     }
-    track.filter.apply_pixel_update(camera, r->centroid_px, r->covariance_px2, *in);
+    track.filter.apply_pixel_update(camera, r->centroid_px, r->covariance_px2, *in, exposure);
     r->used = true;
     measured = true;
     raw.push_back({r->camera, r->centroid_px, std::sqrt(r->covariance_px2(0, 0))});

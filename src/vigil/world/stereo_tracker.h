@@ -50,9 +50,14 @@ struct StereoTrackerOptions {
   }();
   /// Thresholds sit between the background and the ball's unlit side: a
   /// higher one cuts the shaded rim and biases the centroid towards the light.
+  /// The support threshold (just above the background's noise) gives the
+  /// sub-pixel centroid without the lamp lean (subpixel_centroid.h): with
+  /// the observer averaging it down, the estimate is 0.59 mm on `two`
+  /// against 1.11 mm with the binary centroid (docs/results.md, issue 5).
   WindowOptions windows = [] {
     WindowOptions w;
     w.threshold = 40;
+    w.support_threshold = 24;
     return w;
   }();
   BlobSearchOptions search = [] {
@@ -95,6 +100,16 @@ struct StereoTrackerOptions {
   /// Impact detection from the innovations is on unless impacts come from a
   /// file that is known to be complete.
   bool detect_impacts = true;
+  /// Manoeuvre retry: when a confirmed ball's centroid fails the gate in one
+  /// camera while another camera's passes, the ball is there but the
+  /// prediction is off (after an impact the velocity rests on the first
+  /// field or two, which a glint next to the ball can bias). The field is
+  /// updated again from the last state with the velocity widened by this
+  /// much (BallisticFilter::widen_velocity), and the retry is kept when
+  /// more cameras agree with it. Without it, the one camera left keeps
+  /// the ball's image right while its depth drifts (up to 0.2 m with a
+  /// low process noise). 0: off.
+  double manoeuvre_velocity_sigma_m_s = 0.5;
   /// A reported impact applies to the track within this distance of the
   /// striking body (or, without its position, to the lowest falling ball).
   double impact_radius_m = 0.3;
@@ -154,6 +169,7 @@ struct FieldReport {
   int second_looks = 0;     // windows measured again around a cut blob
   int edge_cuts = 0;        // of which: balls cut by the image border, measured from the visible part
   int impacts_reported = 0, impacts_detected = 0;
+  int manoeuvres = 0;       // fields updated again with the velocity widened (manoeuvre retry)
   int searched = 0;         // 1 when a full-frame search ran
   int acquired = 0, reacquired = 0, lost = 0, dropped = 0;
   int tracked = 0;          // output tracks after this field
@@ -208,15 +224,30 @@ class StereoTracker {
     double last_seen_t_s = 0.0;
     bool seen_last_field = false;
     bool out_of_view = false;         // last field: predicted outside every image
+    /// The latest reported impact applied to this track, for the exposure
+    /// model of a field whose exposure contains it.
+    struct AppliedImpact {
+      double t_s = 0.0;
+      Eigen::Vector3d v_before_m_s = Eigen::Vector3d::Zero(), v_after_m_s = Eigen::Vector3d::Zero();
+    };
+    std::optional<AppliedImpact> last_impact;
   };
 
   void apply_impacts_until(double t_s, FieldReport& report);
+  /// What the track's centroids at t_mid_s measure: the exposure average of
+  /// a path bent by a reported impact inside the exposure (ExposureModel).
+  ExposureModel exposure_model(Track& track, double t_mid_s);
   Track* track_for_impact(const ImpactReport& impact, std::vector<Track>& tracks) const;
   void measure_windows(double t_mid_s, std::span<const ImageView> images, FieldReport& report);
   void second_look(const ImageView& image, std::span<const WindowRequest> requests, std::vector<Window>& windows,
                    std::vector<WindowMeasurement>& measurements, FieldReport& report) const;
   void update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,
                     FieldReport& report);
+  /// The manoeuvre retry (StereoTrackerOptions::manoeuvre_velocity_sigma_m_s):
+  /// `pre_update` is the track before update_track, `last` its filter
+  /// before this field's prediction.
+  void retry_manoeuvre(Track& track, const Track& pre_update, const BallisticFilter& last, int gated_before,
+                       double t_mid_s, std::span<WindowRecord* const> records, FieldReport& report);
   void search(double t_mid_s, std::span<const ImageView> images, FieldReport& report);
   void prune(double t_mid_s, FieldReport& report);
   double expected_radius_px(const PinholeCamera& camera, const Eigen::Vector3d& p) const;

@@ -172,16 +172,65 @@ TEST(StereoTracker, ABallCaughtCarriedHeldAndThrownAgainKeepsItsIdentity) {
   EXPECT_GT(ids.front(), 0);
   EXPECT_LT(worst_m, 0.008);
   EXPECT_LE(unmeasured, 2);
-  // The ballistic observer alone fails in the hand (the test can fail).
+  // The ballistic observer alone, for comparison. It used to fail in the
+  // hand; with the low process noise (0.1 m/s^2) the catch fails its gate
+  // at once and the impact detection resets the velocity, so on these
+  // clean images it now keeps the ball too (worst 2.0 mm, the held mode
+  // 2.6 mm; with 0.5 m/s^2 and no manoeuvre retry it was 17 mm off). The
+  // comparison is printed, not asserted.
   o.flight.held.enabled = false;
+  o.manoeuvre_velocity_sigma_m_s = 0.0;
   double worst_without_m = 0.0;
   int unmeasured_without = 0;
   const std::vector<int> without = ids_seen_juggling(o, &worst_without_m, &unmeasured_without);
   std::printf("held mode: %zu ids, worst %.1f mm, %d unmeasured; without: %zu ids, worst %.1f mm, %d unmeasured\n",
               ids.size(), 1e3 * worst_m, unmeasured, without.size(), 1e3 * worst_without_m, unmeasured_without);
-  // Here the synthetic images are clean enough for the impact detection to
-  // rescue the ballistic observer's identity, but it is far off in the hand.
-  EXPECT_TRUE(without.size() > 1u || worst_without_m > 2.0 * worst_m);
+  EXPECT_FALSE(without.empty());
+}
+
+// An unreported change of velocity along one camera's line of sight (a
+// glancing touch): that camera still sees the ball where it expects it, the
+// other does not. The manoeuvre retry widens the velocity and keeps both;
+// without it the one camera left holds the image while the depth drifts.
+double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  StereoTrackerOptions o;
+  o.expected_balls = 1;
+  o.flight.accel_sigma_m_s2 = 0.05;
+  o.manoeuvre_velocity_sigma_m_s = manoeuvre_sigma_m_s;
+  StereoTracker tracker(rig, o);
+  const double t_kick = 20 / 60.0 + 0.008;
+  const Eigen::Vector3d kick = 0.5 * (flight(t_kick) - Eigen::Vector3d(-0.8, -2.5, 1.3)).normalized();
+  auto truth = [&](double t) { return t < t_kick ? flight(t) : Eigen::Vector3d(flight(t) + kick * (t - t_kick)); };
+  double worst = 0.0;
+  *manoeuvres = 0;
+  for (int k = 0; k < 36; ++k) {
+    const double t = k / 60.0;
+    std::vector<std::vector<std::uint8_t>> images;
+    std::vector<ImageView> views;
+    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
+    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+    const FieldReport r = tracker.process(t, views);
+    *manoeuvres += r.manoeuvres;
+    if (k > 22) {
+      const std::vector<StereoBallEstimate> balls = tracker.state_at(t);
+      if (balls.size() != 1) return 1.0;
+      worst = std::max(worst, (balls[0].position_m - truth(t)).norm());
+    }
+  }
+  return worst;
+}
+
+TEST(StereoTracker, ManoeuvreRetryKeepsBothCamerasThroughAnUnmodelledKick) {
+  int with_retries = 0, without_retries = 0;
+  const double with = kicked_flight_error_m(0.5, &with_retries);
+  const double without = kicked_flight_error_m(0.0, &without_retries);
+  std::printf("kicked flight: worst error %.2f mm with the retry (%d), %.2f mm without\n", with * 1e3,
+              with_retries, without * 1e3);
+  EXPECT_GE(with_retries, 1);
+  EXPECT_EQ(without_retries, 0);
+  EXPECT_LT(with, 0.004);
+  EXPECT_GT(without, 2.0 * with);
 }
 
 TEST(StereoTracker, RejectsBadOptionsAndRigs) {
