@@ -16,36 +16,44 @@ namespace {
 
 using attention_testing::TestImage;
 
-// The moments by definition, in doubles, pixel by pixel: every grid point
-// (x0g + i step, y0g + j step) of the window that is not excised. Shares no
-// code with window_moments; the grid origin is the one its header documents
-// (centred in the clipped window).
-BlobMoments brute_force(const TestImage& img, PixelRect w, int step, std::uint8_t threshold,
-                        const std::vector<PixelRect>& excised = {}) {
+// Every grid point (x0g + i step, y0g + j step) of the window, clipped to
+// the image, that is not excised, in order: the sampling by definition.
+// Shares no code with window_moments; the grid origin is the one its header
+// documents (centred in the clipped window).
+template <typename Visit>
+void for_each_sample(const TestImage& img, PixelRect w, int step, const std::vector<PixelRect>& excised,
+                     Visit&& visit) {
   w = w.intersect(PixelRect{0, 0, img.width, img.height});
-  BlobMoments m;
-  m.step = step;
-  if (w.empty()) return m;
+  if (w.empty()) return;
   const int nx = (w.width() + step - 1) / step, ny = (w.height() + step - 1) / step;
   const int gx = w.x0 + ((w.width() - 1) - (nx - 1) * step) / 2;
   const int gy = w.y0 + ((w.height() - 1) - (ny - 1) * step) / 2;
-  double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
       const int x = gx + i * step, y = gy + j * step;
       bool cut = false;
       for (const PixelRect& e : excised) cut = cut || e.contains(x, y);
-      if (cut) continue;
-      ++m.pixels_examined;
-      if (img.at(x, y) < threshold) continue;
-      n += 1;
-      sx += x;
-      sy += y;
-      sxx += double(x) * x;
-      syy += double(y) * y;
-      sxy += double(x) * y;
+      if (!cut) visit(x, y, img.at(x, y));
     }
   }
+}
+
+// The moments by definition, in doubles, pixel by pixel.
+BlobMoments brute_force(const TestImage& img, PixelRect w, int step, std::uint8_t threshold,
+                        const std::vector<PixelRect>& excised = {}) {
+  BlobMoments m;
+  m.step = step;
+  double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  for_each_sample(img, w, step, excised, [&](int x, int y, int value) {
+    ++m.pixels_examined;
+    if (value < threshold) return;
+    n += 1;
+    sx += x;
+    sy += y;
+    sxx += double(x) * x;
+    syy += double(y) * y;
+    sxy += double(x) * y;
+  });
   m.bright_samples = static_cast<long>(n);
   if (n == 0) return m;
   m.m00_px = n * step * step;
@@ -249,28 +257,18 @@ struct SupportTruth {
 };
 SupportTruth brute_force_support(const TestImage& img, PixelRect w, int step, std::uint8_t support,
                                  const std::vector<PixelRect>& excised) {
-  w = w.intersect(PixelRect{0, 0, img.width, img.height});
   SupportTruth t;
-  const int nx = (w.width() + step - 1) / step, ny = (w.height() + step - 1) / step;
-  const int gx = w.x0 + ((w.width() - 1) - (nx - 1) * step) / 2;
-  const int gy = w.y0 + ((w.height() - 1) - (ny - 1) * step) / 2;
   double sx = 0, sy = 0, sb = 0;
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const int x = gx + i * step, y = gy + j * step;
-      bool cut = false;
-      for (const PixelRect& e : excised) cut = cut || e.contains(x, y);
-      if (cut) continue;
-      if (img.at(x, y) < support) {
-        sb += img.at(x, y);
-        ++t.background_samples;
-        continue;
-      }
-      ++t.samples;
-      sx += x;
-      sy += y;
+  for_each_sample(img, w, step, excised, [&](int x, int y, int value) {
+    if (value < support) {
+      sb += value;
+      ++t.background_samples;
+      return;
     }
-  }
+    ++t.samples;
+    sx += x;
+    sy += y;
+  });
   if (t.samples > 0) t.cx = sx / t.samples, t.cy = sy / t.samples;
   if (t.background_samples > 0) t.background = sb / t.background_samples;
   return t;
