@@ -161,9 +161,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
       return r->verdict == WindowVerdict::kValid;
     });
     if (flying && o_.detect_impacts && any_valid && !any_used()) {
-      const Track first = track;
-      const int gated_first = report.gated_out;
-      const FieldReport::TrackPoint first_point = report.track_points.back();
+      const UpdateOutcome first = outcome_of(track, mine, report);
       track = saved;
       report.gated_out = gated_before;
       track.filter = before[k];
@@ -179,12 +177,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
         ++report.impacts_detected;
         impact_found = true;
       } else {  // not an impact after all: keep the plain prediction
-        track = first;
-        report.gated_out = gated_first;
-        for (WindowRecord* r : mine) r->used = false;
-        // update_track replaced this track's point with the retry's.
-        std::erase_if(report.track_points, [&](const FieldReport::TrackPoint& p) { return p.track_id == track.id; });
-        report.track_points.push_back(first_point);
+        restore(track, first, mine, report);
       }
     }
     if (flying && !impact_found && o_.manoeuvre_velocity_sigma_m_s > 0.0)
@@ -211,11 +204,7 @@ void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const
   // Only a ball another camera confirms: with no centroid used the impact
   // retry has decided; with all used there is nothing to retry.
   if (used == 0 || used >= valid) return;
-  const Track first = track;
-  const int gated_first = report.gated_out;
-  const FieldReport::TrackPoint first_point = report.track_points.back();
-  std::vector<bool> used_first;
-  for (const WindowRecord* r : records) used_first.push_back(r->used);
+  const UpdateOutcome first = outcome_of(track, records, report);
   // From the state before this field's prediction (after its impacts), so
   // that the velocity change shows in the predicted position as well.
   track = pre_update;
@@ -224,17 +213,29 @@ void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const
   if (pre_update.out_of_view) track.filter.predict_in_flight(t_mid_s);
   else track.filter.predict(t_mid_s);
   report.gated_out = gated_before;
-  for (WindowRecord* r : records) r->used = false;
   update_track(track, t_mid_s, records, report);
   if (count_used() > used) {
     ++report.manoeuvres;
     return;
   }
-  track = first;
-  report.gated_out = gated_first;
-  for (std::size_t i = 0; i < records.size(); ++i) records[i]->used = used_first[i];
+  restore(track, first, records, report);
+}
+
+StereoTracker::UpdateOutcome StereoTracker::outcome_of(const Track& track, std::span<WindowRecord* const> records,
+                                                       const FieldReport& report) {
+  UpdateOutcome o{track, report.gated_out, {}, report.track_points.back()};
+  for (const WindowRecord* r : records) o.used.push_back(r->used);
+  return o;
+}
+
+void StereoTracker::restore(Track& track, const UpdateOutcome& outcome, std::span<WindowRecord* const> records,
+                            FieldReport& report) {
+  track = outcome.track;
+  report.gated_out = outcome.gated_out;
+  for (std::size_t i = 0; i < records.size(); ++i) records[i]->used = outcome.used[i];
+  // The retry's update_track replaced this track's point with its own.
   std::erase_if(report.track_points, [&](const FieldReport::TrackPoint& p) { return p.track_id == track.id; });
-  report.track_points.push_back(first_point);
+  report.track_points.push_back(outcome.point);
 }
 
 void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> images,

@@ -243,6 +243,19 @@ class StereoTracker {
                    std::vector<WindowMeasurement>& measurements, FieldReport& report) const;
   void update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,
                     FieldReport& report);
+  /// One update's outcome (the track, the windows it used, its point and
+  /// gate count in the report), so that a retry from another prediction can
+  /// go back to it.
+  struct UpdateOutcome {
+    Track track;
+    int gated_out = 0;
+    std::vector<bool> used;
+    FieldReport::TrackPoint point;
+  };
+  static UpdateOutcome outcome_of(const Track& track, std::span<WindowRecord* const> records,
+                                  const FieldReport& report);
+  static void restore(Track& track, const UpdateOutcome& outcome, std::span<WindowRecord* const> records,
+                      FieldReport& report);
   /// The manoeuvre retry (StereoTrackerOptions::manoeuvre_velocity_sigma_m_s):
   /// `pre_update` is the track before update_track, `last` its filter
   /// before this field's prediction.
