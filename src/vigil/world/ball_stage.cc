@@ -276,7 +276,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         continue;
       }
       const double unseen = step.t_s - slot.t_last_seen_s;
-      const double reach = o.ball_filter.max_speed_m_s * unseen + o.balls.kick_reach_margin_m;
+      const double reach = o.kick_reach_m(unseen);
       const double dist = (z.p_F_m - slot.p_last_seen_m).norm();
       if (dist < reach) pairs.add(i, j, kKickCostOffset + dist / reach, /*kick=*/true);
     }

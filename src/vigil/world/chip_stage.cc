@@ -124,7 +124,7 @@ bool on_robot(const ChipContext& c, const BallSlot& slot) {
 bool restart_flight_at_measured_centre(const ChipContext& c, BallSlot& slot, std::span<bool> used,
                                        std::span<bool> claimed) {
   FlightState& f = slot.flight;
-  const double reach = c.o.ball_filter.max_speed_m_s * (c.step.t_s - slot.t_last_seen_s) + c.o.balls.kick_reach_margin_m;
+  const double reach = c.o.kick_reach_m(c.step.t_s - slot.t_last_seen_s);
   int best = -1;
   double best_d = reach;
   for (int i = 0; i < static_cast<int>(used.size()); ++i) {

@@ -105,6 +105,12 @@ struct TrackerOptions {
 
   /// Checks ranges; on failure says which option, its value and the rule.
   bool IsValid(std::string* error) const;
+
+  /// How far a ball unseen for unseen_s may be from where it was last seen
+  /// after a kick or a hit: no kick is faster than max_speed.
+  double kick_reach_m(double unseen_s) const {
+    return ball_filter.max_speed_m_s * unseen_s + balls.kick_reach_margin_m;
+  }
 };
 
 /// Calls v(name, value&) for every option, with the dotted name used in
