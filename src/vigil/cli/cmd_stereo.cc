@@ -43,6 +43,7 @@ struct StereoArgs {
   double manoeuvre_sigma_m_s = StereoTrackerOptions{}.manoeuvre_velocity_sigma_m_s;
   bool no_impact_detection = false;
   bool no_held_mode = false;
+  bool no_sphere_centroid = false;
   bool quiet = false;
 };
 
@@ -121,6 +122,7 @@ int run_stereo_command(const StereoArgs& a) {
   o.search.threshold = static_cast<std::uint8_t>(a.threshold);
   o.detect_impacts = !a.no_impact_detection;
   o.flight.held.enabled = !a.no_held_mode;
+  o.sphere_centroid = !a.no_sphere_centroid;
   std::unique_ptr<StereoTracker> tracker;
   try {
     tracker = std::make_unique<StereoTracker>(rig.rig, o);
@@ -215,6 +217,8 @@ void setup_stereo(CLI::App& app) {
   cmd->add_flag("--no-impact-detection", a->no_impact_detection, "trust the impacts file alone");
   cmd->add_flag("--no-held-mode", a->no_held_mode,
                 "balls only fly (a bat-juggling robot's): no hand model in the observer");
+  cmd->add_flag("--no-sphere-centroid", a->no_sphere_centroid,
+                "take the centroids for the centre's projection (no correction for the sphere's perspective image)");
   cmd->add_flag("--quiet", a->quiet, "no summary");
   cmd->callback([a] {
     if (const int rc = run_stereo_command(*a); rc != 0) throw CLI::RuntimeError(rc);

@@ -1,5 +1,7 @@
 #include "vigil/world/stereo_tracker.h"
 
+#include "vigil/cameras/sphere_image.h"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -379,15 +381,20 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
     if (r->window.predicted_in_frame) any_in_frame = true;
     if (r->verdict != WindowVerdict::kValid) continue;
     const PinholeCamera& camera = rig_.camera(r->camera);
-    const auto in = track.filter.pixel_innovation(camera, r->centroid_px, r->covariance_px2, exposure);
+    // The centre's pixel: the shift varies by 1e-4 px per mm, so the
+    // prediction places it well enough.
+    const Eigen::Vector2d centre_px =
+        o_.sphere_centroid && !r->edge_cut ? Eigen::Vector2d(r->centroid_px - sphere_image_offset_px(camera, predicted_m, o_.ball_radius_m))
+                                           : r->centroid_px;
+    const auto in = track.filter.pixel_innovation(camera, centre_px, r->covariance_px2, exposure);
     if (!in || in->nis > o_.gate_chi2) {
       ++report.gated_out;
       continue;
     }
-    track.filter.apply_pixel_update(camera, r->centroid_px, r->covariance_px2, *in, exposure);
+    track.filter.apply_pixel_update(camera, centre_px, r->covariance_px2, *in, exposure);
     r->used = true;
     measured = true;
-    raw.push_back({r->camera, r->centroid_px, std::sqrt(r->covariance_px2(0, 0))});
+    raw.push_back({r->camera, centre_px, std::sqrt(r->covariance_px2(0, 0))});
   }
   for (WindowRecord* r : records) {
     if (!r->window.predicted_in_frame && !r->used) continue;

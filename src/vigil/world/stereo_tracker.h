@@ -67,6 +67,12 @@ struct StereoTrackerOptions {
     return b;
   }();
   double ball_radius_m = 0.035;
+  /// Correct each measured centroid for the sphere's perspective image
+  /// (cameras/sphere_image.h: the silhouette's centroid lies outward of the
+  /// centre's projection, by up to 0.1 px), at the track's prediction, so
+  /// that the triangulation and the updates see the centre's pixel. A
+  /// centre placed from a cut blob's far edge (edge_cut) needs none.
+  bool sphere_centroid = true;
   /// Exposure time: a moving ball smears over |image velocity| * exposure
   /// pixels, which the window size and the ballness test allow for. Image
   /// times are mid-exposure, where the centroid of the smear is.
