@@ -4,6 +4,7 @@
 #include "vigil/testing/shared_data.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <fstream>
 #include <sstream>
@@ -35,6 +36,25 @@ TEST(EvalCli, ScoresAScenarioInOneCommandAsSimThenEvalDoes) {
   const std::string a = read_all(dir / "one.json"), b = read_all(dir / "two.json");
   EXPECT_FALSE(a.empty());
   EXPECT_EQ(a, b);
+}
+
+// Issue 3's accuracy targets at 0 % loss, on the grSim capture of passes
+// (3 mm noise), by the project's own eval command: ball RMSE at most 3 mm
+// and median at most 2 mm (placements left out: the ball is moved by
+// hand), robots at most 3 mm. Measured 2.52 / 1.81 mm, robots 2.83 mm.
+TEST(EvalCli, ThePassesCaptureMeetsTheAccuracyTargets) {
+  VIGIL_REQUIRE_SHARED(log, "grsim/passes.log");
+  const auto dir = testing::temp_dir("eval_targets");
+  const std::string prefix = log.string().substr(0, log.string().size() - 4);
+  testing::Child eval({testing::vigil_binary(), "eval", "--capture", prefix, "--json", (dir / "passes.json").string()});
+  ASSERT_EQ(eval.wait_exit(milliseconds(60000)), 0) << eval.output();
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "passes.json"));
+  const auto& ball = j.at("ball_position_without_placements_m");
+  EXPECT_LE(ball.at("rmse").get<double>(), 0.003);
+  EXPECT_LE(ball.at("median").get<double>(), 0.002);
+  EXPECT_LE(j.at("robot_position_m").at("rmse").get<double>(), 0.003);
+  EXPECT_GE(j.at("primary_within_100mm_share").get<double>(), 0.99);
+  EXPECT_EQ(j.at("takeovers").get<int>(), j.at("placements").get<int>()) << "only placements may move the ball far";
 }
 
 TEST(EvalCli, UnknownScenarioIsNamed) {

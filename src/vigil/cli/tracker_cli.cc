@@ -27,6 +27,15 @@ std::string tracker_summary(const Tracker& t) {
                    c.chip_flights_aborted, cm.damping_z,
                    cm.damping_xy_first_hop,
                    cm.damping_xy_other_hops, ce.z_n, ce.xy_first_n, ce.xy_other_n);
+  const FieldWalls& w = t.data().walls;
+  std::string faces;
+  static constexpr const char* kWallNames[] = {"+x", "-x", "+y", "-y", "+x goal", "-x goal"};
+  for (std::size_t k = 0; k < w.walls.size(); ++k) {
+    const FieldWalls::Wall& wall = w.walls[k];
+    const char* state = wall.state == WallState::kKnown ? "known" : wall.state == WallState::kUnknown ? "beyond" : "presumed";
+    faces += fmt::format("{}{} {:.3f} m {}", k ? ", " : "", kWallNames[k], wall.state == WallState::kUnknown ? wall.farthest_m : wall.face_m, state);
+  }
+  s += fmt::format("walls: {} bounces, {} followed as hops; {}\n", c.wall_bounces, c.wall_hops, faces);
   s += fmt::format("input problems: {} duplicate frames, {} late frames folded in, {} too late (dropped), "
                    "{} time-jump resets, {} invalid detections, {} frames from cameras beyond {}, "
                    "{} duplicate robot ids, {} ball observations dropped\n",

@@ -83,6 +83,11 @@ class BallFilter {
     s_kick_m_s_ = x_.tail<2>().norm() / std::max(model.k_switch, 1e-3);
   }
 
+  /// The ball slides again from its current speed: a wall reversed its
+  /// motion against its spin, so the floor's friction brakes it hard until
+  /// it rolls at k_switch of that speed.
+  void restart_slide() { s_kick_m_s_ = x_.tail<2>().norm(); }
+
   /// Takes over a ball from another filter (the chip filter, on landing):
   /// state, covariance and time as given; the ball slides from speed
   /// kick_speed on.

@@ -66,6 +66,8 @@ struct FieldGeometry {
   double field_length_m = 12.0;
   double field_width_m = 9.0;
   double boundary_width_m = 0.3;
+  double goal_width_m = 1.8;
+  double goal_depth_m = 0.18;
   double ball_radius_m = 0.0215;
   double max_robot_radius_m = 0.09;
   std::vector<CameraCalibration> cameras;

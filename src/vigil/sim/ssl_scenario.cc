@@ -143,7 +143,8 @@ class World {
     FieldGeometry g;
     g.field_length_m = o_.field_length_m;
     g.field_width_m = o_.field_width_m;
-    g.boundary_width_m = kFloorMargin_m;  // where the wall stands
+    // Where the wall stands, unless told to publish otherwise.
+    g.boundary_width_m = o_.published_boundary_width_m >= 0 ? o_.published_boundary_width_m : kFloorMargin_m;
     for (const SimCamera& c : cameras_)
       g.cameras.push_back(CameraCalibration{c.id, c.model.centre_F_m(), c.model.parameters()});
     g.straight = o_.published_ball;
@@ -239,7 +240,18 @@ class World {
         if (std::abs(ball_.p_m[a]) <= wall[a]) continue;
         const double side = ball_.p_m[a] > 0 ? 1.0 : -1.0;
         ball_.p_m[a] = side * wall[a];
-        if (ball_.v_m_s[a] * side > 0) ball_.v_m_s[a] *= -o_.wall_restitution;
+        const double vn = ball_.v_m_s[a] * side;
+        if (vn > 0) {
+          ball_.v_m_s[a] *= -o_.wall_restitution;
+          ball_.v_m_s[1 - a] *= o_.wall_tangential_keep;
+          // A rolling ball climbs the wall on its spin and hops off it.
+          const double vz = o_.wall_hop_per_speed * vn;
+          if (!ball_.airborne && vz * vz > 2.0 * kGravity_m_s2 * flight_.min_hop_height_m) {
+            ball_.v_m_s.z() = vz;
+            ball_.airborne = true;
+            ball_.hops = 0;
+          }
+        }
         if (!ball_.airborne) ball_s_kick_ = ball_.v_m_s.head<2>().norm();
       }
     }

@@ -86,6 +86,14 @@ struct ScenarioOptions {
   double unix_epoch_s = 1.7e9;      // t_capture is Unix time, as in real vision
   double robot_restitution = 0.5;
   double wall_restitution = 0.4;    // the boundary wall at the edge of the 0.7 m margins
+  double wall_tangential_keep = 1.0;  // speed along the wall kept in a bounce
+  /// A ball rolling into the wall climbs it and hops back with this upward
+  /// speed per m/s of its speed into the wall (grSim's: about 0.25; 0: it
+  /// stays on the floor).
+  double wall_hop_per_speed = 0.0;
+  /// The boundary width the geometry publishes; < 0: where the wall really
+  /// stands (grSim's end walls stand further out than it says).
+  double published_boundary_width_m = -1.0;
 };
 
 /// Applies a named scenario's settings (match, passes, chips, false-balls,

@@ -40,10 +40,26 @@ void finish_rolling_fit(StepContext& c, BallSlot& slot) {
   }
 }
 
+// A rolling ball bounced off a wall: it hops off it in the air when fast
+// enough (the chip stage follows it), else rolls back along the wall
+// model's velocity, its spread added to the filter's.
+void bounce_off_wall(StepContext& c, BallSlot& slot, const WallBounce& b, int observation) {
+  ++c.d.counters.wall_bounces;
+  finish_rolling_fit(c, slot);
+  slot.dribbler_robot = -1;
+  if (hop_off_wall(c.chip, slot, b, observation)) return;
+  const WallOptions& o = c.o.walls;
+  slot.filter.set_motion(position_after(b, c.step.t_s), b.v_out_m_s, 0.005,
+                         std::hypot(o.restitution_sigma * b.normal_speed_m_s, 0.1));
+  slot.filter.restart_slide();
+  start_chip_watch(c.chip, slot);
+}
+
 // 1. predict
 void predict_slot(StepContext& c, BallSlot& slot) {
   const Eigen::Vector2d p0 = slot.filter.position();
   const Eigen::Vector2d v0 = slot.filter.velocity();
+  const TimeS t0 = slot.filter.time();
   slot.filter.predict(c.step.t_s, c.d.ball_model, c.o.ball_filter);
   if (slot.dribbler_robot >= 0) {
     for (std::size_t b = 0; b < c.s.bodies.size(); ++b) {
@@ -59,6 +75,8 @@ void predict_slot(StepContext& c, BallSlot& slot) {
     ++c.d.counters.bounces_predicted;
     finish_rolling_fit(c, slot);
     start_chip_watch(c.chip, slot);  // a ball that hits a robot may hop off it
+  } else if (auto wall = bounce_off_walls(c.d.walls, p0, v0, t0, c.step.t_s, c.o.contact.ball_radius_m, c.o.walls)) {
+    bounce_off_wall(c, slot, *wall, /*observation=*/-1);
   }
 }
 
@@ -288,6 +306,26 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     const double w = z.weight / cameras.options().max_confidence;
     BallSlot& slot = d.balls[p.track];
     claimed[p.observation] = true;
+    // Outside the gate, short of where it would have rolled, at the
+    // farthest place balls have reached towards a wall not yet known: it
+    // came back off that wall, which now is known.
+    std::optional<WallBounce> wall;
+    if (p.kick && !slot.flight.active) {
+      std::optional<Eigen::Vector3d> camera;
+      for (const BallSighting& s : step.ball_sightings)
+        if (s.joined == p.observation) camera = cameras.centre(s.camera_slot);
+      wall = bounce_off_frontier(d.walls, slot.p_last_seen_m, slot.filter.velocity(), slot.t_last_seen_s, z.p_F_m,
+                                 step.t_s, o.contact.ball_radius_m, camera, o.walls);
+    }
+    if (wall) {
+      confirm_wall(d.walls, wall->wall, wall->p_contact_m, o.contact.ball_radius_m);
+      bounce_off_wall(c, slot, *wall, p.observation);
+      slot.seen_this_step = true;
+      if (slot.flight.active) return;
+      slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), o.ball_filter);
+      watch_for_chip(c.chip, slot, p.observation);
+      return;
+    }
     if (p.kick) {
       const Eigen::Vector2d v_guess = kick_velocity_guess(c, slot, z.p_F_m);
       slot.filter.restart_velocity(v_guess, o.ball_filter);
@@ -382,6 +420,8 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       slot.miss_streak = 0;
       slot.t_last_seen_s = step.t_s;
       slot.p_last_seen_m = slot_position(slot);
+      if (slot.seen_count >= o.balls.min_seen_to_become_primary && !slot.flight.active)
+        note_ball_seen(d.walls, slot.p_last_seen_m, o.contact.ball_radius_m);
       slot.visibility += 0.3 * (1.0 - slot.visibility);
       slot.hidden = false;
       if (!slot.flight.active && (slot.dribbler_robot < 0 || slot.filter.velocity().norm() > 0.05)) {

@@ -386,6 +386,54 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   kicked->seen_this_step = true;
 }
 
+bool hop_off_wall(const ChipContext& c, BallSlot& slot, const WallBounce& b, int observation) {
+  const WallOptions& o = c.o.walls;
+  const double g = c.o.chips.filter.gravity_m_s2;
+  if (!c.o.chips.enabled || slot.flight.active || b.hop_vz_m_s * b.hop_vz_m_s / (2.0 * g) < o.min_hop_height_m)
+    return false;
+  // The prior at the contact: where the rolling filter had the ball, and
+  // the wall model's velocity with its spread (restitution along the
+  // normal, the kept share along the wall, the climb's upward speed).
+  ChipFilter::Vec6 x;
+  const double r = c.o.contact.ball_radius_m;
+  x << b.p_contact_m, r + 1e-4, b.v_out_m_s, b.hop_vz_m_s;
+  const Eigen::Vector2d n = b.normal;
+  const Eigen::Vector2d t(-n.y(), n.x());
+  const double vn = b.normal_speed_m_s;
+  const double vt = std::abs(b.v_in_m_s.dot(t));
+  const double sn = o.restitution_sigma * vn, st = o.tangential_keep_sigma * vt + 0.05, sz = o.hop_sigma * vn;
+  ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
+  P.topLeftCorner<2, 2>() = slot.filter.covariance().topLeftCorner<2, 2>();
+  P(2, 2) = 1e-6;
+  P.block<2, 2>(3, 3) = sn * sn * n * n.transpose() + st * st * t * t.transpose();
+  P(5, 5) = sz * sz;
+  FlightState& f = slot.flight;
+  f.filter.init_state(x, P, b.t_contact_s, r);
+  f.filter.predict(std::max(c.step.t_s, b.t_contact_s), c.d.chip_model, c.o.chips.filter);
+  f.active = true;
+  f.t_kick_s = b.t_contact_s;
+  f.missed_frames = 0;
+  f.seen_this_step = false;
+  slot.dribbler_robot = -1;
+  slot.chip_watch.clear();
+  ++c.d.counters.wall_hops;
+  if (observation < 0) return true;
+  for (const BallSighting& s : c.step.ball_sightings) {
+    if (s.joined != observation) continue;
+    if (!std::isnan(s.z_m)) {
+      const auto in = f.filter.innovation_point(Eigen::Vector3d(s.p_F_m.x(), s.p_F_m.y(), s.z_m),
+                                                sighting_weight(c, s), c.o.chips.filter);
+      f.filter.update_point(in);
+    } else {
+      const Eigen::Vector3d centre = c.cameras.centre(s.camera_slot);
+      if (centre.z() <= f.filter.position().z() + 0.1) continue;
+      f.filter.update(centre, f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter));
+    }
+    f.seen_this_step = true;
+  }
+  return true;
+}
+
 bool near_flight_projection(const ChipContext& c, const BallSlot& flying, const Eigen::Vector2d& p_F_m,
                             double radius_m) {
   const Eigen::Vector3d p = flying.flight.filter.position();

@@ -20,6 +20,7 @@
 #include "vigil/association/camera_registry.h"
 #include "vigil/association/joiner.h"
 #include "vigil/world/ball_robot_contact.h"
+#include "vigil/world/ball_wall_contact.h"
 #include "vigil/world/tracker_data.h"
 #include "vigil/world/tracker_options.h"
 
@@ -58,6 +59,14 @@ void start_kick_watch(const ChipContext& c, const BallSlot& kicked);
 /// chip, makes the kicked hypothesis fly. flight_claimed marks the joined
 /// observations that flying balls took (not the kicked ball's).
 void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed);
+
+/// The rolling slot bounced off a wall (world/ball_wall_contact.h) fast
+/// enough to hop: it flies from the contact with the wall model's velocity
+/// and its uncertainty as the prior, so that the first sightings already
+/// land on the hop's ground projections. If observation >= 0, that joined
+/// observation's sightings update the flight at once. Returns false (and
+/// changes nothing) when the hop would be too low to follow.
+bool hop_off_wall(const ChipContext& c, BallSlot& slot, const WallBounce& b, int observation);
 
 /// Ground projections of a flying slot in each active camera; whether p is
 /// within radius of any of them (a hypothesis started on another camera's

@@ -26,6 +26,7 @@ Tracker::Tracker(TrackerOptions options) : options_(options), cameras_(options.c
   if (!options_.IsValid(&error)) throw std::invalid_argument(error);
   data_.ball_model = geometry_.straight;
   data_.chip_model = geometry_.chip;
+  data_.walls = walls_from_geometry(geometry_, data_.walls);
   history_.resize(options_.history_s > 0 ? kHistoryCapacity : 0);
 }
 
@@ -33,6 +34,7 @@ void Tracker::set_geometry(const FieldGeometry& geometry) {
   geometry_ = geometry;
   geometry_set_ = true;
   cameras_.set_calibration(geometry);
+  data_.walls = walls_from_geometry(geometry, data_.walls);
   // Published parameters stand until the ball has shown what it really does.
   const double learned_roll = data_.ball_model.acc_roll_m_s2;
   data_.ball_model = geometry.straight;
@@ -92,6 +94,7 @@ void Tracker::reset() {
   fresh.chip_damping = data_.chip_damping;
   fresh.slide = data_.slide;
   fresh.deceleration = data_.deceleration;  // the floor did not change
+  fresh.walls = data_.walls;                // nor the walls
   fresh.next_ball_track_id = data_.next_ball_track_id;
   data_ = fresh;
   history_size_ = 0;
@@ -331,6 +334,11 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
       const RobotBody body{r.head<2>(), r(2), r.segment<2>(3), r(5)};
       x << dribbled_position(body, s.dribble_offset_R_m), dribbled_velocity(body, s.dribble_offset_R_m);
       b.dribbled = true;
+    } else if (auto wall = bounce_off_walls(data_.walls, s.filter.position(), s.filter.velocity(), s.filter.time(), t,
+                                            options_.contact.ball_radius_m, options_.walls)) {
+      // Between steps too, a ball does not roll through a known wall (the
+      // next step's prediction bounces it the same way).
+      x << position_after(*wall, t), wall->v_out_m_s;
     }
     b.p_F_m << x.head<2>(), options_.contact.ball_radius_m;
     b.v_F_m_s << x.tail<2>(), 0.0;

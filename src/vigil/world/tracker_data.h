@@ -146,6 +146,8 @@ struct TrackerCounters {
   std::uint64_t ball_tracks_created = 0;
   std::uint64_t kicks = 0;
   std::uint64_t bounces_predicted = 0;
+  std::uint64_t wall_bounces = 0;         // off the boundary walls and the goals' backs
+  std::uint64_t wall_hops = 0;            // of them, followed as a hop in the air
   std::uint64_t chips_detected = 0;
   std::uint64_t flights_from_heights = 0;  // flights started from a reported height
   std::uint64_t flights_restarted = 0;     // hit in the air, seen at a reported height off the flight
@@ -169,6 +171,7 @@ struct TrackerData {
   ChipDampingEstimate chip_damping;
   SlideEstimate slide;
   BallDecelerationEstimator deceleration;
+  FieldWalls walls;  // where they stand: published, then what balls showed
   std::optional<KickEvent> kick;
   KickWatch kick_watch;
   TrackerCounters counters;

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace vigil {
 
 bool TrackerOptions::IsValid(std::string* error) const {
@@ -19,6 +21,11 @@ bool TrackerOptions::IsValid(std::string* error) const {
   if (!(balls.seen_gain > 0 && balls.seen_gain <= 1)) return fail("balls.seen_gain", balls.seen_gain, "must be in (0, 1]");
   if (!(balls.miss_penalty > 0 && balls.miss_penalty < 1)) return fail("balls.miss_penalty", balls.miss_penalty, "must be in (0, 1)");
   if (!(balls.gate_chi2 > 0)) return fail("balls.gate_chi2", balls.gate_chi2, "must be > 0");
+  if (!(walls.restitution >= 0 && walls.restitution <= 1)) return fail("walls.restitution", walls.restitution, "must be in [0, 1]");
+  if (!(walls.tangential_keep >= 0 && walls.tangential_keep <= 1)) return fail("walls.tangential_keep", walls.tangential_keep, "must be in [0, 1]");
+  if (!(walls.hop_per_speed >= 0 && walls.hop_per_speed <= 2)) return fail("walls.hop_per_speed", walls.hop_per_speed, "must be in [0, 2]");
+  if (!(walls.restitution_sigma > 0 && walls.tangential_keep_sigma > 0 && walls.hop_sigma > 0))
+    return fail("walls.*_sigma", std::min({walls.restitution_sigma, walls.tangential_keep_sigma, walls.hop_sigma}), "must be > 0");
   if (!(history_s >= 0 && history_s <= 2)) return fail("history_s", history_s, "must be in [0, 2] s");
   if (!(same_instant_tolerance_s >= 0 && same_instant_tolerance_s < 0.01)) return fail("same_instant_tolerance_s", same_instant_tolerance_s, "must be in [0, 0.01) s");
   if (!(max_time_jump_s > history_s)) return fail("max_time_jump_s", max_time_jump_s, "must exceed history_s");

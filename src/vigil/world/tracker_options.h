@@ -10,6 +10,7 @@
 #include "vigil/filters/chip_fit.h"
 #include "vigil/filters/robot_filter.h"
 #include "vigil/world/ball_robot_contact.h"
+#include "vigil/world/ball_wall_contact.h"
 
 #include <string>
 
@@ -91,6 +92,7 @@ struct TrackerOptions {
   BallHypothesesOptions balls;
   RobotTrackingOptions robots;
   ContactOptions contact;
+  WallOptions walls;
   ChipOptions chips;
   DecelerationEstimatorOptions deceleration;
   bool learn_deceleration = true;    // replace acc_roll by what the ball does
@@ -185,6 +187,17 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("contact.robot_radius_m", o.contact.robot_radius_m);
   v("contact.restitution", o.contact.restitution);
   v("contact.tangential_keep", o.contact.tangential_keep);
+  v("walls.enabled", o.walls.enabled);
+  v("walls.restitution", o.walls.restitution);
+  v("walls.tangential_keep", o.walls.tangential_keep);
+  v("walls.hop_per_speed", o.walls.hop_per_speed);
+  v("walls.restitution_sigma", o.walls.restitution_sigma);
+  v("walls.tangential_keep_sigma", o.walls.tangential_keep_sigma);
+  v("walls.hop_sigma", o.walls.hop_sigma);
+  v("walls.min_hop_height_m", o.walls.min_hop_height_m);
+  v("walls.min_normal_speed_m_s", o.walls.min_normal_speed_m_s);
+  v("walls.min_shortfall_m", o.walls.min_shortfall_m);
+  v("walls.frontier_reach_m", o.walls.frontier_reach_m);
   v("learn_deceleration", o.learn_deceleration);
   v("same_instant_tolerance_s", o.same_instant_tolerance_s);
   v("history_s", o.history_s);

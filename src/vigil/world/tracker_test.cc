@@ -119,6 +119,69 @@ TEST(Tracker, ReportedHeightsAreFollowedInTheAir) {
   EXPECT_LT(std::sqrt(sum2 / airborne), 0.01) << "over " << airborne << " airborne packets";
 }
 
+// Walls as grSim's: they stand 0.4 m further out than the geometry says,
+// and a ball rolling into one comes back at half its speed, hopping off it
+// in the air. Seen from one camera the hop's ground projection runs towards
+// the camera, away from the ball; the wall model (world/ball_wall_contact.h)
+// finds where a wall stands from the first bounce off it, and from then on
+// follows the hops off it. Scored: the frames of the hops off walls that a
+// ball had bounced off before (the first bounce off each wall is seen only
+// once the ball comes back).
+struct HopError {
+  double rmse_m = 0.0;
+  int frames = 0;
+};
+HopError error_in_wall_hops(const sim::SimOutput& s, const TrackerOptions& o, TrackerCounters* counters) {
+  Tracker tracker(o);
+  tracker.set_geometry(s.geometry);
+  double sum2 = 0.0;
+  int n = 0;
+  bool hit_before[4] = {false, false, false, false};  // +x, -x, +y, -y
+  int hop_wall = -1;
+  for (const sim::SimPacket& p : s.packets) {
+    tracker.add_frame(p.frame);
+    const long row = s.truth.ball_at(p.frame.t_capture_s);
+    if (row < 0) continue;
+    const BallTruth& b = s.truth.balls[row];
+    const bool near_x = std::abs(b.p_m.x()) > 5.5, near_y = std::abs(b.p_m.y()) > 4.0;
+    const bool in_air = b.p_m.z() > 0.0215 + 0.005 && (near_x || near_y);  // the scenario kicks no chips
+    if (!in_air) {
+      if (hop_wall >= 0) hit_before[hop_wall] = true;
+      hop_wall = -1;
+      continue;
+    }
+    if (hop_wall < 0) hop_wall = near_x ? (b.p_m.x() > 0 ? 0 : 1) : (b.p_m.y() > 0 ? 2 : 3);
+    if (!hit_before[hop_wall]) continue;
+    const WorldState w = tracker.state_at(p.frame.t_capture_s);
+    if (w.balls.empty()) continue;
+    sum2 += (w.balls.front().p_F_m.head<2>() - b.p_m.head<2>()).squaredNorm();
+    ++n;
+  }
+  if (counters) *counters = tracker.counters();
+  return {n ? std::sqrt(sum2 / n) : 0.0, n};
+}
+
+TEST(Tracker, HopsOffTheWallsAreFollowedInTheAir) {
+  sim::ScenarioOptions so = sim::scenario("passes", 4, 90.0);
+  so.kick_speed_min_m_s = 3.0;  // hard passes: some miss and hit the wall
+  so.wall_restitution = 0.5;
+  so.wall_tangential_keep = 0.6;
+  so.wall_hop_per_speed = 0.25;
+  so.published_boundary_width_m = 0.3;  // the walls stand at 0.7 m
+  const sim::SimOutput s = sim::run_scenario(so);
+  TrackerOptions off;
+  off.walls.enabled = false;
+  TrackerCounters c;
+  const HopError with = error_in_wall_hops(s, TrackerOptions{}, &c);
+  const HopError without = error_in_wall_hops(s, off, nullptr);
+  ASSERT_GT(with.frames, 20) << "the scenario should hit the walls hard a few times";
+  EXPECT_GT(c.wall_hops, 1u);
+  // Measured 6.0 against 23.5 mm over 208 frames (seeds 5-8: 7.5-11.2
+  // against 22.7-23.7).
+  EXPECT_LT(with.rmse_m, 0.5 * without.rmse_m) << with.rmse_m << " vs " << without.rmse_m << " m over "
+                                               << with.frames << " frames in the air";
+}
+
 TEST(Tracker, FalseBallBurstsNeverTakeOverWhileTheBallIsSeen) {
   sim::ScenarioOptions o = sim::scenario("false-balls", 11, 40.0);
   const sim::SimOutput s = sim::run_scenario(o);

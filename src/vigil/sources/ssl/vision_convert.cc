@@ -68,6 +68,8 @@ FieldGeometry to_field_geometry(const RoboCup2014Legacy::Geometry::SSL_GeometryD
   if (in.field().field_length() > 0) g.field_length_m = mm_to_m(in.field().field_length());
   if (in.field().field_width() > 0) g.field_width_m = mm_to_m(in.field().field_width());
   g.boundary_width_m = mm_to_m(in.field().boundary_width());
+  if (in.field().goal_width() > 0) g.goal_width_m = mm_to_m(in.field().goal_width());
+  if (in.field().goal_depth() > 0) g.goal_depth_m = mm_to_m(in.field().goal_depth());
   for (const SSL_GeometryCameraCalibration& c : in.calib()) g.cameras.push_back(to_camera_calibration(c));
   return g;
 }
@@ -78,6 +80,8 @@ FieldGeometry to_field_geometry(const SSL_GeometryData& in) {
   if (f.field_length() > 0) g.field_length_m = mm_to_m(f.field_length());
   if (f.field_width() > 0) g.field_width_m = mm_to_m(f.field_width());
   g.boundary_width_m = mm_to_m(f.boundary_width());
+  if (f.goal_width() > 0) g.goal_width_m = mm_to_m(f.goal_width());
+  if (f.goal_depth() > 0) g.goal_depth_m = mm_to_m(f.goal_depth());
   if (f.has_ball_radius() && f.ball_radius() > 0) g.ball_radius_m = mm_to_m(f.ball_radius());
   if (f.has_max_robot_radius() && f.max_robot_radius() > 0) g.max_robot_radius_m = mm_to_m(f.max_robot_radius());
   for (const SSL_GeometryCameraCalibration& c : in.calib()) g.cameras.push_back(to_camera_calibration(c));
