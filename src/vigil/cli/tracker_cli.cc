@@ -20,8 +20,8 @@ std::string tracker_summary(const Tracker& t) {
                    c.frames, c.steps, c.ball_tracks_created, c.kicks, c.bounces_predicted, c.primary_switches);
   const BallModelChipFixedLoss& cm = t.data().chip_model;
   const ChipDampingEstimate& ce = t.data().chip_damping;
-  s += fmt::format("chips: {} detected, {} flights from reported heights ({} restarted in the air), {} landed, {} lost "
-                   "in the air; bounce damping in use z {:.2f}, xy first {:.2f}, xy other {:.2f} ({} / {} / {} bounces "
+  s += fmt::format("chips: {} detected, {} flights from reported heights ({} restarted in the air); flights "
+                   "(chips and hops off walls): {} landed, {} lost in the air; bounce damping in use z {:.2f}, xy first {:.2f}, xy other {:.2f} ({} / {} / {} bounces "
                    "measured)\n",
                    c.chips_detected, c.flights_from_heights, c.flights_restarted, c.chip_landings,
                    c.chip_flights_aborted, cm.damping_z,
