@@ -11,6 +11,9 @@ VIGIL_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libyaml-cpp-dev libfmt-dev libspdlog-dev nlohmann-json3-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev libopencv-calib3d-dev
+  # live cameras (--cam NAME=gst:PIPELINE): appsink, videoconvert, rawvideoparse,
+  # videotestsrc (base) and v4l2src, pngdec, multifilesrc (good)
+  gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   python3 python3-numpy python3-matplotlib
 )
 

@@ -177,7 +177,12 @@ void setup_stereo(CLI::App& app) {
   auto a = std::make_shared<StereoArgs>();
   CLI::App* cmd = app.add_subcommand("stereo", "Track balls in calibrated camera images (attention-controlled stereo)");
   cmd->add_option("--rig", a->rig, "rig file: OpenCV YAML with cameras (docs/outputs.md)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--cam", a->cams, "NAME=PATH per camera: image folder with times.csv, video file, or cam:N")->required();
+  cmd->add_option("--cam", a->cams,
+                  "NAME=PATH per camera: image folder with times.csv, video file, cam:N (device N), or "
+                  "gst:PIPELINE, a GStreamer pipeline ending in appsink, e.g. 'gst:v4l2src device=/dev/video0 ! "
+                  "videoconvert ! video/x-raw,format=GRAY8 ! appsink drop=true max-buffers=1' (live frames are "
+                  "stamped on the steady clock at grab; docs/stereo.md)")
+      ->required();
   cmd->add_option("--impacts", a->impacts, "impacts CSV: t_s[,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s]")->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "tracks CSV: t_s,ball_id,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,sigma_m")->required();
   cmd->add_option("--fields", a->fields, "per-field statistics CSV (default: OUT with .fields.csv)");

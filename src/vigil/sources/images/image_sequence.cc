@@ -1,4 +1,6 @@
 #include "vigil/sources/images/image_sequence.h"
+#include "vigil/sources/images/grey_frame.h"
+#include "vigil/sources/images/live_camera_source.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -7,7 +9,6 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -20,23 +21,16 @@ namespace vigil {
 namespace {
 
 namespace fs = std::filesystem;
+using image_detail::accept_frame;
+using image_detail::fmt_time;
+using image_detail::note;
+using image_detail::size_changed;
+using image_detail::to_grey;
 
-// Problems kept word for word; the counters keep counting after this.
-constexpr std::size_t kMaxProblems = 20;
 // PNG compression 1 of 9: a 1280x1024 frame writes in a few milliseconds,
 // which a recorder at camera rate needs; higher levels save little on noisy
 // sensor images and cost several times more.
 constexpr int kPngCompression = 1;
-
-void note(ImageSourceStats* stats, std::string problem) {
-  if (stats->problems.size() < kMaxProblems) stats->problems.push_back(std::move(problem));
-}
-
-std::string fmt_time(double t_s) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.9g s", t_s);
-  return buf;
-}
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
@@ -126,79 +120,10 @@ std::string read_times(const fs::path& csv, std::vector<TimedFrame>* out, ImageS
   return {};
 }
 
-// Turns a decoded frame into 8-bit grey, counting conversions. Returns an
-// error for pixel types that have no sensible grey (float images, say).
-std::string to_grey(const cv::Mat& in, cv::Mat* out, ImageSourceStats* stats) {
-  cv::Mat m = in;
-  bool converted = false;
-  if (m.depth() == CV_16U) {
-    // 12- and 16-bit sensors: keep the top 8 bits, which is what a
-    // threshold on an 8-bit image would have seen.
-    m.convertTo(m, CV_8U, 1.0 / 256.0);
-    converted = true;
-  } else if (m.depth() != CV_8U) {
-    return "pixel depth " + std::to_string(m.depth()) + " is neither 8 nor 16 bit unsigned";
-  }
-  switch (m.channels()) {
-    case 1:
-      break;
-    case 2:  // grey plus alpha
-      cv::extractChannel(m, m, 0);
-      converted = true;
-      break;
-    case 3:
-      cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
-      converted = true;
-      break;
-    case 4:
-      cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
-      converted = true;
-      break;
-    default:
-      return std::to_string(m.channels()) + " channels";
-  }
-  stats->converted += converted;
-  *out = m;
-  return {};
-}
-
 std::string frame_name(std::int64_t frame, const std::string& ext) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%06lld", static_cast<long long>(frame));
   return buf + ext;
-}
-
-// Frames of one size: the attention code sizes its buffers for the camera,
-// so a frame of another size (a different camera's file copied in, a
-// resized export) is skipped rather than delivered.
-bool size_changed(const cv::Mat& grey, cv::Size* first, const std::string& what, ImageSourceStats* stats) {
-  if (first->area() == 0) {
-    *first = grey.size();
-    return false;
-  }
-  if (grey.size() == *first) return false;
-  ++stats->unreadable;
-  note(stats, what + " is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) + " px, earlier frames " +
-                  std::to_string(first->width) + "x" + std::to_string(first->height) + "; skipped");
-  return true;
-}
-
-// The common end of a decoded video or camera frame: 8-bit grey, the size of
-// the first frame, stamped. nullopt when it is not usable (counted and
-// noted, with label naming the source).
-std::optional<CapturedImage> accept_frame(const cv::Mat& raw, double t_s, std::int64_t index,
-                                          const std::string& label, cv::Size* size, ImageSourceStats* stats) {
-  CapturedImage img;
-  if (const std::string e = to_grey(raw, &img.grey, stats); !e.empty()) {
-    ++stats->unreadable;
-    note(stats, label + ": frame " + std::to_string(index) + ": " + e);
-    return std::nullopt;
-  }
-  if (size_changed(img.grey, size, label + " frame " + std::to_string(index), stats)) return std::nullopt;
-  img.t_capture_s = t_s;
-  img.frame = index;
-  ++stats->frames;
-  return img;
 }
 
 // --- a folder of numbered frames --------------------------------------------
@@ -350,62 +275,6 @@ class VideoFileSource final : public ImageSource {
   cv::Size size_;
 };
 
-// --- a live camera ------------------------------------------------------------
-
-class LiveCameraSource final : public ImageSource {
- public:
-  LiveCameraSource(int device, cv::VideoCapture cap) : device_(device), cap_(std::move(cap)) {}
-
-  std::optional<CapturedImage> next() override {
-    while (!ended_) {
-      if (!cap_.grab()) {
-        ended_ = true;
-        note(&stats_, "cam:" + std::to_string(device_) + ": the camera stopped delivering frames after " +
-                          std::to_string(index_));
-        break;
-      }
-      // Stamped when grab() returns, on the monotonic clock that every
-      // camera of this process shares, so frames of several cameras can be
-      // matched; the exposure began one frame period and the transfer
-      // earlier, a latency the observer's delay model must absorb.
-      const double t_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-      const std::int64_t index = index_++;
-      cv::Mat raw;
-      if (!cap_.retrieve(raw) || raw.empty()) {
-        ++stats_.unreadable;
-        note(&stats_, "cam:" + std::to_string(device_) + ": frame " + std::to_string(index) + " cannot be decoded");
-        continue;
-      }
-      if (!(t_s > last_t_s_)) {  // two grabs within the clock's resolution
-        ++stats_.bad_times;
-        note(&stats_, "cam:" + std::to_string(device_) + ": frame " + std::to_string(index) +
-                          " has the same clock reading as the one before; skipped");
-        continue;
-      }
-      std::optional<CapturedImage> img =
-          accept_frame(raw, t_s, index, "cam:" + std::to_string(device_), &size_, &stats_);
-      if (!img) continue;
-      last_t_s_ = t_s;
-      return img;
-    }
-    return std::nullopt;
-  }
-  const ImageSourceStats& stats() const override { return stats_; }
-  std::string describe() const override {
-    return "camera " + std::to_string(device_) + " (" + cap_.getBackendName() + ")";
-  }
-
- private:
-  int device_;
-  cv::VideoCapture cap_;
-  std::int64_t index_ = 0;
-  double last_t_s_ = -std::numeric_limits<double>::infinity();
-  bool ended_ = false;
-  ImageSourceStats stats_;
-  cv::Size size_;
-};
-
 std::unique_ptr<ImageSource> fail(std::string* error, std::string message) {
   if (error) *error = std::move(message);
   return nullptr;
@@ -415,23 +284,9 @@ std::unique_ptr<ImageSource> fail(std::string* error, std::string message) {
 
 std::unique_ptr<ImageSource> open_image_source(const std::string& path, std::string* error) {
   if (error) error->clear();
-  if (path.rfind("cam:", 0) == 0) {
-    int device = -1;
-    if (!parse_whole(std::string_view(path).substr(4), &device) || device < 0) {
-      return fail(error, "'" + path + "': expected cam:N with N a camera number (0 for /dev/video0)");
-    }
-    cv::VideoCapture cap;
-    try {
-      cap.open(device, cv::CAP_ANY);
-    } catch (const cv::Exception& e) {
-      return fail(error, path + ": cannot open camera " + std::to_string(device) + " (" + e.err + ")");
-    }
-    if (!cap.isOpened()) {
-      return fail(error, path + ": cannot open camera " + std::to_string(device) +
-                             " (no such device, it is in use, or OpenCV has no capture backend for it)");
-    }
-    return std::make_unique<LiveCameraSource>(device, std::move(cap));
-  }
+  // Live streams (cam:N, gst:PIPELINE) are stamped at grab, not read
+  // from disk: live_camera_source.h.
+  if (is_live_source(path)) return open_live_source(path, error);
 
   const fs::path p(path);
   std::error_code ec;

@@ -1,7 +1,8 @@
 #pragma once
 // Camera frames from disk or devices: image sequences (a folder of 8-bit grey
 // frames 000000.png/.pgm... with times.csv "frame,t_s"), video files, and live
-// cameras, all through OpenCV. Each frame carries its capture time.
+// cameras (live_camera_source.h), all through OpenCV. Each frame carries its
+// capture time.
 
 #include <cstdint>
 #include <cstdio>
@@ -45,9 +46,10 @@ class ImageSource {
 };
 
 // Opens PATH as: a folder (image sequence with times.csv), a video file
-// (times from times.csv beside it, else from the container), or "cam:N"
-// (a live camera; times from a monotonic clock at grab). Errors are returned
-// in `error`, with a null source.
+// (times from times.csv beside it, else from the container), "cam:N" (a
+// camera device) or "gst:PIPELINE" (a GStreamer pipeline ending in appsink);
+// live ones are stamped on the steady clock at grab (live_camera_source.h).
+// Errors are returned in `error`, with a null source.
 // For a video V.avi the times file is V.times.csv if present (one per
 // camera in a shared folder), else times.csv in its folder; its frame column
 // counts the video's frames from 0 in decoding order.
