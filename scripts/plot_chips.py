@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Chip kicks seen at their ground projections, followed in 3D.
+"""Chip kicks (or hops off a wall) seen at their ground projections, followed in 3D.
 
 Top: the ball's height, truth against vigil's estimate (from `vigil replay
 --csv`). Bottom: the horizontal error of vigil, of vigil with chip tracking
@@ -33,6 +33,7 @@ def main():
     ap.add_argument("--csv", required=True)
     ap.add_argument("--truth", required=True)
     ap.add_argument("--baseline")
+    ap.add_argument("--baseline-label", default="vigil, chips off (rolling model only)")
     ap.add_argument("--detections")
     ap.add_argument("--from", dest="t_from", type=float, default=-1e9)
     ap.add_argument("--to", dest="t_to", type=float, default=1e9)
@@ -71,7 +72,7 @@ def main():
         bottom.scatter(t, e, s=4, color="tab:gray", label="raw detections", zorder=1)
     if a.baseline:
         t, e = err(last_output_per_frame(a.baseline))
-        bottom.plot(t, e, color="tab:orange", lw=1.0, label="vigil, chips off (rolling model only)")
+        bottom.plot(t, e, color="tab:orange", lw=1.0, label=a.baseline_label)
     t, e = err(est)
     bottom.plot(t, e, color="tab:blue", lw=1.2, label="vigil")
     bottom.set_yscale("log")
