@@ -311,8 +311,18 @@ RenderStats BallRenderer::render(const JuggleScenario& scene, int camera, std::i
         const double ux = 0.5 * (g[i10] + g[i11] - g[i00] - g[i01]), uy = 0.5 * (g[i10 + 1] + g[i11 + 1] - g[i00 + 1] - g[i01 + 1]);
         const double vx = 0.5 * (g[i01] + g[i11] - g[i00] - g[i10]), vy = 0.5 * (g[i01 + 1] + g[i11 + 1] - g[i00 + 1] - g[i10 + 1]);
         double acc = 0.0;
+        // Each pixel starts the offset cycle at its own phase. With one
+        // phase for all, the offset drifted with time inside every group of
+        // four sub-exposures, so a moving ball was sampled ahead on one side
+        // and behind on the other: its centroid leaned along the motion (up
+        // to 0.2 px, flipping at each apex). With phase x + 2y every row and
+        // column holds phases p and p + 2 (two pixels apart along a row,
+        // adjacent along a column), whose offsets are opposite, so the
+        // drift cancels along any edge; the image stays deterministic.
+        const int phase = x + 2 * y;
         for (int k = 0; k < n; ++k) {
-          const double du = kSubPixel[k % 4][0], dv = kSubPixel[k % 4][1];
+          const std::array<double, 2>& offset = kSubPixel[static_cast<std::size_t>((k + phase) & 3)];
+          const double du = offset[0], dv = offset[1];
           const double dx = cx + du * ux + dv * vx, dy = cy + du * uy + dv * vy;  // ray (dx, dy, 1)
           const double a = dx * dx + dy * dy + 1.0;
           double best = 1e300;

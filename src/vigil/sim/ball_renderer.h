@@ -8,7 +8,9 @@
 // sphere, the nearest hit is shaded Lambertian plus ambient. Perspective,
 // distortion and depth order are therefore right by construction. Several
 // sub-exposures, each at its own time and sub-pixel offset, are averaged:
-// that is both the motion blur and the anti-aliasing. Sensor noise is
+// that is both the motion blur and the anti-aliasing (each pixel cycles
+// through the offsets from its own phase, so that the offset is not tied to
+// the time and a moving ball's centroid does not lean along its motion). Sensor noise is
 // Gaussian, added to every pixel after rounding-free accumulation; a few
 // small bright distractors (static specular glints and one moving glint)
 // make the "white blob" test less trivial.

@@ -146,6 +146,46 @@ TEST(BallRenderer, MotionBlurElongatesAlongTheMotion) {
   }
 }
 
+// A blurred ball's centroid must not depend on which way it moves: the
+// sub-pixel sample offsets are an anti-aliasing pattern, not a function of
+// time. (When sub-exposure k took offset k mod 4 in every pixel, the offset
+// drifted with time inside each group of four, and the centroid at the
+// tracker's support threshold leaned along the motion by 0.10-0.13 px: an
+// error that flips sign at the top of every flight, which no filter
+// averages away.)
+TEST(BallRenderer, BlurredCentroidDoesNotDependOnTheDirectionOfMotion) {
+  const CameraRig rig = make_juggle_rig();
+  BallRenderer r(rig, clean(), 1);
+  const PinholeCamera& cam = rig.camera(0);
+  const double exposure = 0.004;
+  cv::Mat img;
+  // One binary centroid has a sampling error of its own (up to 0.1 px, with
+  // the ball's sub-pixel position): the lean is what remains on average
+  // over positions. Thresholds: vigil stereo's support and main ones, at
+  // 10 and 26 grey levels above the background.
+  for (int threshold : {24, 40}) {
+    for (const Eigen::Vector3d& v : {Eigen::Vector3d(0.0, 0.0, 4.0), Eigen::Vector3d(0.0, 0.0, 6.0), Eigen::Vector3d(3.0, 0.0, 0.0)}) {
+      const int positions = 24;
+      double lean_px = 0.0;
+      for (int i = 0; i < positions; ++i) {
+        const Eigen::Vector3d p(0.05 + 0.00037 * i, 0.0, 0.9 + 0.00023 * i);
+        Eigen::Vector2d centroid[2];
+        for (int dir = 0; dir < 2; ++dir) {
+          const JuggleScenario s = scene_of({moving(p, dir == 0 ? v : Eigen::Vector3d(-v))});
+          r.render(s, 0, 0, -0.5 * exposure, exposure, img);
+          const Blob b = blob(img, threshold);
+          ASSERT_GT(b.area, 300);
+          centroid[dir] = {b.cx, b.cy};
+        }
+        // Half the difference of the two directions, along the motion.
+        const Eigen::Vector2d along = (*cam.project(p + 0.001 * v) - *cam.project(p)).normalized();
+        lean_px += 0.5 * (centroid[0] - centroid[1]).dot(along) / positions;
+      }
+      EXPECT_LT(std::abs(lean_px), 0.04) << "threshold " << threshold << ", v " << v.transpose();
+    }
+  }
+}
+
 TEST(BallRenderer, NoiseHasTheRequestedSigmaAndDependsOnlyOnSeedCameraAndFrame) {
   JuggleRigOptions small;
   small.width_px = 320;
