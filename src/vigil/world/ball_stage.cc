@@ -45,6 +45,9 @@ void finish_rolling_fit(StepContext& c, BallSlot& slot) {
 // model's velocity, its spread added to the filter's.
 void bounce_off_wall(StepContext& c, BallSlot& slot, const WallBounce& b, int observation) {
   ++c.d.counters.wall_bounces;
+  // The kick that sent the ball there is over: what it published (its
+  // velocity, and a hop taken for its chip) would be wrong from now on.
+  if (c.d.primary >= 0 && &slot == &c.d.balls[c.d.primary]) c.d.kick.reset();
   finish_rolling_fit(c, slot);
   slot.dribbler_robot = -1;
   if (hop_off_wall(c.chip, slot, b, observation)) return;
@@ -310,7 +313,8 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     // farthest place balls have reached towards a wall not yet known: it
     // came back off that wall, which now is known.
     std::optional<WallBounce> wall;
-    if (p.kick && !slot.flight.active) {
+    // (Not a ball that a robot stopped there.)
+    if (p.kick && !slot.flight.active && !touching_robot(z.p_F_m, scratch.bodies, o.contact, 0.05)) {
       std::optional<Eigen::Vector3d> camera;
       for (const BallSighting& s : step.ball_sightings)
         if (s.joined == p.observation) camera = cameras.centre(s.camera_slot);
@@ -420,7 +424,9 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       slot.miss_streak = 0;
       slot.t_last_seen_s = step.t_s;
       slot.p_last_seen_m = slot_position(slot);
-      if (slot.seen_count >= o.balls.min_seen_to_become_primary && !slot.flight.active)
+      // Only the primary teaches where the walls stand: false balls beside
+      // the field do not.
+      if (o.walls.enabled && &slot == &d.balls[std::max(d.primary, 0)] && d.primary >= 0 && !slot.flight.active)
         note_ball_seen(d.walls, slot.p_last_seen_m, o.contact.ball_radius_m);
       slot.visibility += 0.3 * (1.0 - slot.visibility);
       slot.hidden = false;

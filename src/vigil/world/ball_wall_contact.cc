@@ -12,8 +12,9 @@ constexpr double kBeyondTolerance_m = 0.02;
 // A ball within the goal's width this far behind the goal's back is behind
 // the goal, not in it.
 constexpr double kBehindGoal_m = 0.03;
-// A known wall is moved out to a ball seen at most this far past it.
-constexpr double kKnownNudge_m = 0.1;
+// Walls stand at most this far beyond where the geometry puts them
+// (grSim's: 0.3 m); a ball further out is outside the wall.
+constexpr double kMaxWallOffset_m = 0.5;
 constexpr double kGravity_m_s2 = 9.81;
 
 double along(const Eigen::Vector2d& p, int axis, double side) { return side * p[axis]; }
@@ -32,15 +33,21 @@ FieldWalls walls_from_geometry(const FieldGeometry& g, const FieldWalls& learned
   w.walls[3] = {1, -1.0, false, half_width + b};
   w.walls[4] = {0, +1.0, true, w.half_length_m + g.goal_depth_m};
   w.walls[5] = {0, -1.0, true, w.half_length_m + g.goal_depth_m};
-  for (FieldWalls::Wall& wall : w.walls) wall.farthest_m = -wall.face_m;
+  for (FieldWalls::Wall& wall : w.walls) {
+    wall.farthest_m = -wall.face_m;
+    wall.published_face_m = wall.face_m;
+  }
   w.initialised = true;
   if (!learned.initialised) return w;
   // Geometry is sent again and again: what the balls showed stands as long
   // as the field is the same one.
+  bool same_field = std::abs(learned.goal_half_width_m - w.goal_half_width_m) < 1e-3;
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    same_field = same_field && std::abs(learned.walls[k].published_face_m - w.walls[k].published_face_m) < 1e-3;
+  if (!same_field) return w;
   for (std::size_t k = 0; k < w.walls.size(); ++k) {
     const FieldWalls::Wall& old = learned.walls[k];
     FieldWalls::Wall& now = w.walls[k];
-    if (std::abs(learned.half_length_m - w.half_length_m) > 1e-3) continue;
     now.farthest_m = old.farthest_m;
     if (old.state == WallState::kKnown) {
       now.face_m = old.face_m;
@@ -70,16 +77,16 @@ void note_ball_seen(FieldWalls& w, const Eigen::Vector2d& p_m, double ball_radiu
     if (k < 0) continue;
     FieldWalls::Wall& wall = w.walls[k];
     const double c = along(p_m, axis, side);
+    if (c + ball_radius_m > wall.published_face_m + kMaxWallOffset_m) continue;
     wall.farthest_m = std::max(wall.farthest_m, c);
     // The goals' depth is part of the rules and does not move; the side
     // walls' distance is the venue's (grSim's differs from its geometry).
-    if (!wall.goal && wall.state == WallState::kPresumed && c + ball_radius_m > wall.face_m + kBeyondTolerance_m)
+    // A ball beyond a known wall shows it was learned wrong: unknown again,
+    // until a ball comes back from where it stands.
+    if (!wall.goal && wall.state != WallState::kUnknown && c + ball_radius_m > wall.face_m + kBeyondTolerance_m) {
       wall.state = WallState::kUnknown;
-    // Known a little short: the ball says where it is. Far beyond, it flew
-    // over the wall (or was carried): the wall stays.
-    const double past = c + ball_radius_m - wall.face_m;
-    if (wall.state == WallState::kKnown && past > kBeyondTolerance_m && past < kKnownNudge_m)
-      wall.face_m = c + ball_radius_m;
+      wall.farthest_m = c;
+    }
   }
 }
 
@@ -107,10 +114,10 @@ WallBounce make_bounce(const FieldWalls& w, int k, TimeS t_contact, const Eigen:
 std::optional<WallBounce> bounce_off_walls(const FieldWalls& w, const Eigen::Vector2d& p0_m,
                                            const Eigen::Vector2d& v0_m_s, TimeS t0, TimeS t1,
                                            double ball_radius_m, const WallOptions& o) {
-  if (!o.enabled || !w.initialised || !(t1 > t0)) return std::nullopt;
+  if (!o.enabled || !w.initialised || !(t1 > t0) || !p0_m.allFinite() || !v0_m_s.allFinite()) return std::nullopt;
   std::optional<WallBounce> first;
   for (int axis = 0; axis < 2; ++axis) {
-    if (std::abs(v0_m_s[axis]) < 1e-6) continue;
+    if (std::abs(v0_m_s[axis]) < o.min_normal_speed_m_s) continue;
     const double side = v0_m_s[axis] > 0.0 ? 1.0 : -1.0;
     const int k = wall_ahead(w, p0_m, axis, side);
     if (k < 0 || w.walls[k].state != WallState::kKnown) continue;
@@ -135,7 +142,8 @@ std::optional<WallBounce> bounce_off_frontier(const FieldWalls& w, const Eigen::
                                               const Eigen::Vector2d& z_m, TimeS t, double ball_radius_m,
                                               const std::optional<Eigen::Vector3d>& camera_F_m,
                                               const WallOptions& o) {
-  if (!o.enabled || !w.initialised || !(t > t_last)) return std::nullopt;
+  if (!o.enabled || !w.initialised || !(t > t_last) || !p_last_m.allFinite() || !v_m_s.allFinite() || !z_m.allFinite())
+    return std::nullopt;
   for (int axis = 0; axis < 2; ++axis) {
     const double side = v_m_s[axis] >= 0.0 ? 1.0 : -1.0;
     const double vn = side * v_m_s[axis];

@@ -52,6 +52,9 @@ struct WallOptions {
   double min_shortfall_m = 0.02;
   /// ...and it was last seen within this of the frontier.
   double frontier_reach_m = 0.15;
+  /// Slower than min_normal_speed_m_s into a wall, a ball is not predicted
+  /// to bounce: a ball rolling along a wall or resting against it would
+  /// otherwise "bounce" on its velocity's noise.
 };
 
 enum class WallState : unsigned char { kPresumed, kUnknown, kKnown };
@@ -66,6 +69,7 @@ struct FieldWalls {
     double side = 1.0;
     bool goal = false;
     double face_m = 0.0;         // where the wall's face stands (its coordinate's magnitude)
+    double published_face_m = 0.0;  // where the geometry puts it
     double farthest_m = 0.0;     // the farthest ball centre seen towards it
     WallState state = WallState::kPresumed;
   };
@@ -79,8 +83,10 @@ struct FieldWalls {
 /// unknown walls, frontiers) is kept from `learned` when it is initialised.
 FieldWalls walls_from_geometry(const FieldGeometry& g, const FieldWalls& learned);
 
-/// A ball seen (filtered) at p: a presumed wall it is beyond becomes
-/// unknown; every frontier moves out to it.
+/// The primary ball, rolling, seen (filtered) at p: a presumed or known
+/// wall it is beyond becomes unknown; frontiers move out to it. A ball more
+/// than kMaxWallOffset_m beyond where the geometry puts a wall is outside
+/// it (flew over it, or was carried) and says nothing of it.
 void note_ball_seen(FieldWalls& w, const Eigen::Vector2d& p_m, double ball_radius_m);
 
 /// Which wall stops a ball at p moving along axis `axis` towards `side`

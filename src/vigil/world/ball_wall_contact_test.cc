@@ -64,15 +64,25 @@ TEST(FieldWalls, ABallSeenBeyondAPresumedWallMakesItUnknown) {
   EXPECT_EQ(w.walls[2].state, WallState::kPresumed);
 }
 
-TEST(FieldWalls, AKnownWallIsNudgedByABallAtItButNotMovedByOneFarBeyond) {
+TEST(FieldWalls, ABallBeyondAKnownWallShowsItWasLearnedWrong) {
   FieldWalls w = division_a();
   confirm_wall(w, 2, Eigen::Vector2d(1.0, 4.7785), kR);
   EXPECT_NEAR(w.walls[2].face_m, 4.8, 1e-12);
-  note_ball_seen(w, Eigen::Vector2d(1.0, 4.83), kR);  // the wall is 3 cm further
-  EXPECT_NEAR(w.walls[2].face_m, 4.83 + kR, 1e-12);
-  note_ball_seen(w, Eigen::Vector2d(1.0, 5.4), kR);  // flew over it, rests outside
-  EXPECT_NEAR(w.walls[2].face_m, 4.83 + kR, 1e-12);
+  note_ball_seen(w, Eigen::Vector2d(1.0, 4.79), kR);  // pressed against it
   EXPECT_EQ(w.walls[2].state, WallState::kKnown);
+  note_ball_seen(w, Eigen::Vector2d(1.0, 4.86), kR);  // rolled past it
+  EXPECT_EQ(w.walls[2].state, WallState::kUnknown);
+  EXPECT_DOUBLE_EQ(w.walls[2].farthest_m, 4.86);
+}
+
+TEST(FieldWalls, ABallFarOutsideAWallSaysNothingOfIt) {
+  FieldWalls w = division_a();
+  confirm_wall(w, 2, Eigen::Vector2d(1.0, 4.7785), kR);
+  note_ball_seen(w, Eigen::Vector2d(1.0, 5.5), kR);  // flew over it, or was carried
+  EXPECT_EQ(w.walls[2].state, WallState::kKnown);
+  note_ball_seen(w, Eigen::Vector2d(6.9, 1.5), kR);  // far beyond the presumed +x wall (6.3 m)
+  EXPECT_EQ(w.walls[0].state, WallState::kPresumed);
+  EXPECT_LT(w.walls[0].farthest_m, 6.9);
 }
 
 TEST(FieldWalls, LearnedWallsOutliveAGeometryPacketOfTheSameField) {
@@ -89,6 +99,10 @@ TEST(FieldWalls, LearnedWallsOutliveAGeometryPacketOfTheSameField) {
   const FieldWalls other = walls_from_geometry(g, w);
   EXPECT_EQ(other.walls[0].state, WallState::kPresumed);
   EXPECT_DOUBLE_EQ(other.walls[0].face_m, 4.8);
+  g.field_length_m = 12.0;  // the same length, another width: another field too
+  g.field_width_m = 6.0;
+  const FieldWalls narrower = walls_from_geometry(g, w);
+  EXPECT_EQ(narrower.walls[0].state, WallState::kPresumed);
 }
 
 TEST(WallBounce, AKnownWallReflectsTheBallWithTheModelsLosses) {
@@ -131,6 +145,22 @@ TEST(WallBounce, AGoalsBackStopsABallInTheGoalOnly) {
   const auto beside = bounce_off_walls(w, Eigen::Vector2d(6.1, 1.5), Eigen::Vector2d(2.0, 0.0), 0.0, 0.2, kR, o);
   ASSERT_TRUE(beside.has_value());
   EXPECT_EQ(beside->wall, 0);
+}
+
+// A ball rolling along a known wall, or resting against it, has a little
+// velocity towards it from noise alone: no bounce (each would cost it 40 %
+// of its speed along the wall and restart its slide).
+TEST(WallBounce, ABallRollingAlongAWallOrRestingAgainstItDoesNotBounce) {
+  FieldWalls w = division_a();
+  make_known(w, 2);
+  const WallOptions o = options();
+  const Eigen::Vector2d against(1.0, 4.8 - kR - 0.001);
+  EXPECT_FALSE(bounce_off_walls(w, against, Eigen::Vector2d(2.0, 0.02), 0.0, 1.0 / 60.0, kR, o));
+  EXPECT_FALSE(bounce_off_walls(w, against, Eigen::Vector2d(0.0, 0.01), 0.0, 1.0 / 60.0, kR, o));
+  EXPECT_TRUE(bounce_off_walls(w, against, Eigen::Vector2d(2.0, 0.5), 0.0, 1.0 / 60.0, kR, o));
+  const double nan = std::nan("");
+  EXPECT_FALSE(bounce_off_walls(w, against, Eigen::Vector2d(nan, 1.0), 0.0, 1.0 / 60.0, kR, o));
+  EXPECT_FALSE(bounce_off_frontier(w, against, Eigen::Vector2d(0.0, nan), 0.0, against, 0.1, kR, std::nullopt, o));
 }
 
 TEST(WallBounce, ABallLeavingTheWallOrAlreadyBehindItDoesNotBounce) {

@@ -26,6 +26,10 @@ bool TrackerOptions::IsValid(std::string* error) const {
   if (!(walls.hop_per_speed >= 0 && walls.hop_per_speed <= 2)) return fail("walls.hop_per_speed", walls.hop_per_speed, "must be in [0, 2]");
   if (!(walls.restitution_sigma > 0 && walls.tangential_keep_sigma > 0 && walls.hop_sigma > 0))
     return fail("walls.*_sigma", std::min({walls.restitution_sigma, walls.tangential_keep_sigma, walls.hop_sigma}), "must be > 0");
+  if (!(walls.min_hop_height_m >= 0)) return fail("walls.min_hop_height_m", walls.min_hop_height_m, "must be >= 0 m");
+  if (!(walls.min_normal_speed_m_s > 0)) return fail("walls.min_normal_speed_m_s", walls.min_normal_speed_m_s, "must be > 0 m/s");
+  if (!(walls.min_shortfall_m > 0)) return fail("walls.min_shortfall_m", walls.min_shortfall_m, "must be > 0 m");
+  if (!(walls.frontier_reach_m > 0)) return fail("walls.frontier_reach_m", walls.frontier_reach_m, "must be > 0 m");
   if (!(history_s >= 0 && history_s <= 2)) return fail("history_s", history_s, "must be in [0, 2] s");
   if (!(same_instant_tolerance_s >= 0 && same_instant_tolerance_s < 0.01)) return fail("same_instant_tolerance_s", same_instant_tolerance_s, "must be in [0, 0.01) s");
   if (!(max_time_jump_s > history_s)) return fail("max_time_jump_s", max_time_jump_s, "must exceed history_s");
