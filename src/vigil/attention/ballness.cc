@@ -108,6 +108,17 @@ WindowVerdict judge(const BlobMoments& m, const BallnessLimits& limits, const Ex
   return WindowVerdict::kValid;
 }
 
+Eigen::Vector2d known_blur_direction(const Eigen::Vector2d& image_velocity, const Eigen::Matrix2d& image_velocity_cov,
+                                     double max_orientation_error_rad) {
+  const double speed = image_velocity.norm();
+  if (!(speed > 1e-9)) return Eigen::Vector2d::Zero();
+  const Eigen::Vector2d along = image_velocity / speed;
+  const Eigen::Vector2d across(-along.y(), along.x());
+  const double sigma_across = std::sqrt(std::max(0.0, across.dot(image_velocity_cov * across)));
+  if (2.0 * sigma_across > speed * std::tan(max_orientation_error_rad)) return Eigen::Vector2d::Zero();
+  return along;
+}
+
 WindowVerdict judge(const BlobMoments& moments, const BallnessLimits& limits, double expected_radius_px) {
   ExpectedBall e;
   e.radius_px = expected_radius_px;

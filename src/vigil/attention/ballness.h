@@ -96,6 +96,15 @@ struct ExpectedBall {
   Eigen::Vector2d blur_direction = Eigen::Vector2d::Zero();
 };
 
+/// The smear's direction for ExpectedBall: the unit image velocity when
+/// the velocity is known well enough for judge()'s orientation check (its
+/// 2-sigma error across the motion within max_orientation_error_rad), zero
+/// otherwise. A fresh track's velocity is a guess (4 m/s 1-sigma): checking
+/// a blob's elongation against it rejected a thrown ball's smear as "not a
+/// ball" in the fields after its acquisition (mocap's throw at 19.0 s).
+Eigen::Vector2d known_blur_direction(const Eigen::Vector2d& image_velocity, const Eigen::Matrix2d& image_velocity_cov,
+                                     double max_orientation_error_rad);
+
 /// Eigen-decomposition of the area-normalised second moments.
 struct MomentShape {
   double lambda_major_px2 = 0.0;

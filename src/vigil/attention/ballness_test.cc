@@ -154,6 +154,38 @@ TEST(Ballness, MotionBlurredBallPassesOnlyWhenTheBlurIsExpected) {
   }
 }
 
+// A fresh track's velocity is a guess: a ball smeared along its real motion
+// fails the orientation check against the guessed direction, and the guess
+// is too uncertain to name one, so the check is skipped; a well-known
+// velocity keeps it.
+TEST(Ballness, BlurDirectionOnlyWhenTheVelocityIsKnown) {
+  std::mt19937 rng(17);
+  const double r = 10.0, blur = 20.0;
+  const Eigen::Vector2d real(-0.6, -0.8);
+  TestImage img = background(160, 160, rng);
+  attention_testing::render_ball(img, 80.2, 79.7, r, 250.0, blur * real.x(), blur * real.y());
+  const BlobMoments m = moments_around(img, 80, 80, 45, 1);
+  const double tolerance = BallnessLimits{}.max_orientation_error_rad;
+  // The guess: nearly still, 4 m/s 1-sigma (some 2000 px/s in the image).
+  const Eigen::Vector2d guessed(1.0, 40.0);
+  const Eigen::Matrix2d guess_cov = Eigen::Matrix2d::Identity() * 2000.0 * 2000.0;
+  ExpectedBall e{r, 0.1, guessed.normalized()};
+  EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kNotABall);
+  e.blur_direction = known_blur_direction(guessed, guess_cov, tolerance);
+  EXPECT_TRUE(e.blur_direction.isZero());
+  EXPECT_EQ(judge(m, BallnessLimits{}, e), WindowVerdict::kValid);
+  // Known to 1 % across the motion: the direction stands.
+  const Eigen::Vector2d flying(300.0, -1200.0);
+  const Eigen::Matrix2d known_cov = Eigen::Matrix2d::Identity() * 12.0 * 12.0;
+  EXPECT_LT((known_blur_direction(flying, known_cov, tolerance) - flying.normalized()).norm(), 1e-12);
+  // The boundary: 2 sigma across = speed tan(tolerance).
+  const double speed = flying.norm();
+  const double s_edge = 0.5 * speed * std::tan(tolerance);
+  EXPECT_FALSE(known_blur_direction(flying, Eigen::Matrix2d::Identity() * std::pow(0.99 * s_edge, 2), tolerance).isZero());
+  EXPECT_TRUE(known_blur_direction(flying, Eigen::Matrix2d::Identity() * std::pow(1.01 * s_edge, 2), tolerance).isZero());
+  EXPECT_TRUE(known_blur_direction(Eigen::Vector2d::Zero(), known_cov, tolerance).isZero());
+}
+
 TEST(Ballness, NoiseAloneIsEmpty) {
   std::mt19937 rng(17);
   TestImage img = background(100, 100, rng);

@@ -177,29 +177,39 @@ void WindowManager::refocus(const ImageView& image, const Window& window, const 
   if (m.verdict != WindowVerdict::kValid && m.verdict != WindowVerdict::kNotABall) return;
   if (!(window.expected.radius_px > 0.0)) return;
   const double half = window.expected.radius_px + 0.5 * window.expected.blur_px + options_.refocus_margin_px;
-  // Twice at most: a glint pulls the first centroid, so the first focus
-  // rectangle may still hold part of it.
-  for (int pass = 0; pass < 2; ++pass) {
-    const Eigen::Vector2d c = m.centroid_px;
+  // A few passes at most: a glint pulls the first centroid, so the first
+  // focus rectangle may still hold part of it, or cut the ball.
+  Eigen::Vector2d c = m.centroid_px;
+  bool recentred = false;
+  for (int pass = 0; pass < 3; ++pass) {
     const PixelRect focus = PixelRect{static_cast<int>(std::floor(c.x() - half)), static_cast<int>(std::floor(c.y() - half)),
                                       static_cast<int>(std::ceil(c.x() + half)) + 1,
                                       static_cast<int>(std::ceil(c.y() + half)) + 1}
                                 .intersect(inside);
     const PixelRect& b = m.moments.bright_bbox;
     const bool outside = b.x0 < focus.x0 || b.y0 < focus.y0 || b.x1 > focus.x1 || b.y1 > focus.y1;
-    if (focus.empty() || !outside) return;
+    if (focus.empty() || !(outside || recentred)) return;
     const int step = step_for_budget(focus.width(), focus.height(), options_.pixel_budget);
     BlobMoments again = window_moments(image, focus, step, options_.threshold, window.excised,
                                        options_.support_threshold);
     const long read = m.moments.pixels_examined;
     const WindowVerdict verdict = judge(again, options_.ballness, window.expected);
     again.pixels_examined += read;
+    m.moments.pixels_examined = again.pixels_examined;
     // The focus rectangle's own edge cuts nothing of one ball: a blob that
-    // reaches it is the ball merged with something else, keep the first.
-    if (verdict != WindowVerdict::kValid || again.touches_window_edge) {
-      m.moments.pixels_examined = again.pixels_examined;
-      return;
+    // reaches it is the ball merged with something else, or the focus sits
+    // off the ball because specks beside it pulled the first centroid (on
+    // a coarse grid a speck hit by one sample weighs step^2 pixels; the
+    // mocap render's specks 40 px from a thrown ball). Centre on what the
+    // focus saw and look once more; a merged blob reaches the edge again,
+    // and then the first measurement stays.
+    if (again.touches_window_edge && !recentred && again.bright_samples > 0 && pass + 1 < 3) {
+      c = Eigen::Vector2d(again.cx_px, again.cy_px);
+      recentred = true;
+      continue;
     }
+    if (verdict != WindowVerdict::kValid || again.touches_window_edge) return;
+    recentred = false;
     const SubpixelCentroid sc = subpixel_centroid(again, options_.threshold, options_.centroid_noise);
     m.moments = again;
     m.verdict = verdict;
@@ -207,6 +217,7 @@ void WindowManager::refocus(const ImageView& image, const Window& window, const 
     m.extrapolated = sc.extrapolated;
     m.covariance_px2 = Eigen::Matrix2d::Identity() * (sc.sigma_px * sc.sigma_px);
     m.refocused = true;
+    c = m.centroid_px;
   }
 }
 

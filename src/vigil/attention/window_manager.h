@@ -111,6 +111,8 @@ struct WindowOptions {
   /// Every bright pixel in a window pulls its centroid: after an impact the
   /// window is large and the moving glint on the robot's arm sits inside
   /// it, 2-3 px off with the support centroid, which extrapolates it too.
+  /// When specks beside the ball pull the centroid so far that the focus
+  /// rectangle cuts the ball, the focus is centred once more on what it saw.
   bool refocus = true;
   double refocus_margin_px = 3.0;
   BallnessLimits ballness;

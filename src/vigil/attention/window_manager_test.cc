@@ -289,6 +289,37 @@ TEST(WindowManager, RefocusDropsAGlintInsideTheWindow) {
   EXPECT_FALSE(m.refocused);
 }
 
+// Specks beside the ball (the mocap render's, about 40 px from a thrown
+// ball) in a large window pull its centroid so far that the focus
+// rectangle centred on it cuts the ball. The refocus then centres on what
+// it saw of the ball and looks once more.
+TEST(WindowManager, RefocusRecentresWhenSpecksPullTheFocusOffTheBall) {
+  std::mt19937 rng(7);
+  TestImage img(400, 400);
+  attention_testing::fill_noise(img, 14.0, 2.0, rng);
+  const Eigen::Vector2d truth(200.4, 199.7);
+  const double r = 12.0;
+  attention_testing::render_ball(img, truth.x(), truth.y(), r);
+  attention_testing::paint_disc(img, truth.x() - 38.0, truth.y() - 9.0, 3.0, 200);
+  attention_testing::paint_disc(img, truth.x() - 37.0, truth.y() + 43.0, 3.0, 200);
+  const WindowRequest q = request(0, truth.x() + 4.0, truth.y() + 3.0, 30.0, r);
+  const WindowManager wm;
+  const std::vector<Window> w = wm.place(std::span(&q, 1), 400, 400);
+  ASSERT_GT(w[0].step, 1);
+  const WindowMeasurement m = wm.measure(img.view(), w)[0];
+  ASSERT_EQ(m.verdict, WindowVerdict::kValid) << to_string(m.verdict);
+  EXPECT_TRUE(m.refocused);
+  EXPECT_LT((m.centroid_px - truth).norm(), 0.25);
+  // A blob that is more than a ball (here two balls touching) stays
+  // rejected: recentring does not carve a ball out of it.
+  TestImage merged(400, 400);
+  attention_testing::fill_noise(merged, 14.0, 2.0, rng);
+  attention_testing::render_ball(merged, truth.x(), truth.y(), r);
+  attention_testing::render_ball(merged, truth.x() + 2.0 * r, truth.y(), r);
+  const WindowMeasurement mm = wm.measure(merged.view(), w)[0];
+  EXPECT_NE(mm.verdict, WindowVerdict::kValid) << to_string(mm.verdict);
+}
+
 TEST(WindowManager, PlaceAndMeasureIntoReuseStorage) {
   std::mt19937 rng(9);
   TestImage img(640, 480);

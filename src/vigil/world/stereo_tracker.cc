@@ -248,7 +248,8 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
   std::vector<WindowMeasurement> measurements;
   for (Track& track : tracks_) {
     if (track.status == Status::kCoasting) continue;
-    // Out of every camera's view last field: above the cameras, in flight.
+    // Out of every camera's view last field, or cut by its border (hands are
+    // in view): leaving or entering it, in flight.
     if (track.out_of_view) track.filter.predict_in_flight(t_mid_s);
     else track.filter.predict(t_mid_s);
   }
@@ -272,7 +273,9 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
       r.ball_radius_px = expected_radius_px(camera, s.position());
       const Eigen::Vector2d image_velocity = J * s.velocity();
       r.blur_px = image_velocity.norm() * o_.exposure_s;
-      if (image_velocity.norm() > 1e-9) r.blur_direction = image_velocity.normalized();
+      const Eigen::Matrix2d image_velocity_cov = J * s.P.bottomRightCorner<3, 3>() * J.transpose();
+      r.blur_direction = known_blur_direction(image_velocity, image_velocity_cov,
+                                              windows_.options().ballness.max_orientation_error_rad);
       r.consecutive_failures = track.camera_failures[c];
       requests.push_back(r);
       request_track.push_back(track.id);
@@ -371,6 +374,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
                                  FieldReport& report) {
   bool measured = false;
   bool any_in_frame = false;
+  bool any_wholly_in_frame = false;
   const Eigen::Vector3d predicted_m = track.filter.state().position();
   std::vector<PixelObservation> raw;
   const ExposureModel exposure = exposure_model(track, t_mid_s);
@@ -379,6 +383,9 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
     // A window of a ball predicted outside the image may still overlap it;
     // failing to see a ball that is (probably) not there is no miss.
     if (r->window.predicted_in_frame) any_in_frame = true;
+    // Hands are in view: a ball whose image the border cuts (or that lies
+    // beyond it) in every camera is in flight, leaving or entering the view.
+    if (rig_.camera(r->camera).in_image(r->predicted_px, r->window.expected.radius_px)) any_wholly_in_frame = true;
     if (r->verdict != WindowVerdict::kValid) continue;
     const PinholeCamera& camera = rig_.camera(r->camera);
     // The centre's pixel: the shift varies by 1e-4 px per mm, so the
@@ -415,7 +422,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   }
   report.track_points.push_back(point);
   track.seen_last_field = measured;
-  track.out_of_view = !records.empty() && !any_in_frame;
+  track.out_of_view = !records.empty() && !any_wholly_in_frame;
   if (measured) {
     // Only a stereo field confirms: one camera does not fix the depth, and a
     // track started next to another ball can follow that ball's image in

@@ -229,7 +229,7 @@ class StereoTracker {
     std::vector<int> camera_failures; // per camera, in a row
     double last_seen_t_s = 0.0;
     bool seen_last_field = false;
-    bool out_of_view = false;         // last field: predicted outside every image
+    bool out_of_view = false;         // last field: predicted beyond or cut by every image's border
     /// The latest reported impact applied to this track, for the exposure
     /// model of a field whose exposure contains it.
     struct AppliedImpact {

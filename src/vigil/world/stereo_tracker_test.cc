@@ -233,6 +233,70 @@ TEST(StereoTracker, ManoeuvreRetryKeepsBothCamerasThroughAnUnmodelledKick) {
   EXPECT_GT(without, 2.0 * with);
 }
 
+// A throw above the view (the `high` scenario's flights): the ball leaves
+// through the top border, flies unseen and comes back through it. Hands are
+// in view, so a ball cut by the border is in flight: while it crosses the
+// border unmeasured the held model must not switch in. It used to, for the
+// fields the ball was cut but its centre still in the image, and the held
+// model's 25 m/s^2 (31 mm a field) leaked into the ballistic model's
+// velocity through the mixing: the ball came back with an uncertainty of
+// 35-60 mm, whose window (on the 1280 x 1024 renders) was read subsampled
+// 4-5x, and its cut image failed the window's tests.
+TEST(StereoTracker, ABallCrossingTheImageBorderUnmeasuredStaysInFlight) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  StereoTrackerOptions o;
+  o.expected_balls = 1;
+  StereoTracker tracker(rig, o);
+  auto truth = [](double t) {
+    return Eigen::Vector3d(Eigen::Vector3d(-0.1, 0.0, 0.8) + Eigen::Vector3d(0.1, 0.0, 5.72) * t +
+                           0.5 * t * t * Eigen::Vector3d(0, 0, -9.81));
+  };
+  auto wholly_in_view = [&](const Eigen::Vector3d& p) {
+    for (const PinholeCamera& c : rig.cameras()) {
+      const auto px = c.project(p);
+      if (px && c.in_image(*px, o.ball_radius_m * c.focal_px() / c.to_camera(p).z() + 1.0)) return true;
+    }
+    return false;
+  };
+  bool was_out = false, came_back = false;
+  double worst_sigma_m = 0.0;
+  for (int k = 0; k < 80 && !came_back; ++k) {
+    const double t = k / 60.0;
+    std::vector<std::vector<std::uint8_t>> images;
+    std::vector<ImageView> views;
+    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
+    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+    // The prediction the windows are placed and sized from.
+    const std::vector<StereoBallEstimate> predicted = tracker.state_at(t);
+    const FieldReport r = tracker.process(t, views);
+    const bool in_view = wholly_in_view(truth(t));
+    if (!in_view) {
+      was_out = true;
+      // Largest just before the ball is measured again.
+      if (predicted.size() == 1) worst_sigma_m = std::max(worst_sigma_m, predicted[0].sigma_m());
+      continue;
+    }
+    if (!was_out) continue;
+    // The first field the ball is back in view.
+    came_back = true;
+    std::printf("back in view at %.3f s: worst prediction sigma while out %.1f mm\n", t, 1e3 * worst_sigma_m);
+    // 0.25 s unseen in flight: 13 mm (with the held model leaking into the
+    // flight, 41 mm).
+    EXPECT_LT(worst_sigma_m, 0.02);
+    const std::vector<StereoBallEstimate> balls = tracker.state_at(t);
+    ASSERT_EQ(balls.size(), 1u);
+    EXPECT_TRUE(balls[0].seen_last_field);
+    EXPECT_LT((balls[0].position_m - truth(t)).norm(), 0.005);
+    for (const WindowRecord& w : r.window_records) {
+      if (w.window.rect.empty()) continue;
+      EXPECT_EQ(w.window.step, 1) << "camera " << w.camera;
+      EXPECT_LT(w.window.rect.x1 - w.window.rect.x0, 120) << "camera " << w.camera;
+    }
+  }
+  EXPECT_TRUE(was_out);
+  EXPECT_TRUE(came_back);
+}
+
 TEST(StereoTracker, RejectsBadOptionsAndRigs) {
   StereoTrackerOptions o;
   o.ball_radius_m = -1;
