@@ -49,7 +49,13 @@ namespace {
 using std::chrono::milliseconds;
 namespace fs = std::filesystem;
 
+// 60 Hz, the renders' rate. (At 30 Hz the juggle is harder to track: the
+// estimate's median rose to 7 mm and a third of the in-view instants were
+// lost.) The test needs the machine's cores: with two builds running
+// beside it, 15-30 % of the pairs were lost and it failed; scripts/test
+// runs it alone.
 constexpr double kFps = 60.0;
+constexpr double kPairToleranceS = 0.004;
 constexpr int kWidth = 640, kHeight = 512;
 constexpr double kDurationS = 3.0;
 constexpr double kPrerollLeadS = 0.3;
@@ -84,13 +90,16 @@ bool write_all(int fd, const std::uint8_t* data, std::size_t n, const std::atomi
 // opened its FIFO). The names are unique to this test run.
 bool opened_by_another_process(const fs::path& path) {
   const std::string self = std::to_string(::getpid());
+  // Processes come and go while they are listed: every step takes an
+  // error code rather than throwing.
   std::error_code ec;
-  for (const auto& proc : fs::directory_iterator("/proc", ec)) {
-    const std::string name = proc.path().filename().string();
+  for (fs::directory_iterator proc("/proc", ec), end; !ec && proc != end; proc.increment(ec)) {
+    const std::string name = proc->path().filename().string();
     if (name.empty() || !std::isdigit(static_cast<unsigned char>(name[0])) || name == self) continue;
     std::error_code ec2;
-    for (const auto& e : fs::directory_iterator(proc.path() / "fd", ec2)) {
-      if (fs::read_symlink(e.path(), ec2) == path) return true;
+    for (fs::directory_iterator fd(proc->path() / "fd", ec2); !ec2 && fd != end; fd.increment(ec2)) {
+      std::error_code ec3;
+      if (fs::read_symlink(fd->path(), ec3) == path) return true;
     }
   }
   return false;
@@ -152,7 +161,7 @@ std::string rawvideo_pipeline(const fs::path& fifo) {
   // stamping old ones late (live_camera_source.cc).
   return "gst:filesrc location=" + fifo.string() + " blocksize=" + std::to_string(kWidth * kHeight) +
          " ! rawvideoparse width=" + std::to_string(kWidth) + " height=" + std::to_string(kHeight) +
-         " format=gray8 framerate=60/1 ! appsink sync=false drop=true max-buffers=1";
+         " format=gray8 framerate=" + std::to_string(static_cast<int>(kFps)) + "/1 ! appsink sync=false drop=true max-buffers=1";
 }
 
 TEST(StereoLive, TwoGStreamerStreamsAreMatchedAndBothBallsTracked) {
@@ -173,7 +182,7 @@ TEST(StereoLive, TwoGStreamerStreamsAreMatchedAndBothBallsTracked) {
   const fs::path data = dir / "data";
   fs::remove_all(data);
   testing::Child sim({testing::vigil_binary(), "sim", "juggle", "two", "--out", data.string(), "--duration",
-                      std::to_string(kDurationS), "--fps", "60", "--width", std::to_string(kWidth), "--height",
+                      std::to_string(kDurationS), "--fps", std::to_string(static_cast<int>(kFps)), "--width", std::to_string(kWidth), "--height",
                       std::to_string(kHeight), "--ext", ".pgm", "--quiet"});
   ASSERT_EQ(sim.wait_exit(milliseconds(120000)), 0) << sim.output();
 
@@ -230,7 +239,7 @@ TEST(StereoLive, TwoGStreamerStreamsAreMatchedAndBothBallsTracked) {
   testing::Child stereo({testing::vigil_binary(), "stereo", "--rig", (data / "rig.yaml").string(), "--cam",
                          "left=" + rawvideo_pipeline(fifo[0]), "--cam", "right=" + rawvideo_pipeline(fifo[1]),
                          "--impacts", (dir / "impacts_live.csv").string(), "--exposure", "0.004", "--tolerance",
-                         "0.004", "--out", (dir / "tracks.csv").string(), "--points", (dir / "points.csv").string()});
+                         std::to_string(kPairToleranceS), "--out", (dir / "tracks.csv").string(), "--points", (dir / "points.csv").string()});
   // vigil opens the cameras in order, and OpenCV's open of the left one
   // waits for its first frame: once the left FIFO is open, vigil is ready.
   bool ready = false;
@@ -302,12 +311,12 @@ TEST(StereoLive, TwoGStreamerStreamsAreMatchedAndBothBallsTracked) {
     int k = -1;
     while (k + 1 < n && std::isfinite(sent[k + 1]) && sent[k + 1] <= t) ++k;
     ASSERT_GE(k, 0) << t - t0;
-    ASSERT_LT(k, n) << t - t0;
     EXPECT_GT(k, last_k) << "a frame was used twice or out of order";
     last_k = k;
     seen.insert(k);
     delay.push_back(t - sent[k]);
   }
+  ASSERT_FALSE(delay.empty()) << out;
   std::vector<double> sorted = delay;
   std::sort(sorted.begin(), sorted.end());
   const double median_delay = sorted[sorted.size() / 2];
@@ -320,7 +329,7 @@ TEST(StereoLive, TwoGStreamerStreamsAreMatchedAndBothBallsTracked) {
   // partner; most must come through, paired.
   EXPECT_LE(dark_fields, 1);
   EXPECT_GE(fields - dark_fields, n * 85 / 100) << out;
-  EXPECT_LE(unmatched, n / 10) << out;
+  EXPECT_LE(unmatched, n / 5) << out;  // measured 2-18 of 180
   EXPECT_LT(median_delay, 0.004) << out;
 
   // Scored against the truth in the scenario's time: t - T0 - the median

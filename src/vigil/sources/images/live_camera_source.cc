@@ -79,20 +79,26 @@ std::string element_names(std::string_view pipeline) {
 class LiveCameraSource final : public ImageSource {
  public:
   static constexpr std::size_t kQueue = 8;  // frames; a few fields of slack
+  static constexpr std::chrono::milliseconds kStopWait{1000};
 
   LiveCameraSource(std::string label, std::string what, cv::VideoCapture cap)
       : what_(std::move(what)), backend_(cap.getBackendName()), shared_(std::make_shared<Shared>()) {
     shared_->label = std::move(label);
     shared_->cap = std::move(cap);
     // The thread shares the state and outlives this object if it must: a
-    // grab() blocked on a camera that still streams (the run ended because
-    // another camera did) cannot be interrupted safely, so it is detached
-    // and stops at its next frame.
+    // grab() blocked on a camera that stopped delivering cannot be
+    // interrupted safely, so it is detached (see the destructor).
     std::thread([s = shared_] { grab_loop(*s); }).detach();
   }
+  // Asks the thread to stop and waits for it to end (a camera that still
+  // streams answers within a frame) before the process may go on to exit:
+  // a thread still inside OpenCV or GStreamer while static destructors run
+  // is undefined behaviour. A thread blocked for good on a dead camera is
+  // left behind after kStopWait; it holds the shared state, never this.
   ~LiveCameraSource() override {
-    std::lock_guard<std::mutex> lock(shared_->mutex);
+    std::unique_lock<std::mutex> lock(shared_->mutex);
     shared_->stop = true;
+    shared_->ready.wait_for(lock, kStopWait, [&] { return shared_->ended; });
   }
   LiveCameraSource(const LiveCameraSource&) = delete;
   LiveCameraSource& operator=(const LiveCameraSource&) = delete;
@@ -123,7 +129,22 @@ class LiveCameraSource final : public ImageSource {
     bool ended = false, stop = false;
   };
 
+  // An exception escaping a thread would terminate the process: what OpenCV
+  // throws (a frame it cannot convert, memory) ends the stream, said.
   static void grab_loop(Shared& s) {
+    try {
+      grab_frames(s);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(s.mutex);
+      note(&s.stats, s.label + ": the stream failed: " + e.what());
+    }
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.ended = true;
+    s.cap.release();
+    s.ready.notify_all();
+  }
+
+  static void grab_frames(Shared& s) {
     std::int64_t index = 0;
     double last_t_s = -std::numeric_limits<double>::infinity();
     cv::Size size;
@@ -165,10 +186,6 @@ class LiveCameraSource final : public ImageSource {
       s.queue.push_back(std::move(*img));
       s.ready.notify_one();
     }
-    std::lock_guard<std::mutex> lock(s.mutex);
-    s.ended = true;
-    s.cap.release();
-    s.ready.notify_all();
   }
 
   std::string what_;   // for the summary
