@@ -222,19 +222,7 @@ TEST(StereoLive, TwoGStreamerStreamsAreMatchedAndBothBallsTracked) {
   // Impacts on the live clock: T0 is fixed before vigil starts, so that the
   // impacts file (the paddle's reports, on the same clock) can be shifted.
   const double t0 = live_clock_s() + 2.0;
-  {
-    std::ifstream is(data / "impacts.csv");
-    std::ofstream os(dir / "impacts_live.csv");
-    std::string line;
-    std::getline(is, line);
-    os << line << "\n";
-    while (std::getline(is, line)) {
-      const auto comma = line.find(',');
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.6f", std::stod(line.substr(0, comma)) + t0);
-      os << buf << line.substr(comma) << "\n";
-    }
-  }
+  shift_times(data / "impacts.csv", dir / "impacts_live.csv", -t0);
 
   testing::Child stereo({testing::vigil_binary(), "stereo", "--rig", (data / "rig.yaml").string(), "--cam",
                          "left=" + rawvideo_pipeline(fifo[0]), "--cam", "right=" + rawvideo_pipeline(fifo[1]),
