@@ -165,6 +165,7 @@ int run_stereo_command(const StereoArgs& a) {
       const ImageSourceStats& st = src->stats();
       std::cout << "  " << src->describe() << ": " << st.frames << " frames";
       if (st.unreadable || st.bad_times) std::cout << ", " << st.unreadable << " unreadable, " << st.bad_times << " bad times";
+      if (st.dropped) std::cout << ", " << st.dropped << " dropped (the tracker was slower than the camera)";
       std::cout << "\n";
       for (const std::string& p : st.problems) std::cerr << "vigil stereo: " << p << "\n";
     }

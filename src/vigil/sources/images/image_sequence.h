@@ -33,6 +33,7 @@ struct ImageSourceStats {
   std::int64_t unreadable = 0;    // files that failed to decode (skipped)
   std::int64_t bad_times = 0;     // NaN, missing or going backwards (skipped)
   std::int64_t converted = 0;     // colour frames turned grey
+  std::int64_t dropped = 0;       // live frames dropped: the consumer was slower than the camera
   std::vector<std::string> problems;  // first few, for the user
 };
 

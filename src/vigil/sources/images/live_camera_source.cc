@@ -125,7 +125,6 @@ class LiveCameraSource final : public ImageSource {
     std::condition_variable ready;
     std::deque<CapturedImage> queue;  // guarded by mutex, as are the rest
     ImageSourceStats stats;
-    std::int64_t dropped = 0;
     bool ended = false, stop = false;
   };
 
@@ -179,9 +178,8 @@ class LiveCameraSource final : public ImageSource {
       if (s.queue.size() == kQueue) {
         s.queue.pop_front();
         --s.stats.frames;
-        ++s.stats.unreadable;
-        if (++s.dropped == 1)
-          note(&s.stats, s.label + ": frames dropped (counted as unreadable): the tracker is slower than the camera");
+        if (++s.stats.dropped == 1)
+          note(&s.stats, s.label + ": frames dropped, oldest first: the tracker is slower than the camera");
       }
       s.queue.push_back(std::move(*img));
       s.ready.notify_one();

@@ -8,6 +8,9 @@
 
 #include <opencv2/videoio.hpp>
 
+#include <chrono>
+#include <thread>
+
 namespace vigil {
 namespace {
 
@@ -89,6 +92,33 @@ TEST(LiveCameraSource, ALiveStreamThatEndsEndsTheSource) {
   ASSERT_FALSE(src->stats().problems.empty());
   EXPECT_NE(src->stats().problems.back().find("the stream ended after 12 frames"), std::string::npos);
   EXPECT_NE(src->describe().find("GStreamer pipeline 'videotestsrc"), std::string::npos) << src->describe();
+}
+
+// A consumer slower than the camera: the source keeps the newest frames
+// (a queue of LiveCameraSource's kQueue = 8) and counts the others as
+// dropped, not as unreadable. appsink keeps every buffer here, so that
+// all 30 reach the source's own queue.
+TEST(LiveCameraSource, FramesASlowConsumerMissesAreCountedAsDropped) {
+  VIGIL_REQUIRE_GSTREAMER_BASE();
+  std::string error;
+  auto src = open_image_source(
+      "gst:videotestsrc is-live=true num-buffers=30 pattern=white ! "
+      "video/x-raw,format=GRAY8,width=64,height=48,framerate=100/1 ! appsink max-buffers=64",
+      &error);
+  ASSERT_TRUE(src) << error;
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));  // all 30 arrive meanwhile (0.3 s)
+  std::int64_t delivered = 0;
+  std::int64_t last = -1;
+  while (auto img = src->next()) {
+    EXPECT_GT(img->frame, last);  // oldest dropped first: what is left is in order
+    last = img->frame;
+    ++delivered;
+  }
+  EXPECT_EQ(delivered, 8);
+  EXPECT_EQ(last, 29) << "the newest frame is kept";
+  EXPECT_EQ(src->stats().frames, 8);
+  EXPECT_EQ(src->stats().dropped, 22);
+  EXPECT_EQ(src->stats().unreadable, 0);
 }
 
 }  // namespace
