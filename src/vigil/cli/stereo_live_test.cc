@@ -105,31 +105,32 @@ bool opened_by_another_process(const fs::path& path) {
   return false;
 }
 
-// A CSV with t_s first: every t_s shifted by -shift_s, written to out.
-void shift_times(const fs::path& in, const fs::path& out, double shift_s) {
+// Copies a CSV's header, then each data row as row(line) makes it.
+template <typename Row>
+void rewrite_rows(const fs::path& in, const fs::path& out, Row row) {
   std::ifstream is(in);
   std::ofstream os(out);
   std::string line;
   std::getline(is, line);
   os << line << "\n";
-  while (std::getline(is, line)) {
+  while (std::getline(is, line)) os << row(line) << "\n";
+}
+
+// A CSV with t_s first: every t_s shifted by -shift_s, written to out.
+void shift_times(const fs::path& in, const fs::path& out, double shift_s) {
+  rewrite_rows(in, out, [&](const std::string& line) {
     const auto comma = line.find(',');
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.6f", std::stod(line.substr(0, comma)) - shift_s);
-    os << buf << line.substr(comma) << "\n";
-  }
+    return buf + line.substr(comma);
+  });
 }
 
 // The 1 kHz tracks shifted by -shift_s, each row moved onto the truth's
 // millisecond grid along its own velocity (0.5 ms at most; gravity's part of
 // that is a micrometre): stereo-eval pairs outputs with truth instants.
 void shift_tracks_to_grid(const fs::path& in, const fs::path& out, double shift_s) {
-  std::ifstream is(in);
-  std::ofstream os(out);
-  std::string line;
-  std::getline(is, line);
-  os << line << "\n";
-  while (std::getline(is, line)) {
+  rewrite_rows(in, out, [&](const std::string& line) {
     std::vector<std::string> f;
     std::istringstream ls(line);
     for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
@@ -139,10 +140,10 @@ void shift_tracks_to_grid(const fs::path& in, const fs::path& out, double shift_
     std::snprintf(buf, sizeof buf, "%.6f,%s,%.6f,%.6f,%.6f", grid, f[1].c_str(),
                   std::stod(f[2]) + std::stod(f[5]) * (grid - t), std::stod(f[3]) + std::stod(f[6]) * (grid - t),
                   std::stod(f[4]) + std::stod(f[7]) * (grid - t));
-    os << buf;
-    for (std::size_t i = 5; i < f.size(); ++i) os << "," << f[i];
-    os << "\n";
-  }
+    std::string row = buf;
+    for (std::size_t i = 5; i < f.size(); ++i) row += "," + f[i];
+    return row;
+  });
 }
 
 std::vector<double> first_column(const fs::path& csv) {

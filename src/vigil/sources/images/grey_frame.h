@@ -1,18 +1,38 @@
 #pragma once
 // What every image source does to a decoded frame before delivering it:
 // turn it into 8-bit grey, keep the size of the first frame, stamp it, and
-// count and name what it had to skip. Shared by the file sources
-// (image_sequence.cc) and the live ones (live_camera_source.cc).
+// count and name what it had to skip; and the number parsing of their
+// specs and times files. Shared by the file sources (image_sequence.cc) and
+// the live ones (live_camera_source.cc).
 
+#include <charconv>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <system_error>
 
 #include <opencv2/core.hpp>
 
 #include "vigil/sources/images/image_sequence.h"
 
 namespace vigil::image_detail {
+
+// s without leading blanks and trailing blanks or CR.
+inline std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+// The whole of s (blanks around it aside) as a number, or false.
+template <typename T>
+bool parse_whole(std::string_view s, T* out) {
+  s = trim(s);
+  if (s.empty()) return false;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
 
 // Records a problem word for word, the first few only; the counters in
 // ImageSourceStats keep counting after that.

@@ -24,6 +24,8 @@ namespace fs = std::filesystem;
 using image_detail::accept_frame;
 using image_detail::fmt_time;
 using image_detail::note;
+using image_detail::parse_whole;
+using image_detail::trim;
 using image_detail::size_changed;
 using image_detail::to_grey;
 
@@ -32,19 +34,6 @@ using image_detail::to_grey;
 // sensor images and cost several times more.
 constexpr int kPngCompression = 1;
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
-
-template <typename T>
-bool parse_whole(std::string_view s, T* out) {
-  s = trim(s);
-  if (s.empty()) return false;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
 
 // One usable line of times.csv.
 struct TimedFrame {

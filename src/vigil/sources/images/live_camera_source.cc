@@ -193,10 +193,8 @@ class LiveCameraSource final : public ImageSource {
 };
 
 std::unique_ptr<ImageSource> open_device(const std::string& spec, std::string* error) {
-  const std::string_view n = std::string_view(spec).substr(4);
   int device = -1;
-  const auto r = std::from_chars(n.data(), n.data() + n.size(), device);
-  if (n.empty() || r.ec != std::errc() || r.ptr != n.data() + n.size() || device < 0) {
+  if (!image_detail::parse_whole(std::string_view(spec).substr(4), &device) || device < 0) {
     return fail(error, "'" + spec + "': expected cam:N with N a camera number (0 for /dev/video0)");
   }
   cv::VideoCapture cap;
