@@ -160,7 +160,8 @@ int run_stereo_command(const StereoArgs& a) {
               << s.edge_cuts << ")\n"
               << "  balls: acquired " << s.acquired << ", lost " << s.lost << ", re-acquired " << s.reacquired
               << "; impacts reported " << s.impacts_reported << ", detected " << s.impacts_detected
-              << "; manoeuvre retries " << s.manoeuvres << "\n";
+              << "; manoeuvre retries " << s.manoeuvres << " (undone the field after " << s.manoeuvres_undone
+              << ")\n";
     for (const auto& src : matcher.sources()) {
       const ImageSourceStats& st = src->stats();
       std::cout << "  " << src->describe() << ": " << st.frames << " frames";

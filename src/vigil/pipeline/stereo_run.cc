@@ -57,6 +57,7 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
     s.impacts_reported += r.impacts_reported;
     s.impacts_detected += r.impacts_detected;
     s.manoeuvres += r.manoeuvres;
+    s.manoeuvres_undone += r.manoeuvres_undone;
     s.searches += r.searched;
     s.acquired += r.acquired;
     s.reacquired += r.reacquired;

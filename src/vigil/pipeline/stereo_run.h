@@ -38,6 +38,7 @@ struct StereoRunSummary {
   long windows = 0, valid = 0, empty = 0, not_a_ball = 0, truncated = 0, out_of_frame = 0;
   long impacts_reported = 0, impacts_detected = 0;
   long manoeuvres = 0;  // fields updated again with a widened velocity (manoeuvre retry)
+  long manoeuvres_undone = 0;  // of them, undone the field after (an outlier in one camera)
   long searches = 0, acquired = 0, reacquired = 0, lost = 0;
   long second_looks = 0, edge_cuts = 0;  // cut blobs measured again; of them, balls cut by the image border
   double latency_s = 0.0;

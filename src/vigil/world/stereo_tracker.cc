@@ -149,10 +149,12 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
     for (WindowRecord& r : report.window_records)
       if (r.track_id == track.id) mine.push_back(&r);
     const bool flying = track.status == Status::kTracked;
-    const Track saved = track;
+    Track saved = track;
+    BallisticFilter last = before[k];
     const int gated_before = report.gated_out;
     bool impact_found = false;
     update_track(track, t_mid, mine, report);
+    if (saved.rival) decide_rival(track, saved, last, gated_before, t_mid, mine, report);
     // Every valid centroid failed the gate of a confirmed ball: a hit nobody
     // reported. Assume it halfway between the last field and this one, with
     // the velocity unknown again, and try once more.
@@ -166,7 +168,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
       const UpdateOutcome first = outcome_of(track, mine, report);
       track = saved;
       report.gated_out = gated_before;
-      track.filter = before[k];
+      track.filter = last;
       track.filter.predict(0.5 * (track.filter.time() + t_mid));
       track.filter.apply_impact(std::nullopt);
       track.filter.predict(t_mid);
@@ -183,7 +185,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
       }
     }
     if (flying && !impact_found && o_.manoeuvre_velocity_sigma_m_s > 0.0)
-      retry_manoeuvre(track, saved, before[k], gated_before, t_mid, mine, report);
+      retry_manoeuvre(track, saved, last, gated_before, t_mid, mine, report);
   }
 
   // 6. search, 7. prune
@@ -191,6 +193,40 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
   prune(t_mid, report);
   for (const Track& t : tracks_) report.tracked += t.status == Status::kTracked ? 1 : 0;
   return report;
+}
+
+namespace {
+// Widenings the manoeuvre retry tries, in units of manoeuvre_velocity_sigma_m_s.
+constexpr double kManoeuvreLadder[] = {0.03, 0.1, 0.3, 1.0};
+}  // namespace
+
+void StereoTracker::decide_rival(Track& track, Track& saved, BallisticFilter& last, int gated_before,
+                                 double t_mid_s, std::span<WindowRecord* const> records, FieldReport& report) {
+  const UpdateOutcome main = outcome_of(track, records, report);
+  const int gated_main = report.gated_out;
+  Track rival = saved;
+  rival.filter = *saved.rival;
+  rival.rival.reset();
+  const BallisticFilter rival_last = rival.filter;
+  if (saved.out_of_view) rival.filter.predict_in_flight(t_mid_s);
+  else rival.filter.predict(t_mid_s);
+  report.gated_out = gated_before;
+  track = rival;
+  update_track(track, t_mid_s, records, report);
+  const bool rival_wins = track.field_used > main.track.field_used ||
+                          (track.field_used == main.track.field_used &&
+                           track.field_log_likelihood > main.track.field_log_likelihood);
+  if (rival_wins) {
+    ++report.manoeuvres_undone;
+    // The retries below start from the rival's state.
+    saved = rival;
+    last = rival_last;
+    return;
+  }
+  restore(track, main, records, report);
+  report.gated_out = gated_main;
+  track.rival.reset();
+  saved.rival.reset();
 }
 
 void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const BallisticFilter& last,
@@ -207,18 +243,25 @@ void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const
   // retry has decided; with all used there is nothing to retry.
   if (used == 0 || used >= valid) return;
   const UpdateOutcome first = outcome_of(track, records, report);
-  // From the state before this field's prediction (after its impacts), so
-  // that the velocity change shows in the predicted position as well.
-  track = pre_update;
-  track.filter = last;
-  track.filter.widen_velocity(o_.manoeuvre_velocity_sigma_m_s);
-  if (pre_update.out_of_view) track.filter.predict_in_flight(t_mid_s);
-  else track.filter.predict(t_mid_s);
-  report.gated_out = gated_before;
-  update_track(track, t_mid_s, records, report);
-  if (count_used() > used) {
-    ++report.manoeuvres;
-    return;
+  // The smallest manoeuvre that makes another camera agree: a glint beside
+  // the ball in one camera is explained by a small velocity change as well
+  // as by a large one, and a large widening throws away what the flight
+  // taught about the velocity (with a low process noise, everything).
+  for (double scale : kManoeuvreLadder) {
+    // From the state before this field's prediction (after its impacts), so
+    // that the velocity change shows in the predicted position as well.
+    track = pre_update;
+    track.filter = last;
+    track.filter.widen_velocity(scale * o_.manoeuvre_velocity_sigma_m_s);
+    if (pre_update.out_of_view) track.filter.predict_in_flight(t_mid_s);
+    else track.filter.predict(t_mid_s);
+    report.gated_out = gated_before;
+    update_track(track, t_mid_s, records, report);
+    if (count_used() > used) {
+      ++report.manoeuvres;
+      track.rival = first.track.filter;
+      return;
+    }
   }
   restore(track, first, records, report);
 }
@@ -378,6 +421,10 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   const Eigen::Vector3d predicted_m = track.filter.state().position();
   std::vector<PixelObservation> raw;
   const ExposureModel exposure = exposure_model(track, t_mid_s);
+  // A rival lives for one field (decide_rival has weighed it by now).
+  track.rival.reset();
+  track.field_used = 0;
+  track.field_log_likelihood = 0.0;
   for (WindowRecord* r : records) {
     r->used = false;
     // A window of a ball predicted outside the image may still overlap it;
@@ -398,6 +445,8 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
       ++report.gated_out;
       continue;
     }
+    ++track.field_used;
+    track.field_log_likelihood -= 0.5 * (in->nis + std::log(std::max(in->S.determinant(), 1e-300)));
     track.filter.apply_pixel_update(camera, centre_px, r->covariance_px2, *in, exposure);
     r->used = true;
     measured = true;

@@ -116,6 +116,16 @@ struct StereoTrackerOptions {
   /// the ball's image right while its depth drifts (up to 0.2 m with a
   /// low process noise). 0: off.
   double manoeuvre_velocity_sigma_m_s = 0.5;
+  /// The retry cannot tell, in its own field, a manoeuvre the model missed
+  /// from an outlier in one camera (a glint, the other ball beside it in a
+  /// crossing): both make the cameras disagree. The one-camera update is
+  /// kept as the track's rival for one field; a missed manoeuvre persists
+  /// (the old velocity's prediction drifts further from the ball), an
+  /// outlier is gone, and the next field's centroids decide (more cameras
+  /// agreeing, then the likelihood, whose Occam factor favours the narrower
+  /// velocity). Taken for good at once, such outliers were 4-6 mm in depth
+  /// and, with the velocity widened, took what the flight had taught with
+  /// them.
   /// A reported impact applies to the track within this distance of the
   /// striking body (or, without its position, to the lowest falling ball).
   double impact_radius_m = 0.3;
@@ -176,6 +186,7 @@ struct FieldReport {
   int edge_cuts = 0;        // of which: balls cut by the image border, measured from the visible part
   int impacts_reported = 0, impacts_detected = 0;
   int manoeuvres = 0;       // fields updated again with the velocity widened (manoeuvre retry)
+  int manoeuvres_undone = 0;  // retries the next field found to be an outlier (the rival won)
   int searched = 0;         // 1 when a full-frame search ran
   int acquired = 0, reacquired = 0, lost = 0, dropped = 0;
   int tracked = 0;          // output tracks after this field
@@ -230,6 +241,13 @@ class StereoTracker {
     double last_seen_t_s = 0.0;
     bool seen_last_field = false;
     bool out_of_view = false;         // last field: predicted beyond or cut by every image's border
+    /// The manoeuvre retry's alternative: the update without the manoeuvre
+    /// (one camera's centroid taken for an outlier), decided next field.
+    std::optional<BallisticFilter> rival;
+    /// The last update_track's centroids: how many were used and the sum of
+    /// their log-likelihoods (constants dropped), to weigh a rival.
+    int field_used = 0;
+    double field_log_likelihood = 0.0;
     /// The latest reported impact applied to this track, for the exposure
     /// model of a field whose exposure contains it.
     struct AppliedImpact {
@@ -265,6 +283,10 @@ class StereoTracker {
   /// The manoeuvre retry (StereoTrackerOptions::manoeuvre_velocity_sigma_m_s):
   /// `pre_update` is the track before update_track, `last` its filter
   /// before this field's prediction.
+  /// After update_track: the rival (if any) updated from the same
+  /// centroids; the better of the two becomes the track.
+  void decide_rival(Track& track, Track& saved, BallisticFilter& last, int gated_before, double t_mid_s,
+                    std::span<WindowRecord* const> records, FieldReport& report);
   void retry_manoeuvre(Track& track, const Track& pre_update, const BallisticFilter& last, int gated_before,
                        double t_mid_s, std::span<WindowRecord* const> records, FieldReport& report);
   void search(double t_mid_s, std::span<const ImageView> images, FieldReport& report);

@@ -233,6 +233,71 @@ TEST(StereoTracker, ManoeuvreRetryKeepsBothCamerasThroughAnUnmodelledKick) {
   EXPECT_GT(without, 2.0 * with);
 }
 
+// One field in which one camera's centroid is off (a glint merged with the
+// ball's image, the other ball beside it in a crossing): the manoeuvre retry
+// explains it with a widened velocity, as it would a real kick, but the
+// next field shows the old velocity was right, and the one-camera update
+// kept as the rival takes over. What the flight taught about the velocity
+// survives: the final velocity error is that of a flight without the
+// outlier, not that of a velocity widened by the retry.
+struct OutlierRun {
+  int manoeuvres = 0, undone = 0;
+  double velocity_error_m_s = 1.0, position_error_m = 1.0;
+};
+OutlierRun flight_with_one_outlier(bool outlier) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  StereoTrackerOptions o;
+  o.expected_balls = 1;
+  o.flight.accel_sigma_m_s2 = 0.01;
+  StereoTracker tracker(rig, o);
+  OutlierRun run;
+  const int outlier_field = 18, fields = 30;
+  for (int k = 0; k < fields; ++k) {
+    const double t = k / 60.0;
+    std::vector<std::vector<std::uint8_t>> images;
+    std::vector<ImageView> views;
+    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, flight(t), o.ball_radius_m));
+    if (outlier && k == outlier_field) {  // the right camera's image 2.5 px to the side
+      std::vector<std::uint8_t>& img = images[1];
+      const std::vector<std::uint8_t> copy = img;
+      for (int y = 0; y < 512; ++y)
+        for (int x = 0; x < 640; ++x) {
+          const int from = x - 3;
+          img[static_cast<std::size_t>(y * 640 + x)] =
+              std::max(copy[static_cast<std::size_t>(y * 640 + x)],
+                       from >= 0 ? copy[static_cast<std::size_t>(y * 640 + from)] : std::uint8_t{10});
+        }
+    }
+    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+    const FieldReport r = tracker.process(t, views);
+    run.manoeuvres += r.manoeuvres;
+    run.undone += r.manoeuvres_undone;
+    if (k <= outlier_field) continue;  // in its own field the retry cannot know
+    // The worst error after it, as the robot would get it.
+    const std::vector<StereoBallEstimate> balls = tracker.state_at(t);
+    if (balls.size() != 1) return OutlierRun{};
+    const Eigen::Vector3d v_true = Eigen::Vector3d(0.4, 0.0, 4.5) + t * Eigen::Vector3d(0, 0, -9.81);
+    if (k == outlier_field + 1) run.velocity_error_m_s = run.position_error_m = 0.0;
+    run.velocity_error_m_s = std::max(run.velocity_error_m_s, (balls[0].velocity_m_s - v_true).norm());
+    run.position_error_m = std::max(run.position_error_m, (balls[0].position_m - flight(t)).norm());
+  }
+  return run;
+}
+
+TEST(StereoTracker, AnOutlierInOneCameraDoesNotUndoTheFlightsVelocity) {
+  const OutlierRun clean = flight_with_one_outlier(false);
+  const OutlierRun glint = flight_with_one_outlier(true);
+  std::printf("one-field outlier: %d retries, %d undone; velocity error %.4f m/s (clean flight %.4f), "
+              "position %.2f mm (%.2f)\n",
+              glint.manoeuvres, glint.undone, glint.velocity_error_m_s, clean.velocity_error_m_s,
+              1e3 * glint.position_error_m, 1e3 * clean.position_error_m);
+  EXPECT_EQ(clean.manoeuvres, 0);
+  EXPECT_GE(glint.manoeuvres, 1);
+  EXPECT_EQ(glint.undone, glint.manoeuvres);
+  EXPECT_LT(glint.velocity_error_m_s, 1.5 * clean.velocity_error_m_s + 0.005);
+  EXPECT_LT(glint.position_error_m, 1.5 * clean.position_error_m + 0.0005);
+}
+
 // A throw above the view (the `high` scenario's flights): the ball leaves
 // through the top border, flies unseen and comes back through it. Hands are
 // in view, so a ball cut by the border is in flight: while it crosses the
