@@ -43,6 +43,8 @@ struct StereoArgs {
   double manoeuvre_sigma_m_s = StereoTrackerOptions{}.manoeuvre_velocity_sigma_m_s;
   bool no_impact_detection = false;
   bool no_held_mode = false;
+  bool no_quiet_mode = false;
+  double quiet_accel_sigma_m_s2 = BallisticFilterOptions{}.quiet.accel_sigma_m_s2;
   bool no_sphere_centroid = false;
   bool quiet = false;
 };
@@ -122,6 +124,8 @@ int run_stereo_command(const StereoArgs& a) {
   o.search.threshold = static_cast<std::uint8_t>(a.threshold);
   o.detect_impacts = !a.no_impact_detection;
   o.flight.held.enabled = !a.no_held_mode;
+  o.flight.quiet.enabled = !a.no_quiet_mode;
+  o.flight.quiet.accel_sigma_m_s2 = a.quiet_accel_sigma_m_s2;
   o.sphere_centroid = !a.no_sphere_centroid;
   std::unique_ptr<StereoTracker> tracker;
   try {
@@ -224,6 +228,12 @@ void setup_stereo(CLI::App& app) {
   cmd->add_flag("--no-impact-detection", a->no_impact_detection, "trust the impacts file alone");
   cmd->add_flag("--no-held-mode", a->no_held_mode,
                 "balls only fly (a bat-juggling robot's): no hand model in the observer");
+  cmd->add_flag("--no-quiet-mode", a->no_quiet_mode,
+                "one flight model: no low-noise quiet flight mode beside the ordinary one");
+  cmd->add_option("--quiet-accel-noise", a->quiet_accel_sigma_m_s2,
+                  "unmodelled acceleration of the quiet flight mode, 1-sigma over 1 s, m/s^2")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_flag("--no-sphere-centroid", a->no_sphere_centroid,
                 "take the centroids for the centre's projection (no correction for the sphere's perspective image)");
   cmd->add_flag("--quiet", a->quiet, "no summary");

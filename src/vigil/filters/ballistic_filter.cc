@@ -1,6 +1,7 @@
 #include "vigil/filters/ballistic_filter.h"
 
 #include <algorithm>
+#include <unsupported/Eigen/MatrixFunctions>
 #include <cmath>
 #include <numbers>
 
@@ -69,6 +70,30 @@ bool HeldModelOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool QuietFlightOptions::IsValid(std::string* error) const {
+  if (!enabled) return true;
+  if (!(accel_sigma_m_s2 > 0.0) || !(mean_quiet_s > 0.0) || !(mean_disturbed_s > 0.0)) {
+    if (error) *error = "QuietFlightOptions: accel_sigma_m_s2, mean_quiet_s and mean_disturbed_s must be > 0";
+    return false;
+  }
+  return true;
+}
+
+void BallisticFilter::setup_modes() {
+  modes_ = 1;
+  kind_[0] = Kind::kFlight;
+  accel_sigma_[0] = o_.accel_sigma_m_s2;
+  if (o_.held.enabled) {
+    held_mode_ = modes_++;
+    kind_[static_cast<std::size_t>(held_mode_)] = Kind::kHeld;
+  }
+  if (o_.quiet.enabled) {
+    quiet_mode_ = modes_++;
+    kind_[static_cast<std::size_t>(quiet_mode_)] = Kind::kFlight;
+    accel_sigma_[static_cast<std::size_t>(quiet_mode_)] = o_.quiet.accel_sigma_m_s2;
+  }
+}
+
 void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::Matrix3d& P_p,
                            const Eigen::Vector3d& v_m_s, double velocity_sigma_m_s) {
   s_.t_s = t_s;
@@ -77,12 +102,24 @@ void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::
   s_.P.topLeftCorner<3, 3>() = P_p;
   s_.P.bottomRightCorner<3, 3>() =
       Eigen::Matrix3d::Identity() * velocity_sigma_m_s * velocity_sigma_m_s;
-  if (imm()) {
-    m_[0] = m_[1] = s_;
+  if (!imm()) return;
+  m_.fill(s_);
+  mu_.fill(0.0);
+  double flying = 1.0;
+  if (held_mode_ >= 0) {
     const double h = std::clamp(o_.held.initial_held_probability, o_.held.min_probability,
                                 1.0 - o_.held.min_probability);
-    mu_ = {1.0 - h, h};
+    mu_[static_cast<std::size_t>(held_mode_)] = h;
+    flying = 1.0 - h;
   }
+  // A fresh track's velocity is a guess: it starts disturbed, the
+  // likelihoods make it quiet once its flight fits.
+  if (quiet_mode_ >= 0) {
+    const double q = held_mode_ >= 0 ? o_.held.min_probability : 1e-4;
+    mu_[static_cast<std::size_t>(quiet_mode_)] = q;
+    flying -= q;
+  }
+  mu_[0] = flying;
 }
 
 void BallisticFilter::propagate_held(const HeldModelOptions& o, BallisticState& s, double dt) {
@@ -117,24 +154,50 @@ void BallisticFilter::propagate_held(const HeldModelOptions& o, BallisticState& 
   s.P = 0.5 * (s.P + s.P.transpose());
 }
 
+Eigen::Matrix<double, BallisticFilter::kMaxModes, BallisticFilter::kMaxModes> BallisticFilter::transitions(
+    double dt) const {
+  // The chain's generator G (rates i -> j off the diagonal, rows summing to
+  // zero); the transition probabilities over dt are exp(G dt), exactly.
+  Eigen::Matrix<double, kMaxModes, kMaxModes> G = Eigen::Matrix<double, kMaxModes, kMaxModes>::Zero();
+  if (held_mode_ >= 0) {
+    const int h = held_mode_;
+    const double catch_rate = 1.0 / o_.held.mean_flight_s, throw_rate = 1.0 / o_.held.mean_held_s;
+    for (int j = 0; j < modes_; ++j)
+      if (kind_[static_cast<std::size_t>(j)] == Kind::kFlight) G(j, h) = catch_rate;
+    G(h, 0) = throw_rate;  // a hand's throw is not yet a quiet flight
+  }
+  if (quiet_mode_ >= 0) {
+    G(0, quiet_mode_) = 1.0 / o_.quiet.mean_disturbed_s;
+    G(quiet_mode_, 0) = 1.0 / o_.quiet.mean_quiet_s;
+  }
+  for (int i = 0; i < kMaxModes; ++i) G(i, i) = -G.row(i).sum() + G(i, i);
+  return (G * dt).exp();
+}
+
 void BallisticFilter::mix(double dt) {
-  // Two-state Markov chain in continuous time: the transition probabilities
-  // over dt, exactly.
-  const double to_held = 1.0 / o_.held.mean_flight_s, to_flight = 1.0 / o_.held.mean_held_s;
-  const double rate = to_held + to_flight;
-  const double e = -std::expm1(-rate * dt);
-  const double p_fh = to_held / rate * e, p_hf = to_flight / rate * e;
-  const double Pi[2][2] = {{1.0 - p_fh, p_fh}, {p_hf, 1.0 - p_hf}};
-  std::array<double, 2> c{};
-  for (int j = 0; j < 2; ++j) c[j] = Pi[0][j] * mu_[0] + Pi[1][j] * mu_[1];
-  std::array<BallisticState, 2> mixed = m_;
-  for (int j = 0; j < 2; ++j) {
-    if (!(c[j] > 0.0)) continue;
-    const double w0 = Pi[0][j] * mu_[0] / c[j], w1 = Pi[1][j] * mu_[1] / c[j];
-    const Vec6 x = w0 * m_[0].x + w1 * m_[1].x;
-    const Vec6 d0 = m_[0].x - x, d1 = m_[1].x - x;
-    mixed[j].x = x;
-    mixed[j].P = w0 * (m_[0].P + d0 * d0.transpose()) + w1 * (m_[1].P + d1 * d1.transpose());
+  const Eigen::Matrix<double, kMaxModes, kMaxModes> Pi = transitions(dt);
+  std::array<double, kMaxModes> c{};
+  for (int j = 0; j < modes_; ++j)
+    for (int i = 0; i < modes_; ++i) c[static_cast<std::size_t>(j)] += Pi(i, j) * mu_[static_cast<std::size_t>(i)];
+  std::array<BallisticState, kMaxModes> mixed = m_;
+  for (int j = 0; j < modes_; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    if (!(c[uj] > 0.0)) continue;
+    Vec6 x = Vec6::Zero();
+    std::array<double, kMaxModes> w{};
+    for (int i = 0; i < modes_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      w[ui] = Pi(i, j) * mu_[ui] / c[uj];
+      x += w[ui] * m_[ui].x;
+    }
+    Mat6 P = Mat6::Zero();
+    for (int i = 0; i < modes_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      const Vec6 d = m_[ui].x - x;
+      P += w[ui] * (m_[ui].P + d * d.transpose());
+    }
+    mixed[uj].x = x;
+    mixed[uj].P = P;
   }
   m_ = mixed;
   mu_ = c;
@@ -142,27 +205,55 @@ void BallisticFilter::mix(double dt) {
 
 void BallisticFilter::combine() {
   s_.t_s = m_[0].t_s;
-  s_.x = mu_[0] * m_[0].x + mu_[1] * m_[1].x;
-  const Vec6 d0 = m_[0].x - s_.x, d1 = m_[1].x - s_.x;
-  s_.P = mu_[0] * (m_[0].P + d0 * d0.transpose()) + mu_[1] * (m_[1].P + d1 * d1.transpose());
+  s_.x.setZero();
+  for (int j = 0; j < modes_; ++j) s_.x += mu_[static_cast<std::size_t>(j)] * m_[static_cast<std::size_t>(j)].x;
+  s_.P.setZero();
+  for (int j = 0; j < modes_; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    const Vec6 d = m_[uj].x - s_.x;
+    s_.P += mu_[uj] * (m_[uj].P + d * d.transpose());
+  }
   s_.P = 0.5 * (s_.P + s_.P.transpose());
 }
 
-void BallisticFilter::weigh(const std::array<double, 2>& log_likelihood) {
-  const double top = std::max(log_likelihood[0], log_likelihood[1]);
-  std::array<double, 2> w{};
-  for (int j = 0; j < 2; ++j) w[j] = mu_[j] * std::exp(log_likelihood[j] - top);
-  const double sum = w[0] + w[1];
-  if (!(sum > 0.0)) return;  // neither explains it: keep the prior
-  const double floor = o_.held.min_probability;
-  for (int j = 0; j < 2; ++j) w[j] = std::max(w[j] / sum, floor);
-  const double norm = w[0] + w[1];
-  mu_ = {w[0] / norm, w[1] / norm};
+void BallisticFilter::weigh(const std::array<double, kMaxModes>& log_likelihood) {
+  double top = -1e300;
+  for (int j = 0; j < modes_; ++j) top = std::max(top, log_likelihood[static_cast<std::size_t>(j)]);
+  std::array<double, kMaxModes> w{};
+  double sum = 0.0;
+  for (int j = 0; j < modes_; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    w[uj] = mu_[uj] * std::exp(log_likelihood[uj] - top);
+    sum += w[uj];
+  }
+  if (!(sum > 0.0)) return;  // none explains it: keep the prior
+  const double floor = held_mode_ >= 0 ? o_.held.min_probability : 1e-4;
+  double norm = 0.0;
+  for (int j = 0; j < modes_; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    w[uj] = std::max(w[uj] / sum, floor);
+    norm += w[uj];
+  }
+  for (int j = 0; j < modes_; ++j) mu_[static_cast<std::size_t>(j)] = w[static_cast<std::size_t>(j)] / norm;
 }
 
-void BallisticFilter::propagate(const BallisticFilterOptions& o, BallisticState& s, double dt) {
+bool BallisticFilter::gates(int j) const {
+  // The held model's gate is wide (see HeldModelOptions::gate_min_probability);
+  // a flight model's lies inside the ordinary flight model's.
+  if (j == held_mode_) return mu_[static_cast<std::size_t>(j)] >= o_.held.gate_min_probability;
+  return true;
+}
+
+void BallisticFilter::propagate_mode(int j, double dt) {
+  const auto uj = static_cast<std::size_t>(j);
+  if (kind_[uj] == Kind::kHeld) propagate_held(o_.held, m_[uj], dt);
+  else propagate(o_, accel_sigma_[uj], m_[uj], dt);
+}
+
+void BallisticFilter::propagate(const BallisticFilterOptions& o, double accel_sigma_m_s2, BallisticState& s,
+                                double dt) {
   if (dt <= 0.0) return;
-  const double q = o.accel_sigma_m_s2 * o.accel_sigma_m_s2;
+  const double q = accel_sigma_m_s2 * accel_sigma_m_s2;
   if (o.drag_per_m <= 0.0) {
     s.x.head<3>() += s.x.tail<3>() * dt + 0.5 * dt * dt * o.gravity_m_s2;
     s.x.tail<3>() += dt * o.gravity_m_s2;
@@ -199,23 +290,30 @@ void BallisticFilter::predict(double t_s) {
   if (!(t_s > s_.t_s)) return;
   const double dt = t_s - s_.t_s;
   if (!imm()) {
-    propagate(o_, s_, dt);
+    propagate(o_, o_.accel_sigma_m_s2, s_, dt);
     s_.t_s = t_s;
     return;
   }
   mix(dt);
-  propagate(o_, m_[0], dt);
-  propagate_held(o_.held, m_[1], dt);
-  m_[0].t_s = m_[1].t_s = t_s;
+  for (int j = 0; j < modes_; ++j) {
+    propagate_mode(j, dt);
+    m_[static_cast<std::size_t>(j)].t_s = t_s;
+  }
   combine();
 }
 
 void BallisticFilter::predict_in_flight(double t_s) {
   if (!imm()) return predict(t_s);
   if (!(t_s > s_.t_s)) return;
-  propagate(o_, m_[0], t_s - s_.t_s);
-  m_[0].t_s = t_s;
-  m_[1] = m_[0];
+  const double dt = t_s - s_.t_s;
+  // No hand out there: the flight models propagate (without switching), the
+  // held model carries the ordinary flight's prediction.
+  for (int j = 0; j < modes_; ++j) {
+    if (j == held_mode_) continue;
+    propagate_mode(j, dt);
+    m_[static_cast<std::size_t>(j)].t_s = t_s;
+  }
+  if (held_mode_ >= 0) m_[static_cast<std::size_t>(held_mode_)] = m_[0];
   combine();
 }
 
@@ -227,7 +325,7 @@ BallisticState BallisticFilter::peek(double t_s) const {
   }
   BallisticState s = s_;
   if (t_s > s.t_s) {
-    propagate(o_, s, t_s - s.t_s);
+    propagate(o_, o_.accel_sigma_m_s2, s, t_s - s.t_s);
     s.t_s = t_s;
   }
   return s;
@@ -265,9 +363,9 @@ std::optional<kalman::Innovation<2>> BallisticFilter::pixel_innovation(const Pin
                                                                       const ExposureModel& exposure) const {
   if (!imm()) return pixel_innovation_of(s_, camera, pixel, R_px2, exposure);
   std::optional<kalman::Innovation<2>> best;
-  for (std::size_t j = 0; j < 2; ++j) {
-    if (mu_[j] < o_.held.gate_min_probability) continue;
-    const auto in = pixel_innovation_of(m_[j], camera, pixel, R_px2, exposure);
+  for (int j = 0; j < modes_; ++j) {
+    if (!gates(j)) continue;
+    const auto in = pixel_innovation_of(m_[static_cast<std::size_t>(j)], camera, pixel, R_px2, exposure);
     if (in && (!best || in->nis < best->nis)) best = in;
   }
   return best;
@@ -295,7 +393,8 @@ void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eige
   // centroid from the model it fits.
   std::optional<Eigen::Vector2d> pixel;
   double best = 1e300;
-  for (const BallisticState& m : m_) {
+  for (int j = 0; j < modes_; ++j) {
+    const BallisticState& m = m_[static_cast<std::size_t>(j)];
     const auto p = camera.project(seen_position(m, exposure));
     if (!p) continue;
     const auto again = pixel_innovation_of(m, camera, in.y + *p, R_px2, exposure);
@@ -308,8 +407,9 @@ void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eige
                                          const Eigen::Matrix2d& R_px2, const kalman::Innovation<2>& in,
                                          const ExposureModel& exposure) {
   if (!imm()) return apply_pixel_update(camera, R_px2, in, exposure);
-  std::array<double, 2> ll{kImpossibleLogLikelihood, kImpossibleLogLikelihood};
-  for (std::size_t j = 0; j < 2; ++j) {
+  std::array<double, kMaxModes> ll;
+  ll.fill(kImpossibleLogLikelihood);
+  for (std::size_t j = 0; j < static_cast<std::size_t>(modes_); ++j) {
     kalman::Mat<2, 6> H;
     const auto in_j = pixel_innovation_of(m_[j], camera, pixel, R_px2, exposure, &H);
     if (!in_j) continue;
@@ -324,11 +424,14 @@ kalman::Innovation<3> BallisticFilter::position_innovation(const Eigen::Vector3d
                                                            const Eigen::Matrix3d& R_m2) const {
   const kalman::Mat<3, 6> H = position_H();
   if (!imm()) return kalman::innovation<6, 3>(z_m - s_.position(), s_.P, H, R_m2);
-  const auto a = kalman::innovation<6, 3>(z_m - m_[0].position(), m_[0].P, H, R_m2);
-  const auto b = kalman::innovation<6, 3>(z_m - m_[1].position(), m_[1].P, H, R_m2);
-  if (mu_[1] < o_.held.gate_min_probability) return a;
-  if (mu_[0] < o_.held.gate_min_probability) return b;
-  return a.nis <= b.nis ? a : b;
+  std::optional<kalman::Innovation<3>> best;
+  for (int j = 0; j < modes_; ++j) {
+    if (!gates(j)) continue;
+    const BallisticState& m = m_[static_cast<std::size_t>(j)];
+    const auto in = kalman::innovation<6, 3>(z_m - m.position(), m.P, H, R_m2);
+    if (!best || in.nis < best->nis) best = in;
+  }
+  return *best;  // the ordinary flight model always gates
 }
 
 void BallisticFilter::apply_position_update(const Eigen::Matrix3d& R_m2,
@@ -339,18 +442,21 @@ void BallisticFilter::apply_position_update(const Eigen::Matrix3d& R_m2,
     return;
   }
   // As for pixels: recover the point from the model `in` belongs to.
-  const auto a = kalman::innovation<6, 3>(in.y, m_[0].P, H, R_m2);
-  const auto b = kalman::innovation<6, 3>(in.y, m_[1].P, H, R_m2);
-  const int j = std::abs(a.nis - in.nis) <= std::abs(b.nis - in.nis) ? 0 : 1;
-  apply_position_update(Eigen::Vector3d(in.y + m_[static_cast<std::size_t>(j)].position()), R_m2, in);
+  int from = 0;
+  double closest = 1e300;
+  for (int j = 0; j < modes_; ++j) {
+    const auto again = kalman::innovation<6, 3>(in.y, m_[static_cast<std::size_t>(j)].P, H, R_m2);
+    if (std::abs(again.nis - in.nis) < closest) closest = std::abs(again.nis - in.nis), from = j;
+  }
+  apply_position_update(Eigen::Vector3d(in.y + m_[static_cast<std::size_t>(from)].position()), R_m2, in);
 }
 
 void BallisticFilter::apply_position_update(const Eigen::Vector3d& z_m, const Eigen::Matrix3d& R_m2,
                                             const kalman::Innovation<3>& in) {
   if (!imm()) return apply_position_update(R_m2, in);
   const kalman::Mat<3, 6> H = position_H();
-  std::array<double, 2> ll{};
-  for (std::size_t j = 0; j < 2; ++j) {
+  std::array<double, kMaxModes> ll{};
+  for (std::size_t j = 0; j < static_cast<std::size_t>(modes_); ++j) {
     const auto in_j = kalman::innovation<6, 3>(z_m - m_[j].position(), m_[j].P, H, R_m2);
     ll[j] = log_gaussian(in_j.nis, in_j.S.determinant(), 3);
     kalman::apply_update<6, 3>(m_[j].x, m_[j].P, H, in_j);
@@ -361,9 +467,14 @@ void BallisticFilter::apply_position_update(const Eigen::Vector3d& z_m, const Ei
 
 void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
   if (!imm()) return impact(o_, s_, body);
-  for (BallisticState& m : m_) impact(o_, m, body);
+  for (int j = 0; j < modes_; ++j) impact(o_, m_[static_cast<std::size_t>(j)], body);
   // A bat sends the ball flying: after a reported hit it is in flight.
-  if (body) mu_ = {1.0 - o_.held.min_probability, o_.held.min_probability};
+  if (body && held_mode_ >= 0) {
+    const double floor = o_.held.min_probability;
+    const double moved = mu_[static_cast<std::size_t>(held_mode_)] - floor;
+    mu_[static_cast<std::size_t>(held_mode_)] = floor;
+    mu_[0] += moved;
+  }
   combine();
 }
 
@@ -373,7 +484,7 @@ void BallisticFilter::widen_velocity(double sigma_m_s) {
     s_.P.bottomRightCorner<3, 3>() += Q;
     return;
   }
-  for (BallisticState& m : m_) m.P.bottomRightCorner<3, 3>() += Q;
+  for (int j = 0; j < modes_; ++j) m_[static_cast<std::size_t>(j)].P.bottomRightCorner<3, 3>() += Q;
   combine();
 }
 

@@ -40,6 +40,15 @@
 // by the likelihood of the innovation, N(y; 0, S), and updates both. state()
 // is the moment-matched mixture, which the windows and outputs use. A centroid
 // is valid when either model's gate holds (the union of validation regions).
+//
+// Quiet flight (optional, QuietFlightOptions): a third model, free flight
+// with a far lower unmodelled acceleration. A ball that obeys Newton's law
+// (no spin to speak of, drag modelled) is averaged down over its whole
+// flight, and through reported impacts, by this model; a ball that does not
+// (spin, a drag the model misses, a touch) is carried by the ordinary flight
+// model, whose noise leaves room for it. The likelihoods choose between them
+// field by field, the textbook use of an IMM (non-manoeuvring against
+// manoeuvring). Hands throw into the ordinary flight model.
 #pragma once
 
 #include "vigil/cameras/pinhole_camera.h"
@@ -89,6 +98,22 @@ struct HeldModelOptions {
   bool IsValid(std::string* error) const;
 };
 
+/// The quiet flight model of the IMM (see the header comment).
+struct QuietFlightOptions {
+  bool enabled = false;
+  /// Unmodelled acceleration of a ball that obeys the model, 1-sigma over
+  /// one second (m/s^2): 0.01 keeps a flight's velocity to 0.01 m/s over a
+  /// second, so that the flight's measurements and a well-known impact law
+  /// carry across the flight.
+  double accel_sigma_m_s2 = 0.01;
+  /// Mean time a ball stays quiet before it is disturbed, and disturbed
+  /// before it is quiet again (s). A flight lasts 0.3-1.3 s; a disturbance
+  /// (a touch, an impact the law gets wrong) shows within a few fields.
+  double mean_quiet_s = 1.0;
+  double mean_disturbed_s = 0.2;
+  bool IsValid(std::string* error) const;
+};
+
 struct BallisticFilterOptions {
   Eigen::Vector3d gravity_m_s2{0.0, 0.0, -9.81};
   /// Quadratic drag coefficient k (1/m) in a = -k |v| v: rho C_d A / (2 m).
@@ -128,6 +153,8 @@ struct BallisticFilterOptions {
   /// The held/carried mode (IMM); off by default: a bat-juggling robot's
   /// balls only fly.
   HeldModelOptions held;
+  /// The quiet flight mode (IMM); off by default.
+  QuietFlightOptions quiet;
 };
 
 /// What a centroid measures. An image is the average of the ball's path over
@@ -171,7 +198,7 @@ struct BallisticState {
 
 class BallisticFilter {
  public:
-  explicit BallisticFilter(const BallisticFilterOptions& options = {}) : o_(options) {}
+  explicit BallisticFilter(const BallisticFilterOptions& options = {}) : o_(options) { setup_modes(); }
 
   void init(double t_s, const Eigen::Vector3d& p_m, const Eigen::Matrix3d& P_p,
             const Eigen::Vector3d& v_m_s, double velocity_sigma_m_s);
@@ -224,29 +251,46 @@ class BallisticFilter {
   /// uncertainty, so measurements that agree with the old velocity keep it.
   void widen_velocity(double sigma_m_s);
 
-  /// The estimate: with the held mode, the mixture of the two models.
+  /// The estimate: with more than one model, their mixture.
   const BallisticState& state() const { return s_; }
   double time() const { return s_.t_s; }
   const BallisticFilterOptions& options() const { return o_; }
-  /// Probability that the ball is held (0 without the held mode).
-  double held_probability() const { return imm() ? mu_[1] : 0.0; }
-  /// One model's state: 0 ballistic, 1 held (= state() without the held mode).
+  /// The models' indices: flight is 0; held and quiet follow when enabled,
+  /// in that order (-1 when off).
+  int held_mode() const { return held_mode_; }
+  int quiet_mode() const { return quiet_mode_; }
+  int modes() const { return modes_; }
+  /// Probability that the ball is held, or in quiet flight (0 when off).
+  double held_probability() const { return held_mode_ >= 0 ? mu_[static_cast<std::size_t>(held_mode_)] : 0.0; }
+  double quiet_probability() const { return quiet_mode_ >= 0 ? mu_[static_cast<std::size_t>(quiet_mode_)] : 0.0; }
+  /// One model's state (= state() with a single model).
   const BallisticState& model_state(int mode) const { return imm() ? m_[static_cast<std::size_t>(mode)] : s_; }
 
  private:
-  bool imm() const { return o_.held.enabled; }
-  static void propagate(const BallisticFilterOptions& o, BallisticState& s, double dt);
+  static constexpr int kMaxModes = 3;
+  enum class Kind { kFlight, kHeld };
+  bool imm() const { return modes_ > 1; }
+  void setup_modes();
+  static void propagate(const BallisticFilterOptions& o, double accel_sigma_m_s2, BallisticState& s, double dt);
   static void propagate_held(const HeldModelOptions& o, BallisticState& s, double dt);
   static void impact(const BallisticFilterOptions& o, BallisticState& s,
                      const std::optional<StrikingBody>& body);
+  void propagate_mode(int j, double dt);
+  /// The mode transition probabilities over dt (exp of the chain's generator).
+  Eigen::Matrix<double, kMaxModes, kMaxModes> transitions(double dt) const;
   void mix(double dt);
   void combine();
   /// Mode probabilities times the likelihoods (log), floored and normalised.
-  void weigh(const std::array<double, 2>& log_likelihood);
+  void weigh(const std::array<double, kMaxModes>& log_likelihood);
+  /// Whether mode j's validation region takes part in the gate.
+  bool gates(int j) const;
   BallisticFilterOptions o_;
-  BallisticState s_;                 // the estimate (the mixture with the held mode)
-  std::array<BallisticState, 2> m_;  // held mode: each model's state
-  std::array<double, 2> mu_{1.0, 0.0};
+  int modes_ = 1, held_mode_ = -1, quiet_mode_ = -1;
+  std::array<Kind, kMaxModes> kind_{};
+  std::array<double, kMaxModes> accel_sigma_{};
+  BallisticState s_;                         // the estimate (the mixture of the models)
+  std::array<BallisticState, kMaxModes> m_;  // each model's state
+  std::array<double, kMaxModes> mu_{1.0, 0.0, 0.0};
 };
 
 }  // namespace vigil

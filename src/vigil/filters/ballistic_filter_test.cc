@@ -193,6 +193,82 @@ TEST(BallisticFilter, HeldModeTakesOverWhenAHandCatchesTheBall) {
   }
 }
 
+// A flight seen by two cameras at 60 Hz with 0.15 px centroid noise, with an
+// optional unmodelled sideways acceleration (a spinning ball's Magnus force).
+// Returns the position RMSE over the flight's second half and the quiet
+// mode's final probability.
+struct QuietRun {
+  double rmse_m = 0.0, quiet_probability = 0.0;
+};
+QuietRun fly(bool quiet_mode, double sideways_m_s2) {
+  const PinholeCamera left = looking_at_origin({-1.0, -2.5, 1.2});
+  const PinholeCamera right = looking_at_origin({1.0, -2.5, 1.2});
+  const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * 0.15 * 0.15;
+  const Eigen::Vector3d a = Eigen::Vector3d(0, 0, -9.81) + Eigen::Vector3d(sideways_m_s2, 0, 0);
+  const Eigen::Vector3d p0(-0.2, 0.0, 0.5), v0(0.3, 0.0, 4.9);
+  auto truth = [&](double t) { return Eigen::Vector3d(p0 + v0 * t + 0.5 * t * t * a); };
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.15);
+  BallisticFilterOptions o;
+  o.quiet.enabled = quiet_mode;
+  BallisticFilter f(o);
+  f.init(0.0, p0, Eigen::Matrix3d::Identity() * 1e-6, v0, 0.05);
+  double sq = 0.0;
+  int n = 0;
+  for (int k = 1; k <= 60; ++k) {
+    const double t = k / 60.0;
+    f.predict(t);
+    for (const PinholeCamera* cam : {&left, &right}) {
+      const Eigen::Vector2d z = *cam->project(truth(t)) + Eigen::Vector2d(noise(rng), noise(rng));
+      const auto in = f.pixel_innovation(*cam, z, R);
+      if (in) f.apply_pixel_update(*cam, z, R, *in);
+    }
+    if (k > 30) sq += (f.state().position() - truth(t)).squaredNorm(), ++n;
+  }
+  return {std::sqrt(sq / n), f.quiet_probability()};
+}
+
+TEST(BallisticFilter, QuietModeAveragesAFlightThatObeysTheModelAndStepsAsideForOneThatDoesNot) {
+  const QuietRun plain = fly(false, 0.0), quiet = fly(true, 0.0);
+  const QuietRun plain_spin = fly(false, 1.5), quiet_spin = fly(true, 1.5);
+  std::printf("quiet mode: obeying flight %.3f mm (plain %.3f), quiet %.2f; spinning %.3f mm (plain %.3f), "
+              "quiet %.2f\n",
+              1e3 * quiet.rmse_m, 1e3 * plain.rmse_m, quiet.quiet_probability, 1e3 * quiet_spin.rmse_m,
+              1e3 * plain_spin.rmse_m, quiet_spin.quiet_probability);
+  EXPECT_EQ(plain.quiet_probability, 0.0);
+  EXPECT_GT(quiet.quiet_probability, 0.5);
+  EXPECT_LT(quiet.rmse_m, 0.85 * plain.rmse_m);
+  EXPECT_LT(quiet_spin.quiet_probability, 0.5);
+  EXPECT_LT(quiet_spin.rmse_m, 1.15 * plain_spin.rmse_m);
+}
+
+TEST(BallisticFilter, ThreeModesMixAndStayNormalised) {
+  BallisticFilterOptions o;
+  o.held.enabled = true;
+  o.quiet.enabled = true;
+  BallisticFilter f(o);
+  ASSERT_EQ(f.modes(), 3);
+  EXPECT_EQ(f.held_mode(), 1);
+  EXPECT_EQ(f.quiet_mode(), 2);
+  f.init(0.0, Eigen::Vector3d(0, 0, 1), Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d(0, 0, 3), 0.1);
+  // With no measurements the chain runs to its stationary distribution:
+  // flight <-> quiet at 1/0.2 and 1/1.0 per s, both caught at 1/0.8, thrown
+  // (into ordinary flight) at 1/0.5.
+  f.predict(30.0);
+  const double held = f.held_probability(), quiet = f.quiet_probability();
+  const double flight = 1.0 - held - quiet;
+  // Balance: in = out for every mode of the stationary chain.
+  EXPECT_NEAR(held / 0.5, (flight + quiet) / 0.8, 1e-6);
+  EXPECT_NEAR(quiet * (1.0 / 1.0 + 1.0 / 0.8), flight / 0.2, 1e-6);
+  // The mixture is the models' moment-matched average.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int j = 0; j < 3; ++j) {
+    const double mu = j == 0 ? flight : j == 1 ? held : quiet;
+    mean += mu * f.model_state(j).position();
+  }
+  EXPECT_LT((f.state().position() - mean).norm(), 1e-9);
+}
+
 TEST(BallisticFilter, HeldModelVelocityStaysBoundedAndModesDoNotMix) {
   // Alone (mode switches practically never happen), the held model's
   // velocity variance settles at q tau / 2 (a hand's reach), where a

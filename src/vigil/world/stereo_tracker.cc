@@ -29,6 +29,7 @@ bool StereoTrackerOptions::IsValid(std::string* error) const {
   if (!windows.IsValid(&sub)) return fail(sub);
   if (!search.IsValid(&sub)) return fail(sub);
   if (!flight.held.IsValid(&sub)) return fail(sub);
+  if (!flight.quiet.IsValid(&sub)) return fail(sub);
   return true;
 }
 

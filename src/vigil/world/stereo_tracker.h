@@ -42,10 +42,14 @@ namespace vigil {
 struct StereoTrackerOptions {
   /// The observer. Juggled balls are caught, carried and rest in hands: the
   /// held mode (an IMM of flight and hand, BallisticFilterOptions::held)
-  /// keeps their identity there instead of losing the ballistic track.
+  /// keeps their identity there instead of losing the ballistic track. The
+  /// quiet flight mode averages a ball that obeys the model over its whole
+  /// flight and through its impacts, while the ordinary flight model keeps
+  /// room for real balls' spin and drag.
   BallisticFilterOptions flight = [] {
     BallisticFilterOptions f;
     f.held.enabled = true;
+    f.quiet.enabled = true;
     return f;
   }();
   /// Thresholds sit between the background and the ball's unlit side: a
