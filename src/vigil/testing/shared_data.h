@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include <unistd.h>
 
@@ -28,12 +30,39 @@ inline std::filesystem::path shared_file(const std::string& relative) {
 /// The vigil executable built with these tests.
 inline std::string vigil_binary() { return VIGIL_BINARY; }
 
-/// A fresh temporary folder for one test, removed by nobody (tests are
-/// small; the OS cleans /tmp).
+/// The temporary folders this test process made, removed when it exits
+/// (they hold rendered image sequences of hundreds of MB; left behind, a
+/// few hundred test runs filled the disk). VIGIL_KEEP_TEST_FILES=1 keeps
+/// them for a look after a failure.
+class TempDirs {
+ public:
+  static TempDirs& instance() {
+    static TempDirs dirs;
+    return dirs;
+  }
+  void add(const std::filesystem::path& p) { paths_.push_back(p); }
+  TempDirs(const TempDirs&) = delete;
+  TempDirs& operator=(const TempDirs&) = delete;
+  ~TempDirs() {
+    if (const char* keep = std::getenv("VIGIL_KEEP_TEST_FILES"); keep && std::string(keep) == "1") return;
+    for (const auto& p : paths_) {
+      std::error_code ec;  // never throw from a destructor; a folder still in use stays
+      std::filesystem::remove_all(p, ec);
+    }
+  }
+
+ private:
+  TempDirs() = default;
+  std::vector<std::filesystem::path> paths_;
+};
+
+/// A fresh temporary folder for one test, removed when the test process
+/// exits (TempDirs).
 inline std::filesystem::path temp_dir(const std::string& name) {
   auto p = std::filesystem::temp_directory_path() /
            ("vigil_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::create_directories(p);
+  TempDirs::instance().add(p);
   return p;
 }
 
