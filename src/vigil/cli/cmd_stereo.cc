@@ -44,6 +44,7 @@ struct StereoArgs {
   bool no_impact_detection = false;
   bool no_held_mode = false;
   bool no_quiet_mode = false;
+  bool no_impact_learning = false;
   double quiet_accel_sigma_m_s2 = BallisticFilterOptions{}.quiet.accel_sigma_m_s2;
   bool no_sphere_centroid = false;
   bool quiet = false;
@@ -125,6 +126,7 @@ int run_stereo_command(const StereoArgs& a) {
   o.detect_impacts = !a.no_impact_detection;
   o.flight.held.enabled = !a.no_held_mode;
   o.flight.quiet.enabled = !a.no_quiet_mode;
+  o.learn_impact_law = !a.no_impact_learning;
   o.flight.quiet.accel_sigma_m_s2 = a.quiet_accel_sigma_m_s2;
   o.sphere_centroid = !a.no_sphere_centroid;
   std::unique_ptr<StereoTracker> tracker;
@@ -165,6 +167,13 @@ int run_stereo_command(const StereoArgs& a) {
               << "  balls: acquired " << s.acquired << ", lost " << s.lost << ", re-acquired " << s.reacquired
               << "; impacts reported " << s.impacts_reported << ", detected " << s.impacts_detected
               << "; manoeuvre retries " << s.manoeuvres << " (undone the field after " << s.manoeuvres_undone
+              << ")\n";
+    const ImpactLawEstimator& learner = tracker->impact_law_estimator();
+    const ImpactLaw law = tracker->impact_law();
+    std::cout << "  impact law: restitution " << law.restitution << " +- " << law.restitution_sigma
+              << ", residual " << law.residual_sigma_m_s << " m/s ("
+              << (learner.learned() ? "learned from " : "configured; impacts seen ") << learner.samples()
+              << (learner.rejected() > 0 ? ", " + std::to_string(learner.rejected()) + " unusable" : std::string())
               << ")\n";
     for (const auto& src : matcher.sources()) {
       const ImageSourceStats& st = src->stats();
@@ -228,6 +237,9 @@ void setup_stereo(CLI::App& app) {
   cmd->add_flag("--no-impact-detection", a->no_impact_detection, "trust the impacts file alone");
   cmd->add_flag("--no-held-mode", a->no_held_mode,
                 "balls only fly (a bat-juggling robot's): no hand model in the observer");
+  cmd->add_flag("--no-impact-learning", a->no_impact_learning,
+                "apply reported impacts with the configured law only (no restitution and residual learnt "
+                "from the flights after them)");
   cmd->add_flag("--no-quiet-mode", a->no_quiet_mode,
                 "one flight model: no low-noise quiet flight mode beside the ordinary one");
   cmd->add_option("--quiet-accel-noise", a->quiet_accel_sigma_m_s2,

@@ -68,6 +68,32 @@ TEST(StereoCli, TwoBallsCrossingInOneCameraKeepTheirIdentities) {
   EXPECT_GT(s.eval["raw_in_view"]["n"].get<int>(), 200) << s.eval.dump();
 }
 
+TEST(StereoCli, ThePaddlesRestitutionIsLearnedFromTheFlights) {
+  // The renders' paddle has a restitution of 0.7; the tracker is told 0.85.
+  // The flights after the impacts show the real law, and the learned law
+  // averages the flights down through the impacts better than the wrong one.
+  const Scored learned = render_track_score("learn", "two", 6.0, {"--restitution", "0.85"});
+  const Scored told = render_track_score("learn_off", "two", 6.0, {"--restitution", "0.85", "--no-impact-learning"});
+  ASSERT_TRUE(learned.eval.is_object() && told.eval.is_object());
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(learned.stereo_output, m,
+                                std::regex("impact law: restitution ([0-9.]+) \\+- ([0-9.]+), residual ([0-9.]+) "
+                                           "m/s \\(learned from ([0-9]+)")))
+      << learned.stereo_output;
+  EXPECT_NEAR(std::stod(m[1].str()), 0.7, 0.01) << learned.stereo_output;
+  EXPECT_LT(std::stod(m[3].str()), 0.1) << learned.stereo_output;
+  EXPECT_GE(std::stoi(m[4].str()), 4) << learned.stereo_output;
+  EXPECT_NE(told.stereo_output.find("impact law: restitution 0.85 +- 0.03, residual 0.15 m/s (configured"),
+            std::string::npos)
+      << told.stereo_output;
+  const double with = learned.eval["estimate_in_view"]["rmse_m"].get<double>();
+  const double without = told.eval["estimate_in_view"]["rmse_m"].get<double>();
+  std::printf("estimate RMSE: learned law %.3f mm, told 0.85 %.3f mm\n", 1e3 * with, 1e3 * without);
+  EXPECT_LT(with, 0.95 * without);
+  EXPECT_EQ(learned.eval["identity_swaps"], 0) << learned.eval.dump();
+  EXPECT_EQ(learned.eval["track_breaks"], 0) << learned.eval.dump();
+}
+
 TEST(StereoCli, BallsLeavingTheViewAreFoundInTheFirstFieldBack) {
   // The paper's figure 3: every flight leaves both cameras' view at the top.
   const Scored s = render_track_score("high", "high", 5.0);

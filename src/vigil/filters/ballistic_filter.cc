@@ -466,8 +466,12 @@ void BallisticFilter::apply_position_update(const Eigen::Vector3d& z_m, const Ei
 }
 
 void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
-  if (!imm()) return impact(o_, s_, body);
-  for (int j = 0; j < modes_; ++j) impact(o_, m_[static_cast<std::size_t>(j)], body);
+  apply_impact(body, o_.impact_law());
+}
+
+void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body, const ImpactLaw& law) {
+  if (!imm()) return impact(o_, law, s_, body);
+  for (int j = 0; j < modes_; ++j) impact(o_, law, m_[static_cast<std::size_t>(j)], body);
   // A bat sends the ball flying: after a reported hit it is in flight.
   if (body && held_mode_ >= 0) {
     const double floor = o_.held.min_probability;
@@ -488,7 +492,7 @@ void BallisticFilter::widen_velocity(double sigma_m_s) {
   combine();
 }
 
-void BallisticFilter::impact(const BallisticFilterOptions& o, BallisticState& s,
+void BallisticFilter::impact(const BallisticFilterOptions& o, const ImpactLaw& law, BallisticState& s,
                              const std::optional<StrikingBody>& body) {
   if (!body) {
     // Nothing known about the hit: the velocity after it is (nearly)
@@ -510,15 +514,15 @@ void BallisticFilter::impact(const BallisticFilterOptions& o, BallisticState& s,
   const double v_n = v_rel.dot(n);
   Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
   if (v_n < 0.0) {  // approaching: otherwise there is nothing to reverse
-    A -= (1.0 + o.restitution) * n * n.transpose();
+    A -= (1.0 + law.restitution) * n * n.transpose();
     s.x.tail<3>() = v_body + A * v_rel;
   }
   Mat6 Phi = Mat6::Identity();
   Phi.bottomRightCorner<3, 3>() = A;
   s.P = Phi * s.P * Phi.transpose();
-  const double se = o.restitution_sigma * std::min(v_n, 0.0);  // dv/de = -v_n n
+  const double se = law.restitution_sigma * std::min(v_n, 0.0);  // dv/de = -v_n n
   s.P.bottomRightCorner<3, 3>() += se * se * n * n.transpose() +
-                                   Eigen::Matrix3d::Identity() * o.impact_velocity_sigma_m_s * o.impact_velocity_sigma_m_s;
+                                   Eigen::Matrix3d::Identity() * law.residual_sigma_m_s * law.residual_sigma_m_s;
   s.P = 0.5 * (s.P + s.P.transpose());
 }
 

@@ -52,6 +52,7 @@
 #pragma once
 
 #include "vigil/cameras/pinhole_camera.h"
+#include "vigil/filters/impact_law.h"
 #include "vigil/filters/kalman.h"
 #include "vigil/measurements/impact.h"
 
@@ -147,6 +148,8 @@ struct BallisticFilterOptions {
   double restitution = 0.8;
   double restitution_sigma = 0.03;
   double impact_velocity_sigma_m_s = 0.15;
+  /// The three above as an ImpactLaw.
+  ImpactLaw impact_law() const { return {restitution, restitution_sigma, impact_velocity_sigma_m_s}; }
   /// Impact without the body's state (times only, or found from the
   /// innovations): the velocity is this uncertain afterwards.
   double unknown_impact_velocity_sigma_m_s = 4.0;
@@ -242,8 +245,10 @@ class BallisticFilter {
   void apply_position_update(const Eigen::Vector3d& z_m, const Eigen::Matrix3d& R_m2,
                              const kalman::Innovation<3>& in);
 
-  /// An impact at the current time (predict() to the impact time first).
+  /// An impact at the current time (predict() to the impact time first),
+  /// with the options' law or a given one (ImpactLawEstimator's).
   void apply_impact(const std::optional<StrikingBody>& body);
+  void apply_impact(const std::optional<StrikingBody>& body, const ImpactLaw& law);
   /// A manoeuvre at the current time: the velocity may have changed by
   /// about sigma_m_s (1-sigma per axis) in a way the process noise does not
   /// cover (a glancing or mis-modelled impact, a hand's touch). Unlike an
@@ -273,7 +278,7 @@ class BallisticFilter {
   void setup_modes();
   static void propagate(const BallisticFilterOptions& o, double accel_sigma_m_s2, BallisticState& s, double dt);
   static void propagate_held(const HeldModelOptions& o, BallisticState& s, double dt);
-  static void impact(const BallisticFilterOptions& o, BallisticState& s,
+  static void impact(const BallisticFilterOptions& o, const ImpactLaw& law, BallisticState& s,
                      const std::optional<StrikingBody>& body);
   void propagate_mode(int j, double dt);
   /// The mode transition probabilities over dt (exp of the chain's generator).

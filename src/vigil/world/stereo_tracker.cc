@@ -30,6 +30,7 @@ bool StereoTrackerOptions::IsValid(std::string* error) const {
   if (!search.IsValid(&sub)) return fail(sub);
   if (!flight.held.IsValid(&sub)) return fail(sub);
   if (!flight.quiet.IsValid(&sub)) return fail(sub);
+  if (!impact_learning.IsValid(&sub)) return fail(sub);
   return true;
 }
 
@@ -44,6 +45,12 @@ double largest_sigma_m(const Eigen::Matrix3d& P) {
 
 }  // namespace
 
+namespace {
+// A flight measured in fewer stereo fields than this says too little of the
+// impact before it to teach the law.
+constexpr int kLawCheckMinStereoFields = 6;
+}  // namespace
+
 StereoTracker::StereoTracker(CameraRig rig, const StereoTrackerOptions& options)
     : rig_(std::move(rig)), o_(options), windows_(options.windows) {
   std::string error;
@@ -51,6 +58,54 @@ StereoTracker::StereoTracker(CameraRig rig, const StereoTrackerOptions& options)
   if (rig_.size() < 2)
     throw std::invalid_argument("StereoTracker: the rig needs at least two cameras, has " +
                                 std::to_string(rig_.size()));
+  impact_law_ = ImpactLawEstimator(o_.flight.impact_law(), o_.impact_learning);
+}
+
+ImpactLaw StereoTracker::impact_law() const {
+  return o_.learn_impact_law ? impact_law_.law() : o_.flight.impact_law();
+}
+
+void StereoTracker::apply_reported_impact(Track& track, const ImpactReport& impact) {
+  track.filter.predict(impact.t_s);
+  if (track.law_check && track.law_check->stereo_fields >= kLawCheckMinStereoFields) {
+    // The flight since the last impact, measured on its own, against the
+    // law's prediction of it: the law's error at that impact.
+    Track::LawCheck& c = *track.law_check;
+    c.measured.predict(impact.t_s);
+    c.predicted.predict(impact.t_s);
+    ImpactSample sample;
+    sample.normal = c.normal;
+    sample.approach_speed_m_s = c.approach_speed_m_s;
+    sample.restitution_used = c.restitution_used;
+    sample.velocity_error_m_s = c.measured.state().velocity() - c.predicted.state().velocity();
+    sample.observer_velocity_variance = c.measured.state().P.bottomRightCorner<3, 3>().trace() / 3.0;
+    impact_law_.add(sample);
+  }
+  track.law_check.reset();
+  const Eigen::Vector3d v_before = track.filter.state().velocity();
+  const ImpactLaw law = impact_law();
+  track.filter.apply_impact(impact.body, law);
+  track.last_impact = Track::AppliedImpact{impact.t_s, v_before, track.filter.state().velocity()};
+  if (!impact.body || !o_.learn_impact_law) return;
+  const Eigen::Vector3d v_body = impact.body->velocity_m_s;
+  if (!(v_body.norm() > 1e-6)) return;
+  Track::LawCheck c;
+  c.normal = v_body.normalized();
+  c.approach_speed_m_s = -(v_before - v_body).dot(c.normal);
+  if (!(c.approach_speed_m_s > 0.0)) return;  // nothing reversed: nothing to learn
+  c.restitution_used = law.restitution;
+  // One flight model, the quiet one's noise: the flight's own ballistic fit.
+  BallisticFilterOptions plain = o_.flight;
+  plain.held.enabled = false;
+  plain.quiet.enabled = false;
+  if (o_.flight.quiet.enabled) plain.accel_sigma_m_s2 = o_.flight.quiet.accel_sigma_m_s2;
+  const BallisticState& s = track.filter.state();
+  c.measured = BallisticFilter(plain);
+  c.measured.init(impact.t_s, s.position(), s.position_covariance(), s.velocity(),
+                  o_.flight.unknown_impact_velocity_sigma_m_s);
+  c.predicted = BallisticFilter(plain);
+  c.predicted.init(impact.t_s, s.position(), s.position_covariance(), s.velocity(), 0.0);
+  track.law_check = std::move(c);
 }
 
 double StereoTracker::expected_radius_px(const PinholeCamera& camera, const Eigen::Vector3d& p) const {
@@ -89,11 +144,7 @@ void StereoTracker::apply_impacts_until(double t_s, FieldReport& report) {
   for (; n < pending_impacts_.size() && pending_impacts_[n].t_s <= t_s; ++n) {
     const ImpactReport& impact = pending_impacts_[n];
     if (Track* track = track_for_impact(impact, tracks_)) {
-      track->filter.predict(impact.t_s);
-      Track::AppliedImpact applied{impact.t_s, track->filter.state().velocity(), Eigen::Vector3d::Zero()};
-      track->filter.apply_impact(impact.body);
-      applied.v_after_m_s = track->filter.state().velocity();
-      track->last_impact = applied;
+      apply_reported_impact(*track, impact);
       ++report.impacts_reported;
     }
   }
@@ -117,7 +168,7 @@ ExposureModel StereoTracker::exposure_model(Track& track, double t_mid_s) {
     BallisticFilter f = track.filter;
     f.predict(impact.t_s);
     const Eigen::Vector3d v_before = f.state().velocity();
-    f.apply_impact(impact.body);
+    f.apply_impact(impact.body, impact_law());
     return exposure_model_for_impact(t_mid_s, o_.exposure_s, impact.t_s, v_before, f.state().velocity());
   }
   return {};
@@ -181,6 +232,7 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
       if (used >= 2) {
         ++report.impacts_detected;
         impact_found = true;
+        track.law_check.reset();  // the flight after the reported impact ended here
       } else {  // not an impact after all: keep the plain prediction
         restore(track, first, mine, report);
       }
@@ -424,6 +476,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   const ExposureModel exposure = exposure_model(track, t_mid_s);
   // A rival lives for one field (decide_rival has weighed it by now).
   track.rival.reset();
+  if (track.law_check) track.law_check->measured.predict(t_mid_s);
   track.field_used = 0;
   track.field_log_likelihood = 0.0;
   for (WindowRecord* r : records) {
@@ -449,6 +502,11 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
     ++track.field_used;
     track.field_log_likelihood -= 0.5 * (in->nis + std::log(std::max(in->S.determinant(), 1e-300)));
     track.filter.apply_pixel_update(camera, centre_px, r->covariance_px2, *in, exposure);
+    if (track.law_check) {
+      BallisticFilter& m = track.law_check->measured;
+      if (const auto in_m = m.pixel_innovation(camera, centre_px, r->covariance_px2, exposure))
+        m.apply_pixel_update(camera, r->covariance_px2, *in_m, exposure);
+    }
     r->used = true;
     measured = true;
     raw.push_back({r->camera, centre_px, std::sqrt(r->covariance_px2(0, 0))});
@@ -473,6 +531,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   report.track_points.push_back(point);
   track.seen_last_field = measured;
   track.out_of_view = !records.empty() && !any_wholly_in_frame;
+  if (track.law_check && raw.size() >= 2) ++track.law_check->stereo_fields;
   if (measured) {
     // Only a stereo field confirms: one camera does not fix the depth, and a
     // track started next to another ball can follow that ball's image in
@@ -634,7 +693,7 @@ std::vector<StereoBallEstimate> StereoTracker::state_at(double t_s) const {
     if (impact.t_s > t_s) break;
     if (Track* track = track_for_impact(impact, tracks)) {
       track->filter.predict(impact.t_s);
-      track->filter.apply_impact(impact.body);
+      track->filter.apply_impact(impact.body, impact_law());
     }
   }
   std::vector<StereoBallEstimate> out;

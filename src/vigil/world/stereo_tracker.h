@@ -30,6 +30,7 @@
 #include "vigil/attention/window_manager.h"
 #include "vigil/cameras/camera_rig.h"
 #include "vigil/filters/ballistic_filter.h"
+#include "vigil/filters/impact_law_estimator.h"
 
 #include <Eigen/Geometry>
 #include <optional>
@@ -133,6 +134,12 @@ struct StereoTrackerOptions {
   /// A reported impact applies to the track within this distance of the
   /// striking body (or, without its position, to the lowest falling ball).
   double impact_radius_m = 0.3;
+  /// Learn the impact law (restitution, its uncertainty and the residual)
+  /// from the flights after reported impacts (ImpactLawEstimator); the
+  /// configured law (flight.restitution, ...) is the prior until enough
+  /// impacts are seen.
+  bool learn_impact_law = true;
+  ImpactLawEstimatorOptions impact_learning;
 
   /// Second look: a window that cut its ball (the blob touches the window's
   /// edge, neither the image's nor another window's) is placed again, once,
@@ -228,6 +235,9 @@ class StereoTracker {
   /// impacts up to t_s are applied in the prediction.
   std::vector<StereoBallEstimate> state_at(double t_s) const;
 
+  /// The law reported impacts are applied with now, and what taught it.
+  ImpactLaw impact_law() const;
+  const ImpactLawEstimator& impact_law_estimator() const { return impact_law_; }
   const CameraRig& rig() const { return rig_; }
   const StereoTrackerOptions& options() const { return o_; }
   long fields() const { return fields_; }
@@ -259,9 +269,25 @@ class StereoTracker {
       Eigen::Vector3d v_before_m_s = Eigen::Vector3d::Zero(), v_after_m_s = Eigen::Vector3d::Zero();
     };
     std::optional<AppliedImpact> last_impact;
+    /// What the flight after a reported impact says of the impact law: the
+    /// flight measured on its own (the velocity unknown at the impact) and
+    /// the law's prediction of it with no measurement; compared at the next
+    /// reported impact (ImpactLawEstimator).
+    struct LawCheck {
+      BallisticFilter measured;
+      BallisticFilter predicted;
+      Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+      double approach_speed_m_s = 0.0;
+      double restitution_used = 0.0;
+      int stereo_fields = 0;
+    };
+    std::optional<LawCheck> law_check;
   };
 
   void apply_impacts_until(double t_s, FieldReport& report);
+  /// Applies a reported impact to a track (at its time), closing the track's
+  /// law check with a sample and opening the next.
+  void apply_reported_impact(Track& track, const ImpactReport& impact);
   /// What the track's centroids at t_mid_s measure: the exposure average of
   /// a path bent by a reported impact inside the exposure (ExposureModel).
   ExposureModel exposure_model(Track& track, double t_mid_s);
@@ -302,6 +328,7 @@ class StereoTracker {
   WindowManager windows_;
   std::vector<Track> tracks_;
   std::vector<ImpactReport> pending_impacts_;  // sorted by time
+  ImpactLawEstimator impact_law_;
   int next_id_ = 1;
   long fields_ = 0;
   long out_of_order_ = 0;
