@@ -108,10 +108,16 @@ struct QuietFlightOptions {
   /// carry across the flight.
   double accel_sigma_m_s2 = 0.01;
   /// Mean time a ball stays quiet before it is disturbed, and disturbed
-  /// before it is quiet again (s). A flight lasts 0.3-1.3 s; a disturbance
-  /// (a touch, an impact the law gets wrong) shows within a few fields.
+  /// before it is quiet again (s). A flight lasts 0.3-1.3 s. The way back
+  /// to quiet is slow on purpose: every field the chain moves
+  /// dt / mean_disturbed_s of the disturbed mass into the quiet model, and
+  /// the mixing brings the ordinary model's looser covariance with it. At
+  /// 0.2 s that leak undid much of the quiet model's memory (estimate / raw
+  /// on the renders two, cross, high 0.562 / 0.531 / 0.528, the real
+  /// recording 1.046); at 1 s the likelihoods move the mass instead (0.533
+  /// / 0.535 / 0.523, recording 0.995; 2 s gives the same).
   double mean_quiet_s = 1.0;
-  double mean_disturbed_s = 0.2;
+  double mean_disturbed_s = 1.0;
   bool IsValid(std::string* error) const;
 };
 

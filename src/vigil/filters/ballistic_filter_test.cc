@@ -252,14 +252,16 @@ TEST(BallisticFilter, ThreeModesMixAndStayNormalised) {
   EXPECT_EQ(f.quiet_mode(), 2);
   f.init(0.0, Eigen::Vector3d(0, 0, 1), Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d(0, 0, 3), 0.1);
   // With no measurements the chain runs to its stationary distribution:
-  // flight <-> quiet at 1/0.2 and 1/1.0 per s, both caught at 1/0.8, thrown
-  // (into ordinary flight) at 1/0.5.
-  f.predict(30.0);
+  // flight <-> quiet, both caught at 1 / mean_flight, thrown (into ordinary
+  // flight) at 1 / mean_held.
+  f.predict(60.0);
   const double held = f.held_probability(), quiet = f.quiet_probability();
   const double flight = 1.0 - held - quiet;
+  const double to_quiet = 1.0 / o.quiet.mean_disturbed_s, to_flight = 1.0 / o.quiet.mean_quiet_s;
+  const double catches = 1.0 / o.held.mean_flight_s, throws = 1.0 / o.held.mean_held_s;
   // Balance: in = out for every mode of the stationary chain.
-  EXPECT_NEAR(held / 0.5, (flight + quiet) / 0.8, 1e-6);
-  EXPECT_NEAR(quiet * (1.0 / 1.0 + 1.0 / 0.8), flight / 0.2, 1e-6);
+  EXPECT_NEAR(held * throws, (flight + quiet) * catches, 1e-6);
+  EXPECT_NEAR(quiet * (to_flight + catches), flight * to_quiet, 1e-6);
   // The mixture is the models' moment-matched average.
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int j = 0; j < 3; ++j) {
