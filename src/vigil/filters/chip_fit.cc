@@ -236,6 +236,36 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
 
 }  // namespace
 
+namespace {
+
+// The minimum of a unimodal f on [lo, hi] by golden-section search: the
+// bracket shrinks by 0.618 each iteration. Returns the better of the last
+// two probes.
+template <typename F>
+double golden_section_minimum(F&& f, double lo, double hi, int iterations) {
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  for (int it = 0; it < iterations; ++it) {
+    if (f1 < f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - r * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + r * (hi - lo);
+      f2 = f(x2);
+    }
+  }
+  return f1 < f2 ? x1 : x2;
+}
+
+}  // namespace
+
 SlideFit fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o, double lo,
                                 double hi) {
@@ -251,27 +281,36 @@ SlideFit fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
   };
   if (!start.ok) return {0.5 * (lo + hi), start};
   // chi2 of the slide deceleration is unimodal over the plausible range.
-  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
-  double a = lo, b = hi;
-  double x1 = b - r * (b - a), x2 = a + r * (b - a);
-  double f1 = chi2(x1), f2 = chi2(x2);
-  for (int it = 0; it < 18; ++it) {  // [-30, -0.5] to ~0.05 m/s^2
-    if (f1 < f2) {
-      b = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = b - r * (b - a);
-      f1 = chi2(x1);
-    } else {
-      a = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = a + r * (b - a);
-      f2 = chi2(x2);
-    }
-  }
-  const double best = f1 < f2 ? x1 : x2;
+  const double best = golden_section_minimum(chi2, lo, hi, 18);  // [-30, -0.5] to ~0.05 m/s^2
   return {best, fit_at(best)};
+}
+
+KickedSlideFit fit_kicked_slide(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
+                                const ChipFitOptions& o, double slide_sigma_m_s2) {
+  KickedSlideFit out;
+  out.acc_slide_m_s2 = model.acc_slide_m_s2;
+  const FlatFit start = fit_flat(s, t0_s, o);
+  out.fit = start;
+  if (!start.ok || !(slide_sigma_m_s2 > 0.0)) return out;
+  const double a0 = model.acc_slide_m_s2;
+  auto fit_at = [&](double a) {
+    BallModelStraightTwoPhase m = model;
+    m.acc_slide_m_s2 = a;
+    FlatFit f = fit_rolling_phase(s, t0_s, m, o, start, 1.0);
+    const double u = (a - a0) / slide_sigma_m_s2;
+    f.chi2 += u * u;
+    return f;
+  };
+  auto cost = [&](double a) {
+    const FlatFit f = fit_at(a);
+    return f.ok ? f.chi2 : std::numeric_limits<double>::infinity();
+  };
+  // Slower than -0.5 m/s^2 it is no slide; beyond 3 sigma the prior rules.
+  double lo = a0 - 3.0 * slide_sigma_m_s2, hi = std::min(a0 + 3.0 * slide_sigma_m_s2, -0.5);
+  if (!(lo < hi)) lo = hi - 1.0;
+  out.acc_slide_m_s2 = golden_section_minimum(cost, lo, hi, 14);  // 18 m/s^2 wide to ~0.05 m/s^2
+  out.fit = fit_at(out.acc_slide_m_s2);
+  return out;
 }
 
 FlatFit fit_rolling(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
@@ -292,12 +331,17 @@ FlatFit fit_rolling(std::span<const GroundSighting> s, TimeS t0_s, const BallMod
 ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions& fit_options,
                          const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling) {
   ChipDecision d;
-  if (s.empty() || static_cast<int>(s.size()) < o.min_sightings) return d;
+  if (s.empty()) return d;
   TimeS t_first = s.front().t_s, t_last = s.front().t_s;
   for (const GroundSighting& g : s) {
     t_first = std::min(t_first, g.t_s);
     t_last = std::max(t_last, g.t_s);
   }
+  // Kicked from a known point just before the first sighting: the stiffer
+  // floor hypothesis, and fewer sightings needed.
+  const bool kicked = rolling && fit_options.launch && o.kicked_floor && o.slide_sigma_m_s2 > 0.0 &&
+                      t_first - fit_options.launch->t_s <= o.max_launch_gap_s;
+  if (static_cast<int>(s.size()) < (kicked ? o.min_sightings_launched : o.min_sightings)) return d;
   if (t_last - t_first < o.min_span_s) return d;
   // The parabola first: a ball on the floor almost always fails its own
   // tests (no upward speed), and the floor fit, the dearer of the two with
@@ -311,11 +355,15 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
   const double vz_sigma = std::sqrt(std::max(d.ballistic.covariance(5, 5), 0.0));
   const int dof = 2 * d.ballistic.n - 6 + (fit_options.launch ? 3 : (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0));
   const double apex = d.ballistic.p0_m.z() + vz * vz / (2.0 * fit_options.gravity_m_s2);
-  const bool plausible = vz >= o.min_vz_m_s && vz >= o.min_vz_sigmas * vz_sigma && dof > 0 &&
+  const double vz_sigmas = kicked ? o.min_vz_sigmas_launched : o.min_vz_sigmas;
+  const bool plausible = vz >= o.min_vz_m_s && vz >= vz_sigmas * vz_sigma && dof > 0 &&
                          d.ballistic.chi2 <= o.max_chi2_per_dof * dof &&
                          d.ballistic.p0_m.z() > fit_options.plane_z_m - 0.05 && apex <= o.max_apex_m;
   if (!plausible) return d;
-  d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
+  if (kicked)
+    d.flat = fit_kicked_slide(s, t_first, *rolling, fit_options, o.slide_sigma_m_s2).fit;
+  else
+    d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
   d.chip = d.flat.ok && d.flat.chi2 - d.ballistic.chi2 >= o.min_chi2_gain;
   return d;
 }

@@ -113,8 +113,52 @@ SlideFit fit_slide_acceleration(std::span<const GroundSighting> sightings, TimeS
 FlatFit fit_rolling(std::span<const GroundSighting> sightings, TimeS t0_s, const BallModelStraightTwoPhase& model,
                     const ChipFitOptions& o);
 
+/// The floor hypothesis of a ball kicked from a known launch point just
+/// before t0: it slides from t0 (a kicked ball leaves the kicker without
+/// spin) until it rolls, as `model` says, but with its slide deceleration a
+/// parameter under a Gaussian prior (mean model.acc_slide_m_s2, 1-sigma
+/// slide_sigma_m_s2: published values can be far off), fitted by a golden-
+/// section search over +-3 sigma (kept below -0.5 m/s^2). chi2 includes the
+/// prior's term, so that it is a -2 log-likelihood comparable with the
+/// ballistic fit's (which includes its launch prior). Much stiffer than
+/// fit_rolling, which may take the ball as rolling already at t0: a chip
+/// seen by a camera it flies away from projects at nearly constant speed,
+/// which a rolling ball nearly does and a ball just kicked does not.
+struct KickedSlideFit {
+  double acc_slide_m_s2 = 0.0;
+  FlatFit fit;  // chi2 with the prior's term
+};
+KickedSlideFit fit_kicked_slide(std::span<const GroundSighting> sightings, TimeS t0_s,
+                                const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
+                                double slide_sigma_m_s2);
+
 struct ChipDetectOptions {
   int min_sightings = 8;
+  /// With a launch point (a kick watch: where and when the ball was last
+  /// seen on the floor) the parabola has three fewer free parameters and
+  /// the floor hypothesis is a ball kicked from there (fit_kicked_slide):
+  /// this few sightings suffice.
+  int min_sightings_launched = 5;
+  /// With a launch point, the floor hypothesis is a ball kicked from there
+  /// (fit_kicked_slide); false: fit_rolling, as without one.
+  bool kicked_floor = true;
+  /// The kicked floor hypothesis' prior on the slide deceleration, 1-sigma
+  /// (m/s^2): it is a parameter of that fit, not the model's value. The
+  /// value in use is published, or learned from a few kicks, and can be off
+  /// by several m/s^2; a floor hypothesis held to it fails on a kick that
+  /// slides otherwise, and the parabola then wins by default. 0: no kicked
+  /// floor hypothesis (fit_rolling).
+  double slide_sigma_m_s2 = 3.0;
+  /// The kicked floor hypothesis only when the first sighting comes this
+  /// soon after the launch (later: the ball may be rolling already).
+  double max_launch_gap_s = 0.035;
+  /// With the kicked floor hypothesis, vz0 this many standard deviations
+  /// above zero (min_vz_sigmas otherwise). One camera pins the launch
+  /// speed's split between height and the speed along its ray down only
+  /// from second-order terms: after 7 frames it is still +-2 m/s, while the
+  /// floor hypothesis already fails by far (chi2 gain 30). The likelihood
+  /// ratio decides; the chip filter then refines the height.
+  double min_vz_sigmas_launched = 0.0;
   double min_span_s = 0.05;        // three frames at 60 Hz
   /// A chip kick leaves the floor at 1 m/s or more; slower hops stay below
   /// a few centimetres, within what the rolling filter tolerates.
@@ -137,8 +181,9 @@ struct ChipDecision {
 };
 
 /// Fits both models (t0 = the first sighting's time) and decides. With a
-/// rolling model, the floor hypothesis is that model (fit_rolling);
-/// without, the more permissive constant acceleration (fit_flat).
+/// rolling model, the floor hypothesis is that model (fit_rolling, or
+/// fit_kicked_slide with a launch point just before t0); without, the more
+/// permissive constant acceleration (fit_flat).
 ChipDecision detect_chip(std::span<const GroundSighting> sightings, const ChipFitOptions& fit,
                          const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling = nullptr);
 

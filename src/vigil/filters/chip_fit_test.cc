@@ -531,3 +531,160 @@ TEST(ChipFit, SlideDecelerationOfAKickIsRecovered) {
 
 }  // namespace
 }  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// A chip kicked from rest at p0 half a frame before the first sighting,
+// seen from then on; the launch point is where the ball rested, a frame
+// before that first sighting (the kick watch's LaunchPoint).
+struct KickedChip {
+  Trajectory flight;
+  double kick_lead_s = 0.5 * kDt60;
+  Eigen::Vector3d at(double tau) const { return flight.at(tau + kick_lead_s); }
+  LaunchPoint launch() const { return LaunchPoint{-kDt60, flight.p0.head<2>()}; }
+};
+
+// A ball kicked from rest at p0 along the floor, the same half frame
+// before the first sighting: it slides as `truth` says, then rolls.
+struct KickedRoll {
+  Eigen::Vector2d p0, v0;
+  BallModelStraightTwoPhase truth;
+  double kick_lead_s = 0.5 * kDt60;
+  Eigen::Vector3d at(double tau) const {
+    const BallMotion m = advance_ball(p0, v0, tau + kick_lead_s, truth, v0.norm());
+    return {m.p_m.x(), m.p_m.y(), kRadius};
+  }
+  LaunchPoint launch() const { return LaunchPoint{-kDt60, p0}; }
+};
+
+// The first frame count after which detect_chip with the launch point
+// declares a chip; 0 if never within max_frames.
+template <typename Path>
+int first_launched_detection(const Path& tr, const std::vector<Eigen::Vector3d>& cams, int max_frames,
+                             std::mt19937& rng, const BallModelStraightTwoPhase& model, const ChipDetectOptions& d) {
+  ChipFitOptions o;
+  o.launch = tr.launch();
+  const auto all = sightings(tr, 0.0, max_frames, cams, kSigma, &rng);
+  for (int f = 1; f <= max_frames; ++f) {
+    const std::span<const GroundSighting> prefix(all.data(), f * cams.size());
+    if (detect_chip(prefix, o, d, &model).chip) return f;
+  }
+  return 0;
+}
+
+// The options before the kicked floor hypothesis: fit_rolling as the floor,
+// eight sightings, vz four sigmas above zero.
+ChipDetectOptions options_before_kicked_floor() {
+  ChipDetectOptions d;
+  d.kicked_floor = false;
+  d.min_sightings_launched = d.min_sightings;
+  d.min_vz_sigmas_launched = d.min_vz_sigmas;
+  return d;
+}
+
+struct LaunchedRate {
+  int within = 0, ever = 0;
+  double mean = 0.0;
+};
+
+// grSim's published floor model (chips_proj's tracker runs with it).
+BallModelStraightTwoPhase grsim_model() {
+  BallModelStraightTwoPhase m;
+  m.acc_slide_m_s2 = -14.0;
+  m.acc_roll_m_s2 = -0.7;
+  m.k_switch = 0.7;
+  return m;
+}
+
+LaunchedRate launched_chip_rate(int seeds, unsigned seed0, int frames, const ChipDetectOptions& d,
+                                const BallModelStraightTwoPhase& model) {
+  LaunchedRate r;
+  int sum = 0;
+  for (int seed = 0; seed < seeds; ++seed) {
+    std::mt19937 rng(seed0 + seed);
+    const KickedChip c{random_chip(rng)};
+    const int f = first_launched_detection(c, {seed % 2 ? kCamA : kCamB}, frames_in_flight(c.flight) - 1, rng, model, d);
+    if (f > 0) {
+      ++r.ever;
+      sum += f;
+      if (f <= frames) ++r.within;
+    }
+  }
+  r.mean = r.ever ? static_cast<double>(sum) / r.ever : 0.0;
+  return r;
+}
+
+// A one-camera chip kicked from a known point is told from a kicked ball on
+// the floor by the likelihood ratio earlier than by the rolling hypothesis
+// and the 4-sigma launch speed: a ball just kicked slides (it cannot keep
+// its speed as a chip's projection nearly does), and the launch speed's
+// split between height and the speed along the ray, which one camera pins
+// down only slowly, need not be known to decide. With grSim's floor model
+// (slide -14 m/s^2) and random chips the first detection comes 1.5 frames
+// earlier on average; with a real field's slow slide (-3) it gains less
+// (printed, not asserted: the kicked floor is then nearly a rolling ball).
+TEST(ChipFit, OneCameraChipFromAKnownLaunchIsRecognisedEarlier) {
+  for (const bool grsim : {true, false}) {
+    const BallModelStraightTwoPhase model = grsim ? grsim_model() : BallModelStraightTwoPhase{};
+    const LaunchedRate now = launched_chip_rate(200, 12000, 9, ChipDetectOptions{}, model);
+    const LaunchedRate before = launched_chip_rate(200, 12000, 9, options_before_kicked_floor(), model);
+    std::printf("[one-camera chips with launch point, slide %.0f m/s^2] kicked floor: %d/200 within 9 frames (mean "
+                "first frame %.2f, %d ever); rolling floor, 8 sightings, 4 sigma: %d/200 (mean %.2f, %d ever)\n",
+                model.acc_slide_m_s2, now.within, now.mean, now.ever, before.within, before.mean, before.ever);
+    if (!grsim) continue;
+    // Measured: 100 vs 43 within 9 frames, mean first frame 9.95 vs 11.41.
+    EXPECT_GE(now.within, 2 * before.within);
+    EXPECT_LT(now.mean, before.mean - 1.0);
+    EXPECT_EQ(now.ever, 200);
+  }
+}
+
+// The other side of the ratio: balls kicked along the floor from the same
+// known point, sliding at -10 m/s^2 while the model says -14 (grSim's case:
+// the slide is a parameter under a prior), one or two cameras, every
+// prefix up to 40 frames: never a chip.
+TEST(ChipFit, KickedBallOnTheFloorIsNeverAChip) {
+  BallModelStraightTwoPhase truth;
+  truth.acc_slide_m_s2 = -10.0;
+  truth.acc_roll_m_s2 = -0.7;
+  truth.k_switch = 0.7;
+  BallModelStraightTwoPhase model = truth;
+  model.acc_slide_m_s2 = -14.0;
+  std::uniform_real_distribution<double> speed(1.0, 6.5), dir(-std::numbers::pi, std::numbers::pi), x(-3.0, 3.0),
+      y(-2.0, 2.0);
+  int false_one = 0, false_two = 0;
+  for (int seed = 0; seed < 100; ++seed) {
+    std::mt19937 rng(13000 + seed);
+    const double s = speed(rng), a = dir(rng);
+    const KickedRoll r{{x(rng), y(rng)}, {s * std::cos(a), s * std::sin(a)}, truth};
+    if (first_launched_detection(r, {seed % 2 ? kCamA : kCamB}, 40, rng, model, ChipDetectOptions{}) != 0) ++false_one;
+    if (first_launched_detection(r, {kCamA, kCamB}, 40, rng, model, ChipDetectOptions{}) != 0) ++false_two;
+  }
+  EXPECT_EQ(false_one, 0);
+  EXPECT_EQ(false_two, 0);
+}
+
+// fit_kicked_slide fits the slide deceleration under its prior: sightings
+// that show it (a fast kick, twelve frames) move it to the truth, and the
+// prior's term is part of chi2.
+TEST(ChipFit, KickedSlideFitFindsTheSlideUnderItsPrior) {
+  BallModelStraightTwoPhase truth;
+  truth.acc_slide_m_s2 = -10.0;
+  truth.acc_roll_m_s2 = -0.7;
+  truth.k_switch = 0.7;
+  BallModelStraightTwoPhase model = truth;
+  model.acc_slide_m_s2 = -14.0;
+  const ChipFitOptions o;
+  const TwoPhaseRoll r{{0.5, 0.3}, {4.0, 1.0}, truth, 0.0};
+  const auto g = sightings(r, 1.0, 12, {kCamA, kCamB}, 0.0, nullptr);
+  const KickedSlideFit f = fit_kicked_slide(g, 1.0, model, o, 5.0);
+  EXPECT_NEAR(f.acc_slide_m_s2, -10.0, 0.2);
+  const double prior = std::pow((f.acc_slide_m_s2 - -14.0) / 5.0, 2);
+  EXPECT_NEAR(f.fit.chi2, prior, 0.2);  // noise-free: the prior's term is (almost) all of it
+  // Held at the model's value (a narrow prior) the same kick fits badly.
+  EXPECT_GT(fit_kicked_slide(g, 1.0, model, o, 0.01).fit.chi2, 10.0);
+}
+
+}  // namespace
+}  // namespace vigil

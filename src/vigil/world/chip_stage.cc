@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace vigil {
 namespace {
@@ -263,6 +264,19 @@ void take_off_measured(const ChipContext& c, BallSlot& slot, double z_m) {
   ++c.d.counters.flights_from_heights;
 }
 
+// Where the ball was last seen before an anchor (a kick, a bounce off a
+// robot), if within max_gap_s of it: on the floor, where a chip from the
+// anchor starts. None for a new hypothesis, or after a gap.
+std::optional<LaunchPoint> launch_before(const ChipWatch& w, TimeS t0, double max_gap_s) {
+  for (int k = w.n - 1; k >= 0; --k) {
+    const ChipWatch::Entry& e = w.entries[k];
+    if (e.t_s >= t0) continue;
+    if (t0 - e.t_s > max_gap_s) return std::nullopt;
+    return LaunchPoint{e.t_s, Eigen::Vector2d(e.x_m, e.y_m)};
+  }
+  return std::nullopt;
+}
+
 void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
   ChipWatch& w = slot.chip_watch;
   if (!c.o.chips.enabled || slot.flight.active) return;
@@ -281,14 +295,19 @@ void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
   if (!w.watching(c.step.t_s, c.o.chips.watch_s)) return;
   if (on_robot(c, slot)) return;
 
-  const ChipFitOptions fit = fit_options(c);
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
+  // The floor hypothesis stays fit_rolling here: an anchor may be a bounce
+  // off a robot, after which the ball rolls on (the kick watch knows kicks).
+  ChipDetectOptions detect = c.o.chips.detect;
+  detect.kicked_floor = false;
   for (int a = 0; a < w.n_anchors; ++a) {
     const TimeS t0 = w.anchors[a];
     if (c.step.t_s - t0 > c.o.chips.watch_s) break;
     const int m = collect(c, w, t0, sightings);
     if (m < c.o.chips.detect.min_sightings) continue;  // an older anchor has more
-    const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, c.o.chips.detect, &c.d.ball_model);
+    ChipFitOptions fit = fit_options(c);
+    if (c.o.chips.launch_from_anchor) fit.launch = launch_before(w, t0, c.o.chips.detect.max_launch_gap_s);
+    const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
     if (!decision.chip) continue;
     take_off(c, slot, decision.ballistic, t0);
     w.clear();
@@ -299,6 +318,17 @@ void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
 void start_kick_watch(const ChipContext& c, const BallSlot& kicked) {
   if (!c.o.chips.enabled) return;
   KickWatch& k = c.d.kick_watch;
+  // The same ball "kicked" again soon after (option keep_first_kick_s): a
+  // chip's ground projection runs away from the rolling filter, which then
+  // sees a kick where there was none, from a point on the projection. The
+  // first kick point is the launch; a watch from the later one would test
+  // the chip against a launch point in the air. The later kick is kept as
+  // an anchor: had it been a real one on the floor, its sightings still
+  // teach the slide (learn_slide).
+  if (k.active && k.track_id == kicked.track_id && c.step.t_s - k.t_kick_s <= c.o.chips.keep_first_kick_s) {
+    k.watch.anchor(c.step.t_s);
+    return;
+  }
   k.active = true;
   k.track_id = kicked.track_id;
   k.p_kick_m = kicked.p_last_seen_m;
@@ -315,7 +345,9 @@ void learn_slide(const ChipContext& c, const KickWatch& k) {
   const int after = c.o.chips.learn_slide_after;
   if (after <= 0 || k.watch.n < 12) return;
   const TimeS t0 = k.watch.anchors[0];
-  if (t0 - k.t_kick_s > 0.035) return;  // kicked during a gap: its start is unknown
+  // Kicked during a gap: its start is unknown. (A later anchor is a kick
+  // seen again while watched, from the frame after its last sighting.)
+  if (k.watch.n_anchors == 1 && t0 - k.t_kick_s > 0.035) return;
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
   const int m = collect(c, k.watch, t0, sightings);
   if (m < 12) return;
@@ -331,6 +363,50 @@ void learn_slide(const ChipContext& c, const KickWatch& k) {
   e.sum_m_s2 += acc;
   ++e.kicks;
   if (e.kicks >= after) c.d.ball_model.acc_slide_m_s2 = e.sum_m_s2 / e.kicks;
+}
+
+// Whether a kicker put the ball in motion: the speed its sightings show
+// after the kick (fit_flat at the first sighting) against the one its
+// hypothesis' sightings showed before (the latest and one at least two
+// frames older, from one camera). A kick puts energy in: the ball leaves
+// faster than it came, by more than a few frames' noise on the speeds. The
+// kick detector also fires on a ball that bounced off a robot (which keeps
+// rolling in grSim and the simulator) or that a wrong association jolted;
+// only a ball really kicked may be held to the kicked floor hypothesis
+// (chip_fit.h, fit_kicked_slide), which has it slide from the kick.
+bool really_kicked(const ChipContext& c, const KickWatch& k, std::span<const GroundSighting> after,
+                   const ChipFitOptions& fit) {
+  const BallSlot* slot = nullptr;
+  for (const BallSlot& b : c.d.balls)
+    if (b.active && b.track_id == k.track_id) slot = &b;
+  if (!slot || after.empty()) return false;
+  const ChipWatch& w = slot->chip_watch;
+  int last = -1;
+  for (int e = w.n - 1; e >= 0; --e)
+    if (w.entries[e].t_s <= k.t_kick_s + 1e-6) {
+      last = e;
+      break;
+    }
+  // (Not known once the watch's newest entries have pushed those out, or
+  // after a gap: then the ball may have been rolling like this before.)
+  std::optional<Eigen::Vector2d> v_before;
+  if (last >= 0) {
+    const ChipWatch::Entry& b = w.entries[last];
+    for (int e = last - 1; e >= 0; --e) {
+      const ChipWatch::Entry& a = w.entries[e];
+      const double dt = b.t_s - a.t_s;
+      if (a.camera_slot != b.camera_slot || dt < 0.03) continue;
+      if (dt > 0.2) break;
+      v_before = Eigen::Vector2d(b.x_m - a.x_m, b.y_m - a.y_m) / dt;
+      break;
+    }
+  }
+  if (!v_before) return false;
+  TimeS t0 = after.front().t_s;
+  for (const GroundSighting& g : after) t0 = std::min(t0, g.t_s);
+  const FlatFit f = fit_flat(after, t0, fit);
+  if (!f.ok) return false;
+  return f.v0_m_s.norm() - v_before->norm() >= 0.5;
 }
 
 void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
@@ -369,11 +445,19 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
     if (best) k.watch.add(c.step.t_s, best->p_F_m, cam);
   }
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
-  const int m = collect(c, k.watch, k.watch.anchors[0], sightings);
-  if (m < c.o.chips.detect.min_sightings) return;
+  // From the first kick: the later anchors are the same ball "kicked" again.
+  const int m = collect(c, k.watch, k.watch.anchors[k.watch.n_anchors - 1], sightings);
+  if (m < std::min(c.o.chips.detect.min_sightings, c.o.chips.detect.min_sightings_launched)) return;
   ChipFitOptions fit = fit_options(c);
   fit.launch = LaunchPoint{k.t_kick_s, k.p_kick_m};
-  const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, c.o.chips.detect, &c.d.ball_model);
+  ChipDetectOptions detect = c.o.chips.detect;
+  if (!really_kicked(c, k, std::span<const GroundSighting>(sightings.data(), m), fit)) {
+    // No energy put in (a bounce off a robot, a jolt of the association),
+    // or not known: the ball may be rolling already, and the floor
+    // hypothesis must allow that.
+    detect.kicked_floor = false;
+  }
+  const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
   if (!decision.chip) return;
   BallSlot* kicked = nullptr;
   for (BallSlot& slot : c.d.balls)
@@ -382,7 +466,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   k.active = false;
   if (!kicked || kicked->flight.active) return;  // gone, or another watch saw it first
   if (on_robot(c, *kicked)) return;
-  take_off(c, *kicked, decision.ballistic, k.watch.anchors[0]);
+  take_off(c, *kicked, decision.ballistic, k.watch.anchors[k.watch.n_anchors - 1]);
   kicked->seen_this_step = true;
 }
 

@@ -2,12 +2,14 @@
 // ground projections of a real (simulated) chip.
 #include "vigil/world/chip_stage.h"
 
+#include "vigil/filters/ball_motion.h"
 #include "vigil/filters/ground_projection.h"
 
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -169,6 +171,92 @@ TEST(ChipStage, AFlightHitInTheAirStartsAgainFromTheMeasuredCentre) {
   EXPECT_EQ(d.counters.flights_from_heights, 1u);
   EXPECT_EQ(d.counters.flights_restarted, 1u);
   EXPECT_LT(last_error, 0.005);
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// The kick watch on one camera's ground projections: a ball rests at the
+// origin for six frames, then is kicked (t = 5.5 frames), either chipped at
+// (2, 0.5) m/s and 3 m/s up or along the floor at (3, 1) m/s sliding at
+// grSim's -10 m/s^2 (the model in use says -14, as grSim publishes). The
+// ball stage's part is played here: the rolling filter takes each
+// projection, the first sighting after the kick starts the kick watch from
+// where the ball was last seen, and watch_kick runs every step. Returns the
+// frames after the kick until the ball flies (0: never within 30).
+int kick_watch_frames(bool chipped, const ChipDetectOptions& detect) {
+  OneCameraWorld w;
+  w.o.chips.detect = detect;
+  const TrackerOptions& o = w.o;
+  const CameraRegistry& cameras = w.cameras;
+  TrackerData& d = w.d;
+  d.ball_model.acc_slide_m_s2 = -14.0;
+  d.ball_model.acc_roll_m_s2 = -0.7;
+  d.ball_model.k_switch = 0.7;
+  BallModelStraightTwoPhase truth = d.ball_model;
+  truth.acc_slide_m_s2 = -10.0;
+  BallSlot& slot = d.balls[0];
+  slot.track_id = 1;
+  d.primary = 0;
+  const double r = o.contact.ball_radius_m, g = o.chips.filter.gravity_m_s2;
+  const Eigen::Vector3d centre = cameras.centre(0);
+  const double t_kick = 5.5 / 60.0;
+  auto at = [&](double t) -> Eigen::Vector3d {
+    const double tau = std::max(t - t_kick, 0.0);
+    if (chipped) return Eigen::Vector3d(2.0 * tau, 0.5 * tau, r + 3.0 * tau - 0.5 * g * tau * tau);
+    const BallMotion m = advance_ball(Eigen::Vector2d::Zero(), Eigen::Vector2d(3.0, 1.0), tau, truth, std::hypot(3.0, 1.0));
+    return {m.p_m.x(), m.p_m.y(), r};
+  };
+  for (int k = 0; k < 36; ++k) {
+    const TimeS t = k / 60.0;
+    const Eigen::Vector2d seen = ground_projection(at(t), centre, r);
+    JoinedStep step;
+    step.t_s = t;
+    step.camera_mask = 1u;
+    step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, std::numeric_limits<double>::quiet_NaN(), 1u});
+    step.ball_sightings.push_back(BallSighting{seen, 0, 0, std::numeric_limits<double>::quiet_NaN()});
+    if (k == 0) {
+      slot.filter.init(seen, t, o.ball_filter);
+    } else {
+      slot.filter.predict(t, d.ball_model, o.ball_filter);
+      slot.filter.update(slot.filter.innovation(seen, 1.0, o.ball_filter), o.ball_filter);
+    }
+    const ChipContext c{o, cameras, step, d, {}};
+    if (t > t_kick && (k - 1) / 60.0 < t_kick) start_kick_watch(c, slot);
+    watch_for_chip(c, slot, 0);  // keeps the hypothesis' own sightings (the speed before the kick)
+    const std::array<bool, 1> claimed{false};
+    watch_kick(c, claimed);
+    if (slot.flight.active) return k - 5;
+    slot.p_last_seen_m = seen;
+    slot.t_last_seen_s = t;
+  }
+  return 0;
+}
+
+// The options before the kicked floor hypothesis (chip_fit.h).
+ChipDetectOptions before_kicked_floor() {
+  ChipDetectOptions d;
+  d.kicked_floor = false;
+  d.min_sightings_launched = d.min_sightings;
+  d.min_vz_sigmas_launched = d.min_vz_sigmas;
+  return d;
+}
+
+TEST(ChipStage, AKickedChipSeenByOneCameraFliesWithinEightFrames) {
+  const int now = kick_watch_frames(/*chipped=*/true, ChipDetectOptions{});
+  const int before = kick_watch_frames(/*chipped=*/true, before_kicked_floor());
+  std::printf("[kick watch, one camera] chip flies after %d frames (before the kicked floor hypothesis: %d)\n", now,
+              before);
+  EXPECT_GT(now, 0);
+  EXPECT_LE(now, 8);  // measured: 8 frames, against 12 before
+  EXPECT_LT(now, before);
+}
+
+TEST(ChipStage, AKickAlongTheFloorNeverFlies) {
+  EXPECT_EQ(kick_watch_frames(/*chipped=*/false, ChipDetectOptions{}), 0);
 }
 
 }  // namespace

@@ -77,6 +77,22 @@ struct ChipOptions {
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
   double reported_lift_m = 0.01;
+  /// A second kick of the primary this soon (s) after the first keeps the
+  /// first one's kick watch (its launch point), the second becoming an
+  /// anchor of it: the rolling filter chasing a chip's ground projection
+  /// sees a kick there within a few frames. 0: every kick starts its own
+  /// watch. (0.25: chips_proj 37.38 -> 36.35 mm; off by default, as it
+  /// moves the simulated match's learned slide deceleration, which some
+  /// kicks leave undetermined: 65.20 -> 65.26 mm.)
+  double keep_first_kick_s = 0.0;
+  /// The chip test of a hypothesis' own sightings since an anchor (a kick,
+  /// a bounce off a robot) passes its parabola through where the ball was
+  /// last seen before it, if within chips.detect.max_launch_gap_s: one
+  /// camera alone then pins the launch down far better than with the
+  /// height prior alone. (chips_proj 37.38 -> 35.88 mm, but the simulated
+  /// chips 30.98 -> 31.72 mm: a one-camera flight drifts along the ray
+  /// and is lost at its first bounce; off by default.)
+  bool launch_from_anchor = false;
 };
 
 struct RobotTrackingOptions {
@@ -141,12 +157,19 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.enabled", o.chips.enabled);
   v("chips.watch_s", o.chips.watch_s);
   v("chips.reported_lift_m", o.chips.reported_lift_m);
+  v("chips.keep_first_kick_s", o.chips.keep_first_kick_s);
+  v("chips.launch_from_anchor", o.chips.launch_from_anchor);
   v("chips.gate_chi2", o.chips.gate_chi2);
   v("chips.max_missed_frames", o.chips.max_missed_frames);
   v("chips.learn_damping_after", o.chips.learn_damping_after);
   v("chips.damping_sightings", o.chips.damping_sightings);
   v("chips.learn_slide_after", o.chips.learn_slide_after);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
+  v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
+  v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);
+  v("chips.detect.slide_sigma_m_s2", o.chips.detect.slide_sigma_m_s2);
+  v("chips.detect.max_launch_gap_s", o.chips.detect.max_launch_gap_s);
+  v("chips.detect.min_vz_sigmas_launched", o.chips.detect.min_vz_sigmas_launched);
   v("chips.detect.min_span_s", o.chips.detect.min_span_s);
   v("chips.detect.min_vz_m_s", o.chips.detect.min_vz_m_s);
   v("chips.detect.min_vz_sigmas", o.chips.detect.min_vz_sigmas);
