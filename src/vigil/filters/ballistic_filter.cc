@@ -115,7 +115,7 @@ void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::
   // A fresh track's velocity is a guess: it starts disturbed, the
   // likelihoods make it quiet once its flight fits.
   if (quiet_mode_ >= 0) {
-    const double q = held_mode_ >= 0 ? o_.held.min_probability : 1e-4;
+    const double q = min_probability();
     mu_[static_cast<std::size_t>(quiet_mode_)] = q;
     flying -= q;
   }
@@ -170,7 +170,8 @@ Eigen::Matrix<double, BallisticFilter::kMaxModes, BallisticFilter::kMaxModes> Ba
     G(0, quiet_mode_) = 1.0 / o_.quiet.mean_disturbed_s;
     G(quiet_mode_, 0) = 1.0 / o_.quiet.mean_quiet_s;
   }
-  for (int i = 0; i < kMaxModes; ++i) G(i, i) = -G.row(i).sum() + G(i, i);
+  // Rows of a generator sum to zero: the diagonal is minus the rates out.
+  for (int i = 0; i < kMaxModes; ++i) G(i, i) = -G.row(i).sum();
   return (G * dt).exp();
 }
 
@@ -227,7 +228,7 @@ void BallisticFilter::weigh(const std::array<double, kMaxModes>& log_likelihood)
     sum += w[uj];
   }
   if (!(sum > 0.0)) return;  // none explains it: keep the prior
-  const double floor = held_mode_ >= 0 ? o_.held.min_probability : 1e-4;
+  const double floor = min_probability();
   double norm = 0.0;
   for (int j = 0; j < modes_; ++j) {
     const auto uj = static_cast<std::size_t>(j);
@@ -238,10 +239,15 @@ void BallisticFilter::weigh(const std::array<double, kMaxModes>& log_likelihood)
 }
 
 bool BallisticFilter::gates(int j) const {
-  // The held model's gate is wide (see HeldModelOptions::gate_min_probability);
-  // a flight model's lies inside the ordinary flight model's.
-  if (j == held_mode_) return mu_[static_cast<std::size_t>(j)] >= o_.held.gate_min_probability;
-  return true;
+  // The gate is the union of the models' validation regions. The flight
+  // models always take part; the held model, whose region is wide, only
+  // when probable enough (HeldModelOptions::gate_min_probability). (The
+  // two-model filter before the quiet mode also left the flight model out
+  // while the hand had all but ruled it out; with the quiet mode that cost
+  // the crossing render 0.535 -> 0.577 of raw: a ball leaving a hand, or
+  // crossing another, fell outside every gate.)
+  if (j != held_mode_) return true;
+  return mu_[static_cast<std::size_t>(j)] >= o_.held.gate_min_probability;
 }
 
 void BallisticFilter::propagate_mode(int j, double dt) {
@@ -431,7 +437,7 @@ kalman::Innovation<3> BallisticFilter::position_innovation(const Eigen::Vector3d
     const auto in = kalman::innovation<6, 3>(z_m - m.position(), m.P, H, R_m2);
     if (!best || in.nis < best->nis) best = in;
   }
-  return *best;  // the ordinary flight model always gates
+  return *best;  // some model always gates (gates())
 }
 
 void BallisticFilter::apply_position_update(const Eigen::Matrix3d& R_m2,

@@ -89,8 +89,9 @@ struct HeldModelOptions {
   /// Floor on either mode's probability, so that a mode is never ruled out
   /// for good by one outlying measurement.
   double min_probability = 1e-4;
-  /// A model takes part in the gate (the union of the models' validation
-  /// regions) only when at least this probable. The held model's gate is
+  /// The held model takes part in the gate (the union of the models'
+  /// validation regions) only when at least this probable; the flight
+  /// models always do (BallisticFilter::gates). The held model's gate is
   /// wide: while a ball flies, it would accept another ball crossing the
   /// window. A catch then fails the ballistic gate, is taken for an impact
   /// (StereoTracker: two cameras must agree), and the likelihoods move the
@@ -273,6 +274,7 @@ class BallisticFilter {
   int modes() const { return modes_; }
   /// Probability that the ball is held, or in quiet flight (0 when off).
   double held_probability() const { return held_mode_ >= 0 ? mu_[static_cast<std::size_t>(held_mode_)] : 0.0; }
+  double mode_probability(int mode) const { return imm() ? mu_[static_cast<std::size_t>(mode)] : 1.0; }
   double quiet_probability() const { return quiet_mode_ >= 0 ? mu_[static_cast<std::size_t>(quiet_mode_)] : 0.0; }
   /// One model's state (= state() with a single model).
   const BallisticState& model_state(int mode) const { return imm() ? m_[static_cast<std::size_t>(mode)] : s_; }
@@ -295,6 +297,9 @@ class BallisticFilter {
   void weigh(const std::array<double, kMaxModes>& log_likelihood);
   /// Whether mode j's validation region takes part in the gate.
   bool gates(int j) const;
+  /// Floor on every mode's probability (HeldModelOptions::min_probability;
+  /// 1e-4 without the held mode).
+  double min_probability() const { return held_mode_ >= 0 ? o_.held.min_probability : 1e-4; }
   BallisticFilterOptions o_;
   int modes_ = 1, held_mode_ = -1, quiet_mode_ = -1;
   std::array<Kind, kMaxModes> kind_{};

@@ -262,6 +262,22 @@ TEST(BallisticFilter, ThreeModesMixAndStayNormalised) {
   // Balance: in = out for every mode of the stationary chain.
   EXPECT_NEAR(held * throws, (flight + quiet) * catches, 1e-6);
   EXPECT_NEAR(quiet * (to_flight + catches), flight * to_quiet, 1e-6);
+  double sum = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_GE(f.mode_probability(j), 0.0);
+    sum += f.mode_probability(j);
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_NEAR(f.mode_probability(0), flight, 1e-12);
+  // Over a short step from there the chain moves as its rates say (first
+  // order): the stationary point stays put, a point off it moves towards it.
+  BallisticFilter g(o);
+  g.init(0.0, Eigen::Vector3d(0, 0, 1), Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d(0, 0, 3), 0.1);
+  const double q0 = g.quiet_probability(), h0 = g.held_probability(), f0 = 1.0 - q0 - h0;
+  const double dt = 1e-4;
+  g.predict(dt);
+  EXPECT_NEAR(g.quiet_probability() - q0, dt * (f0 * to_quiet - q0 * (to_flight + catches)), 1e-8);
+  EXPECT_NEAR(g.held_probability() - h0, dt * ((f0 + q0) * catches - h0 * throws), 1e-8);
   // The mixture is the models' moment-matched average.
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int j = 0; j < 3; ++j) {

@@ -22,8 +22,9 @@ ImpactLawEstimator::ImpactLawEstimator(const ImpactLaw& configured, const Impact
 bool ImpactLawEstimator::add(const ImpactSample& s) {
   const double a = s.approach_speed_m_s;
   const bool finite = s.normal.allFinite() && std::isfinite(a) && std::isfinite(s.restitution_used) &&
-                      s.velocity_error_m_s.allFinite() && std::isfinite(s.observer_velocity_variance);
-  if (!finite || !(a > 0.1) || !(std::abs(s.normal.norm() - 1.0) < 1e-6) ||
+                      s.velocity_error_m_s.allFinite() && std::isfinite(s.observer_velocity_variance) &&
+                      std::isfinite(s.prior_velocity_variance);
+  if (!finite || !(a > o_.min_approach_speed_m_s) || !(std::abs(s.normal.norm() - 1.0) < 1e-6) ||
       !(s.velocity_error_m_s.norm() <= o_.max_velocity_error_m_s)) {
     ++rejected_;
     return false;
@@ -32,12 +33,16 @@ bool ImpactLawEstimator::add(const ImpactSample& s) {
   // v_after . n = v_body . n + e a: an error along the normal of `along` is
   // a restitution off by along / a.
   const double e = s.restitution_used + along / a;
+  if (!(e >= o_.min_sample_restitution && e <= o_.max_sample_restitution)) {
+    ++rejected_;
+    return false;
+  }
   const double w = a * a;
   sum_w_ += w;
   sum_we_ += w * e;
   sum_we2_ += w * e * e;
   sum_tangential2_ += (s.velocity_error_m_s - along * s.normal).squaredNorm();
-  sum_observer_variance_ += std::max(0.0, s.observer_velocity_variance);
+  sum_noise_variance_ += std::max(0.0, s.observer_velocity_variance) + std::max(0.0, s.prior_velocity_variance);
   ++samples_;
   return true;
 }
@@ -45,19 +50,22 @@ bool ImpactLawEstimator::add(const ImpactSample& s) {
 ImpactLaw ImpactLawEstimator::law() const {
   if (!learned()) return configured_;
   const double n = samples_;
+  const double noise2 = sum_noise_variance_ / n;  // per axis, per sample
+  // Across the normal: the residual alone (2 components per sample).
+  const double residual2 = std::max(0.0, sum_tangential2_ / (2.0 * n) - noise2);
+  // Along it, around the weighted mean: sum a^2 (e - e_hat)^2, whose
+  // expectation is (n - 1)(residual^2 + noise) + spread^2 (sum a^2 -
+  // sum a^4 / sum a^2); the last term dropped (many samples), by moments
+  // spread^2 = (that - (n - 1)(residual^2 + noise)) / sum a^2.
   const double e_hat = sum_we_ / sum_w_;
-  // Along the normal, what the estimated restitution leaves: sum w (e - e_hat)^2,
-  // the squared velocity residuals a^2 (e - e_hat)^2.
   const double normal2 = std::max(0.0, sum_we2_ - sum_w_ * e_hat * e_hat);
-  // Per-axis residual variance: 3 components per sample, one parameter fitted.
-  const double scatter2 = (normal2 + sum_tangential2_) / std::max(1.0, 3.0 * n - 1.0);
-  // Less what the observer's own velocity uncertainty puts into each sample.
-  const double residual2 = std::max(0.0, scatter2 - sum_observer_variance_ / n);
+  const double spread2 = std::max(0.0, (normal2 - (n - 1.0) * (residual2 + noise2)) / sum_w_);
+  // The mean's standard error: each sample's e is good to
+  // sqrt(residual^2 + noise + spread^2 a^2) / a.
+  const double se2 = (n * (residual2 + noise2) + spread2 * sum_w_) / (sum_w_ * sum_w_);
   ImpactLaw law;
-  law.restitution = e_hat;
-  // The standard error of the weighted mean: each sample's e is good to
-  // residual / a, so var(e_hat) = residual^2 / sum a^2.
-  law.restitution_sigma = std::max(o_.min_restitution_sigma, std::sqrt(scatter2 / sum_w_));
+  law.restitution = std::clamp(e_hat, 0.0, 1.0);
+  law.restitution_sigma = std::max(o_.min_restitution_sigma, std::sqrt(spread2 + se2));
   law.residual_sigma_m_s = std::max(o_.min_residual_sigma_m_s, std::sqrt(residual2));
   if (!std::isfinite(law.restitution) || !std::isfinite(law.restitution_sigma) ||
       !std::isfinite(law.residual_sigma_m_s))

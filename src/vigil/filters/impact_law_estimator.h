@@ -11,11 +11,18 @@
 // that error is the restitution's error times the approach speed; across
 // it, and what the restitution does not explain along it, is the residual.
 //
-// Every impact adds a sample; once there are enough, law() returns the
-// restitution estimated from them (weighted by the approach speed
-// squared, as each sample measures e to within residual / speed), its
-// standard error as the restitution's uncertainty, and the residual's
-// scatter less the observer's own velocity uncertainty at the samples.
+// Every impact adds a sample; once there are enough, law() returns
+//   - the restitution, the samples' mean weighted by the approach speed
+//     squared (each measures e to within residual / speed), kept in [0, 1];
+//   - the residual, from the error across the normal (2 components per
+//     sample, which the restitution does not touch), less what the
+//     observer's velocity uncertainty puts into each sample: after the
+//     flight, and from before the impact as the impact mapped it;
+//   - the restitution's spread from impact to impact, by moments: along
+//     the normal the squared residuals are residual^2 + those
+//     uncertainties + spread^2 a^2; its uncertainty is that spread and the
+//     mean's standard error together (ImpactLaw::restitution_sigma is per
+//     impact).
 // Before that, and for anything not finite, the configured law. Pure
 // maths, no I/O: the tracker feeds it.
 
@@ -34,8 +41,15 @@ struct ImpactLawEstimatorOptions {
   double min_restitution_sigma = 0.003;
   double min_residual_sigma_m_s = 0.01;
   /// Samples whose velocity error is beyond this are not impacts the law
-  /// describes (a mis-assigned impact, a glancing hit): left out.
+  /// describes (a glancing hit): left out.
   double max_velocity_error_m_s = 1.0;
+  /// A sample's own restitution must lie in this range: an impact given to
+  /// the wrong ball (one the paddle never touched, which flew on) shows as
+  /// e = -1, whatever its speed.
+  double min_sample_restitution = -0.2, max_sample_restitution = 1.2;
+  /// Slower approaches along the normal do not measure e (the tracker does
+  /// not open a sample for them either).
+  double min_approach_speed_m_s = 0.1;
   bool IsValid(std::string* error) const;
 };
 
@@ -51,6 +65,9 @@ struct ImpactSample {
   Eigen::Vector3d velocity_error_m_s = Eigen::Vector3d::Zero();
   /// The observer's own velocity variance at that time, trace / 3 (m^2/s^2).
   double observer_velocity_variance = 0.0;
+  /// The velocity variance from before the impact, as the impact mapped it
+  /// (A P_v A^T), trace / 3: the law's prediction carries it.
+  double prior_velocity_variance = 0.0;
 };
 
 class ImpactLawEstimator {
@@ -74,7 +91,7 @@ class ImpactLawEstimator {
   // Sums for the weighted restitution (weights a^2) and the residuals.
   double sum_w_ = 0.0, sum_we_ = 0.0, sum_we2_ = 0.0;
   double sum_tangential2_ = 0.0;  // |velocity error across the normal|^2
-  double sum_observer_variance_ = 0.0;
+  double sum_noise_variance_ = 0.0;  // observer + prior, per axis
 };
 
 }  // namespace vigil

@@ -12,8 +12,10 @@ namespace {
 // Samples of a paddle whose true restitution is e_true, seen by an observer
 // that applied e_used: the error along the normal is (e_true - e_used) a,
 // plus an isotropic residual and the observer's own velocity noise.
-ImpactSample sample(std::mt19937_64& rng, double e_true, double e_used, double residual, double observer_sigma) {
+ImpactSample sample(std::mt19937_64& rng, double e_true, double e_used, double residual, double observer_sigma,
+                    double e_spread = 0.0) {
   std::normal_distribution<double> unit(0.0, 1.0);
+  e_true += e_spread * unit(rng);
   std::uniform_real_distribution<double> speed(2.0, 6.0), tilt(-0.2, 0.2);
   ImpactSample s;
   s.normal = Eigen::Vector3d(tilt(rng), tilt(rng), 1.0).normalized();
@@ -51,9 +53,37 @@ TEST(ImpactLawEstimator, RecoversRestitutionAndResidualFromManyImpacts) {
     for (int i = 0; i < 60; ++i) est.add(sample(rng, 0.72, i < 30 ? 0.6 : 0.7, 0.05, 0.02));
     const ImpactLaw law = est.law();
     EXPECT_NEAR(law.restitution, 0.72, 3.0 * law.restitution_sigma) << "seed " << seed;
-    EXPECT_LT(law.restitution_sigma, 0.01) << "seed " << seed;
+    EXPECT_LT(law.restitution_sigma, 0.02) << "seed " << seed;  // no spread: little is found
     EXPECT_NEAR(law.residual_sigma_m_s, 0.05, 0.015) << "seed " << seed;
   }
+}
+
+TEST(ImpactLawEstimator, ARestitutionThatVariesFromImpactToImpactIsItsSigmaNotTheResidual) {
+  // e = 0.7 +- 0.05 per impact (contact point, rubber), a residual of
+  // 0.03 m/s: the spread belongs to the restitution, along the normal and
+  // growing with the speed; the residual stays what it is.
+  for (int seed = 0; seed < 10; ++seed) {
+    std::mt19937_64 rng(static_cast<unsigned>(100 + seed));
+    ImpactLawEstimator est(ImpactLaw{0.7, 0.03, 0.15});
+    for (int i = 0; i < 200; ++i) est.add(sample(rng, 0.7, 0.7, 0.03, 0.01, 0.05));
+    const ImpactLaw law = est.law();
+    EXPECT_NEAR(law.restitution_sigma, 0.05, 0.012) << "seed " << seed;
+    EXPECT_NEAR(law.residual_sigma_m_s, 0.03, 0.01) << "seed " << seed;
+    EXPECT_NEAR(law.restitution, 0.7, 0.015) << "seed " << seed;
+  }
+}
+
+TEST(ImpactLawEstimator, AnImpactGivenToTheWrongBallIsLeftOut) {
+  // The paddle hit another ball; this one flew on: its error along the
+  // normal is -(1 + e) a, a sample restitution of -1 at any speed.
+  ImpactLawEstimator est(ImpactLaw{0.7, 0.03, 0.15});
+  ImpactSample s;
+  s.normal = Eigen::Vector3d::UnitZ();
+  s.restitution_used = 0.7;
+  s.approach_speed_m_s = 0.5;
+  s.velocity_error_m_s = -(1.0 + 0.7) * 0.5 * s.normal;  // 0.85 m/s: inside max_velocity_error_m_s
+  EXPECT_FALSE(est.add(s));
+  EXPECT_EQ(est.rejected(), 1);
 }
 
 TEST(ImpactLawEstimator, AnExactLawIsTrustedOnlyDownToTheFloors) {

@@ -66,6 +66,8 @@ ImpactLaw StereoTracker::impact_law() const {
 }
 
 void StereoTracker::apply_reported_impact(Track& track, const ImpactReport& impact) {
+  // A rival from the last field predates the impact: it would fly through it.
+  track.rival.reset();
   track.filter.predict(impact.t_s);
   if (track.law_check && track.law_check->stereo_fields >= kLawCheckMinStereoFields) {
     // The flight since the last impact, measured on its own, against the
@@ -79,10 +81,12 @@ void StereoTracker::apply_reported_impact(Track& track, const ImpactReport& impa
     sample.restitution_used = c.restitution_used;
     sample.velocity_error_m_s = c.measured.state().velocity() - c.predicted.state().velocity();
     sample.observer_velocity_variance = c.measured.state().P.bottomRightCorner<3, 3>().trace() / 3.0;
+    sample.prior_velocity_variance = c.prior_velocity_variance;
     impact_law_.add(sample);
   }
   track.law_check.reset();
   const Eigen::Vector3d v_before = track.filter.state().velocity();
+  const Eigen::Matrix3d P_v_before = track.filter.state().P.bottomRightCorner<3, 3>();
   const ImpactLaw law = impact_law();
   track.filter.apply_impact(impact.body, law);
   track.last_impact = Track::AppliedImpact{impact.t_s, v_before, track.filter.state().velocity()};
@@ -92,8 +96,13 @@ void StereoTracker::apply_reported_impact(Track& track, const ImpactReport& impa
   Track::LawCheck c;
   c.normal = v_body.normalized();
   c.approach_speed_m_s = -(v_before - v_body).dot(c.normal);
-  if (!(c.approach_speed_m_s > 0.0)) return;  // nothing reversed: nothing to learn
+  // Nothing reversed, or too slow to measure e by: nothing to learn.
+  if (!(c.approach_speed_m_s > o_.impact_learning.min_approach_speed_m_s)) return;
   c.restitution_used = law.restitution;
+  // What the velocity's uncertainty before the impact puts into the sample:
+  // it is mapped through A = I - (1 + e) n n^T, as apply_impact does.
+  const Eigen::Matrix3d A = Eigen::Matrix3d::Identity() - (1.0 + law.restitution) * c.normal * c.normal.transpose();
+  c.prior_velocity_variance = (A * P_v_before * A.transpose()).trace() / 3.0;
   // One flight model, the quiet one's noise: the flight's own ballistic fit.
   BallisticFilterOptions plain = o_.flight;
   plain.held.enabled = false;
@@ -256,12 +265,10 @@ constexpr double kManoeuvreLadder[] = {0.03, 0.1, 0.3, 1.0};
 void StereoTracker::decide_rival(Track& track, Track& saved, BallisticFilter& last, int gated_before,
                                  double t_mid_s, std::span<WindowRecord* const> records, FieldReport& report) {
   const UpdateOutcome main = outcome_of(track, records, report);
-  const int gated_main = report.gated_out;
-  Track rival = saved;
-  rival.filter = *saved.rival;
+  Track rival = *saved.rival;
   rival.rival.reset();
   const BallisticFilter rival_last = rival.filter;
-  if (saved.out_of_view) rival.filter.predict_in_flight(t_mid_s);
+  if (rival.out_of_view) rival.filter.predict_in_flight(t_mid_s);
   else rival.filter.predict(t_mid_s);
   report.gated_out = gated_before;
   track = rival;
@@ -277,7 +284,6 @@ void StereoTracker::decide_rival(Track& track, Track& saved, BallisticFilter& la
     return;
   }
   restore(track, main, records, report);
-  report.gated_out = gated_main;
   track.rival.reset();
   saved.rival.reset();
 }
@@ -312,7 +318,10 @@ void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const
     update_track(track, t_mid_s, records, report);
     if (count_used() > used) {
       ++report.manoeuvres;
-      track.rival = first.track.filter;
+      // A manoeuvre the law did not foresee: this flight no longer measures
+      // the impact before it. (The rival keeps its own check.)
+      track.law_check.reset();
+      track.rival = std::make_shared<const Track>(first.track);
       return;
     }
   }
@@ -476,7 +485,10 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   const ExposureModel exposure = exposure_model(track, t_mid_s);
   // A rival lives for one field (decide_rival has weighed it by now).
   track.rival.reset();
-  if (track.law_check) track.law_check->measured.predict(t_mid_s);
+  if (track.law_check) {
+    track.law_check->measured.predict(t_mid_s);
+    track.law_check->centroids_this_field = 0;
+  }
   track.field_used = 0;
   track.field_log_likelihood = 0.0;
   for (WindowRecord* r : records) {
@@ -494,6 +506,16 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
     const Eigen::Vector2d centre_px =
         o_.sphere_centroid && !r->edge_cut ? Eigen::Vector2d(r->centroid_px - sphere_image_offset_px(camera, predicted_m, o_.ball_radius_m))
                                            : r->centroid_px;
+    // The law check's flight is gated on its own: a law that mispredicts
+    // must not censor the centroids that would show it.
+    if (track.law_check) {
+      BallisticFilter& m = track.law_check->measured;
+      const auto in_m = m.pixel_innovation(camera, centre_px, r->covariance_px2, exposure);
+      if (in_m && in_m->nis <= o_.gate_chi2) {
+        m.apply_pixel_update(camera, r->covariance_px2, *in_m, exposure);
+        ++track.law_check->centroids_this_field;
+      }
+    }
     const auto in = track.filter.pixel_innovation(camera, centre_px, r->covariance_px2, exposure);
     if (!in || in->nis > o_.gate_chi2) {
       ++report.gated_out;
@@ -502,11 +524,6 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
     ++track.field_used;
     track.field_log_likelihood -= 0.5 * (in->nis + std::log(std::max(in->S.determinant(), 1e-300)));
     track.filter.apply_pixel_update(camera, centre_px, r->covariance_px2, *in, exposure);
-    if (track.law_check) {
-      BallisticFilter& m = track.law_check->measured;
-      if (const auto in_m = m.pixel_innovation(camera, centre_px, r->covariance_px2, exposure))
-        m.apply_pixel_update(camera, r->covariance_px2, *in_m, exposure);
-    }
     r->used = true;
     measured = true;
     raw.push_back({r->camera, centre_px, std::sqrt(r->covariance_px2(0, 0))});
@@ -531,7 +548,11 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   report.track_points.push_back(point);
   track.seen_last_field = measured;
   track.out_of_view = !records.empty() && !any_wholly_in_frame;
-  if (track.law_check && raw.size() >= 2) ++track.law_check->stereo_fields;
+  if (track.law_check) {
+    if (track.law_check->centroids_this_field >= 2) ++track.law_check->stereo_fields;
+    // Caught: the flight since the impact is over, and with it the sample.
+    if (track.filter.held_probability() > 0.5) track.law_check.reset();
+  }
   if (measured) {
     // Only a stereo field confirms: one camera does not fix the depth, and a
     // track started next to another ball can follow that ball's image in

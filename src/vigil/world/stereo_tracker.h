@@ -33,6 +33,7 @@
 #include "vigil/filters/impact_law_estimator.h"
 
 #include <Eigen/Geometry>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -255,9 +256,10 @@ class StereoTracker {
     double last_seen_t_s = 0.0;
     bool seen_last_field = false;
     bool out_of_view = false;         // last field: predicted beyond or cut by every image's border
-    /// The manoeuvre retry's alternative: the update without the manoeuvre
-    /// (one camera's centroid taken for an outlier), decided next field.
-    std::optional<BallisticFilter> rival;
+    /// The manoeuvre retry's alternative: the whole track as the update
+    /// without the manoeuvre left it (one camera's centroid taken for an
+    /// outlier: its filter, counters and law check), decided next field.
+    std::shared_ptr<const Track> rival;
     /// The last update_track's centroids: how many were used and the sum of
     /// their log-likelihoods (constants dropped), to weigh a rival.
     int field_used = 0;
@@ -279,7 +281,10 @@ class StereoTracker {
       Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
       double approach_speed_m_s = 0.0;
       double restitution_used = 0.0;
+      /// The velocity's variance the impact mapped over from before it, trace / 3.
+      double prior_velocity_variance = 0.0;
       int stereo_fields = 0;
+      int centroids_this_field = 0;
     };
     std::optional<LawCheck> law_check;
   };

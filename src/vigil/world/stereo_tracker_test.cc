@@ -192,7 +192,7 @@ TEST(StereoTracker, ABallCaughtCarriedHeldAndThrownAgainKeepsItsIdentity) {
 // glancing touch): that camera still sees the ball where it expects it, the
 // other does not. The manoeuvre retry widens the velocity and keeps both;
 // without it the one camera left holds the image while the depth drifts.
-double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres) {
+double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres, int* undone) {
   const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
   StereoTrackerOptions o;
   o.expected_balls = 1;
@@ -204,6 +204,7 @@ double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres) {
   auto truth = [&](double t) { return t < t_kick ? flight(t) : Eigen::Vector3d(flight(t) + kick * (t - t_kick)); };
   double worst = 0.0;
   *manoeuvres = 0;
+  *undone = 0;
   for (int k = 0; k < 36; ++k) {
     const double t = k / 60.0;
     std::vector<std::vector<std::uint8_t>> images;
@@ -212,6 +213,7 @@ double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres) {
     for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
     const FieldReport r = tracker.process(t, views);
     *manoeuvres += r.manoeuvres;
+    *undone += r.manoeuvres_undone;
     if (k > 22) {
       const std::vector<StereoBallEstimate> balls = tracker.state_at(t);
       if (balls.size() != 1) return 1.0;
@@ -222,12 +224,15 @@ double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres) {
 }
 
 TEST(StereoTracker, ManoeuvreRetryKeepsBothCamerasThroughAnUnmodelledKick) {
-  int with_retries = 0, without_retries = 0;
-  const double with = kicked_flight_error_m(0.5, &with_retries);
-  const double without = kicked_flight_error_m(0.0, &without_retries);
+  int with_retries = 0, without_retries = 0, undone = 0, undone_without = 0;
+  const double with = kicked_flight_error_m(0.5, &with_retries, &undone);
+  const double without = kicked_flight_error_m(0.0, &without_retries, &undone_without);
   std::printf("kicked flight: worst error %.2f mm with the retry (%d), %.2f mm without\n", with * 1e3,
               with_retries, without * 1e3);
   EXPECT_GE(with_retries, 1);
+  // A real kick persists: a retry the next field undoes (the kick's first
+  // field is explained either way) is made again, and one is kept.
+  EXPECT_GE(with_retries - undone, 1);
   EXPECT_EQ(without_retries, 0);
   EXPECT_LT(with, 0.004);
   EXPECT_GT(without, 2.0 * with);
@@ -275,7 +280,10 @@ OutlierRun flight_with_one_outlier(bool outlier) {
     if (k <= outlier_field) continue;  // in its own field the retry cannot know
     // The worst error after it, as the robot would get it.
     const std::vector<StereoBallEstimate> balls = tracker.state_at(t);
-    if (balls.size() != 1) return OutlierRun{};
+    if (balls.size() != 1) {
+      ADD_FAILURE() << balls.size() << " balls at " << t << " s, expected 1";
+      return OutlierRun{};
+    }
     const Eigen::Vector3d v_true = Eigen::Vector3d(0.4, 0.0, 4.5) + t * Eigen::Vector3d(0, 0, -9.81);
     if (k == outlier_field + 1) run.velocity_error_m_s = run.position_error_m = 0.0;
     run.velocity_error_m_s = std::max(run.velocity_error_m_s, (balls[0].velocity_m_s - v_true).norm());
