@@ -172,7 +172,7 @@ int run_stereo_command(const StereoArgs& a) {
     const ImpactLaw law = tracker->impact_law();
     std::cout << "  impact law: restitution " << law.restitution << " +- " << law.restitution_sigma
               << ", residual " << law.residual_sigma_m_s << " m/s ("
-              << (learner.learned() ? "learned from " : "configured; impacts seen ") << learner.samples()
+              << (learner.learned() ? "learned from " : "configured; usable impacts so far ") << learner.samples()
               << (learner.rejected() > 0 ? ", " + std::to_string(learner.rejected()) + " unusable" : std::string())
               << ")\n";
     for (const auto& src : matcher.sources()) {

@@ -83,7 +83,7 @@ TEST(StereoCli, ThePaddlesRestitutionIsLearnedFromTheFlights) {
   EXPECT_NEAR(std::stod(m[1].str()), 0.7, 0.01) << learned.stereo_output;
   EXPECT_LT(std::stod(m[3].str()), 0.1) << learned.stereo_output;
   EXPECT_GE(std::stoi(m[4].str()), 4) << learned.stereo_output;
-  EXPECT_NE(told.stereo_output.find("impact law: restitution 0.85 +- 0.03, residual 0.15 m/s (configured"),
+  EXPECT_NE(told.stereo_output.find("impact law: restitution 0.85 +- 0.03, residual 0.15 m/s (configured; usable impacts so far 0"),
             std::string::npos)
       << told.stereo_output;
   const double with = learned.eval["estimate_in_view"]["rmse_m"].get<double>();

@@ -117,11 +117,12 @@ struct StereoTrackerOptions {
   /// prediction is off (after an impact the velocity rests on the first
   /// field or two, which a glint next to the ball can bias). The field is
   /// updated again from the last state with the velocity widened by this
-  /// much (BallisticFilter::widen_velocity), and the retry is kept when
-  /// more cameras agree with it. Without it, the one camera left keeps
-  /// the ball's image right while its depth drifts (up to 0.2 m with a
-  /// low process noise). 0: off.
-  double manoeuvre_velocity_sigma_m_s = 0.5;
+  /// much at most (BallisticFilter::widen_velocity: the smallest of 0.03,
+  /// 0.1, 0.3 and 1 times it that makes more cameras agree), and the retry
+  /// is kept when more cameras agree with it. Without it, the one camera
+  /// left keeps the ball's image right while its depth drifts (up to 0.2 m
+  /// with a low process noise). 0: off.
+  ///
   /// The retry cannot tell, in its own field, a manoeuvre the model missed
   /// from an outlier in one camera (a glint, the other ball beside it in a
   /// crossing): both make the cameras disagree. The one-camera update is
@@ -132,6 +133,7 @@ struct StereoTrackerOptions {
   /// velocity). Taken for good at once, such outliers were 4-6 mm in depth
   /// and, with the velocity widened, took what the flight had taught with
   /// them.
+  double manoeuvre_velocity_sigma_m_s = 0.5;
   /// A reported impact applies to the track within this distance of the
   /// striking body (or, without its position, to the lowest falling ball).
   double impact_radius_m = 0.3;
