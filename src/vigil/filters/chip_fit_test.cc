@@ -495,14 +495,21 @@ TEST(ChipFit, TooShortASpanNeverDetects) {
 namespace vigil {
 namespace {
 
+// How grSim's ball really decelerates (slide -10 m/s^2, roll -0.7 m/s^2,
+// rolling from 0.7 of the kick speed), whatever its geometry publishes.
+BallModelStraightTwoPhase grsim_ball() {
+  BallModelStraightTwoPhase m;
+  m.acc_slide_m_s2 = -10.0;
+  m.acc_roll_m_s2 = -0.7;
+  m.k_switch = 0.7;
+  return m;
+}
+
 // The slide deceleration is learned from kicks on the floor: sightings of a
 // two-phase ball kicked at t0 with acc_slide -10 (grSim's real value; the
 // model handed in says -14) give back about -10.
 TEST(ChipFit, SlideDecelerationOfAKickIsRecovered) {
-  BallModelStraightTwoPhase truth;
-  truth.acc_slide_m_s2 = -10.0;
-  truth.acc_roll_m_s2 = -0.7;
-  truth.k_switch = 0.7;
+  const BallModelStraightTwoPhase truth = grsim_ball();
   BallModelStraightTwoPhase published = truth;
   published.acc_slide_m_s2 = -14.0;
   ChipFitOptions o;
@@ -645,10 +652,7 @@ TEST(ChipFit, OneCameraChipFromAKnownLaunchIsRecognisedEarlier) {
 // the slide is a parameter under a prior), one or two cameras, every
 // prefix up to 40 frames: never a chip.
 TEST(ChipFit, KickedBallOnTheFloorIsNeverAChip) {
-  BallModelStraightTwoPhase truth;
-  truth.acc_slide_m_s2 = -10.0;
-  truth.acc_roll_m_s2 = -0.7;
-  truth.k_switch = 0.7;
+  const BallModelStraightTwoPhase truth = grsim_ball();
   BallModelStraightTwoPhase model = truth;
   model.acc_slide_m_s2 = -14.0;
   std::uniform_real_distribution<double> speed(1.0, 6.5), dir(-std::numbers::pi, std::numbers::pi), x(-3.0, 3.0),
@@ -669,10 +673,7 @@ TEST(ChipFit, KickedBallOnTheFloorIsNeverAChip) {
 // that show it (a fast kick, twelve frames) move it to the truth, and the
 // prior's term is part of chi2.
 TEST(ChipFit, KickedSlideFitFindsTheSlideUnderItsPrior) {
-  BallModelStraightTwoPhase truth;
-  truth.acc_slide_m_s2 = -10.0;
-  truth.acc_roll_m_s2 = -0.7;
-  truth.k_switch = 0.7;
+  const BallModelStraightTwoPhase truth = grsim_ball();
   BallModelStraightTwoPhase model = truth;
   model.acc_slide_m_s2 = -14.0;
   const ChipFitOptions o;
