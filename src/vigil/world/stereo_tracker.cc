@@ -219,25 +219,20 @@ FieldReport StereoTracker::process(double t_capture_s, std::span<const ImageView
     // Every valid centroid failed the gate of a confirmed ball: a hit nobody
     // reported. Assume it halfway between the last field and this one, with
     // the velocity unknown again, and try once more.
-    auto any_used = [&] {
-      return std::any_of(mine.begin(), mine.end(), [](const WindowRecord* r) { return r->used; });
-    };
     const bool any_valid = std::any_of(mine.begin(), mine.end(), [](const WindowRecord* r) {
       return r->verdict == WindowVerdict::kValid;
     });
-    if (flying && o_.detect_impacts && any_valid && !any_used()) {
+    if (flying && o_.detect_impacts && any_valid && count_used(mine) == 0) {
       const UpdateOutcome first = outcome_of(track, mine, report);
-      track = saved;
-      report.gated_out = gated_before;
-      track.filter = last;
-      track.filter.predict(0.5 * (track.filter.time() + t_mid));
-      track.filter.apply_impact(std::nullopt);
-      track.filter.predict(t_mid);
-      update_track(track, t_mid, mine, report);
+      BallisticFilter hit = last;
+      hit.predict(0.5 * (hit.time() + t_mid));
+      hit.apply_impact(std::nullopt);
+      hit.predict(t_mid);
+      update_again(track, saved, std::move(hit), gated_before, t_mid, mine, report);
       // A real hit shows in every camera: with the velocity unknown, one
       // camera's centroid alone is as likely another ball passing through
       // the window (a crossing) as this ball hit.
-      const long used = std::count_if(mine.begin(), mine.end(), [](const WindowRecord* r) { return r->used; });
+      const long used = count_used(mine);
       if (used >= 2) {
         ++report.impacts_detected;
         impact_found = true;
@@ -262,17 +257,33 @@ namespace {
 constexpr double kManoeuvreLadder[] = {0.03, 0.1, 0.3, 1.0};
 }  // namespace
 
+void StereoTracker::predict_for_field(BallisticFilter& filter, bool out_of_view, double t_s) {
+  // Out of every camera's view last field, or cut by its border (hands are
+  // in view): leaving or entering it, in flight.
+  if (out_of_view) filter.predict_in_flight(t_s);
+  else filter.predict(t_s);
+}
+
+long StereoTracker::count_used(std::span<WindowRecord* const> records) {
+  return std::count_if(records.begin(), records.end(), [](const WindowRecord* r) { return r->used; });
+}
+
+void StereoTracker::update_again(Track& track, const Track& base, BallisticFilter filter, int gated_before,
+                                 double t_mid_s, std::span<WindowRecord* const> records, FieldReport& report) {
+  track = base;
+  track.filter = std::move(filter);
+  report.gated_out = gated_before;
+  update_track(track, t_mid_s, records, report);
+}
+
 void StereoTracker::decide_rival(Track& track, Track& saved, BallisticFilter& last, int gated_before,
                                  double t_mid_s, std::span<WindowRecord* const> records, FieldReport& report) {
   const UpdateOutcome main = outcome_of(track, records, report);
   Track rival = *saved.rival;
   rival.rival.reset();
   const BallisticFilter rival_last = rival.filter;
-  if (rival.out_of_view) rival.filter.predict_in_flight(t_mid_s);
-  else rival.filter.predict(t_mid_s);
-  report.gated_out = gated_before;
-  track = rival;
-  update_track(track, t_mid_s, records, report);
+  predict_for_field(rival.filter, rival.out_of_view, t_mid_s);
+  update_again(track, rival, rival.filter, gated_before, t_mid_s, records, report);
   const bool rival_wins = track.field_used > main.track.field_used ||
                           (track.field_used == main.track.field_used &&
                            track.field_log_likelihood > main.track.field_log_likelihood);
@@ -291,13 +302,10 @@ void StereoTracker::decide_rival(Track& track, Track& saved, BallisticFilter& la
 void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const BallisticFilter& last,
                                     int gated_before, double t_mid_s, std::span<WindowRecord* const> records,
                                     FieldReport& report) {
-  auto count_used = [&] {
-    return std::count_if(records.begin(), records.end(), [](const WindowRecord* r) { return r->used; });
-  };
   const long valid = std::count_if(records.begin(), records.end(), [](const WindowRecord* r) {
     return r->verdict == WindowVerdict::kValid;
   });
-  const long used = count_used();
+  const long used = count_used(records);
   // Only a ball another camera confirms: with no centroid used the impact
   // retry has decided; with all used there is nothing to retry.
   if (used == 0 || used >= valid) return;
@@ -309,14 +317,11 @@ void StereoTracker::retry_manoeuvre(Track& track, const Track& pre_update, const
   for (double scale : kManoeuvreLadder) {
     // From the state before this field's prediction (after its impacts), so
     // that the velocity change shows in the predicted position as well.
-    track = pre_update;
-    track.filter = last;
-    track.filter.widen_velocity(scale * o_.manoeuvre_velocity_sigma_m_s);
-    if (pre_update.out_of_view) track.filter.predict_in_flight(t_mid_s);
-    else track.filter.predict(t_mid_s);
-    report.gated_out = gated_before;
-    update_track(track, t_mid_s, records, report);
-    if (count_used() > used) {
+    BallisticFilter widened = last;
+    widened.widen_velocity(scale * o_.manoeuvre_velocity_sigma_m_s);
+    predict_for_field(widened, pre_update.out_of_view, t_mid_s);
+    update_again(track, pre_update, std::move(widened), gated_before, t_mid_s, records, report);
+    if (count_used(records) > used) {
       ++report.manoeuvres;
       // A manoeuvre the law did not foresee: this flight no longer measures
       // the impact before it. (The rival keeps its own check.)
@@ -353,10 +358,7 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
   std::vector<WindowMeasurement> measurements;
   for (Track& track : tracks_) {
     if (track.status == Status::kCoasting) continue;
-    // Out of every camera's view last field, or cut by its border (hands are
-    // in view): leaving or entering it, in flight.
-    if (track.out_of_view) track.filter.predict_in_flight(t_mid_s);
-    else track.filter.predict(t_mid_s);
+    predict_for_field(track.filter, track.out_of_view, t_mid_s);
   }
   for (Track& track : tracks_) {
     track.camera_failures.resize(rig_.size(), 0);

@@ -320,6 +320,14 @@ class StereoTracker {
   /// The manoeuvre retry (StereoTrackerOptions::manoeuvre_velocity_sigma_m_s):
   /// `pre_update` is the track before update_track, `last` its filter
   /// before this field's prediction.
+  /// The field's prediction of a filter: in flight (no mode switching) when
+  /// the ball was out of every camera's view.
+  static void predict_for_field(BallisticFilter& filter, bool out_of_view, double t_s);
+  static long count_used(std::span<WindowRecord* const> records);
+  /// Another attempt at this field: `base` with `filter` (already at the
+  /// field's time), the gated-out count as before the first, updated.
+  void update_again(Track& track, const Track& base, BallisticFilter filter, int gated_before, double t_mid_s,
+                    std::span<WindowRecord* const> records, FieldReport& report);
   /// After update_track: the rival (if any) updated from the same
   /// centroids; the better of the two becomes the track.
   void decide_rival(Track& track, Track& saved, BallisticFilter& last, int gated_before, double t_mid_s,
