@@ -2,6 +2,7 @@
 
 #include "vigil/filters/ball_motion.h"
 #include "vigil/filters/ground_projection.h"
+#include "vigil/testing/chip_detect_options.h"
 
 #include <gtest/gtest.h>
 
@@ -580,15 +581,6 @@ int first_launched_detection(const Path& tr, const std::vector<Eigen::Vector3d>&
   return 0;
 }
 
-// The options before the kicked floor hypothesis: fit_rolling as the floor,
-// eight sightings, vz four sigmas above zero.
-ChipDetectOptions options_before_kicked_floor() {
-  ChipDetectOptions d;
-  d.kicked_floor = false;
-  d.min_sightings_launched = d.min_sightings;
-  d.min_vz_sigmas_launched = d.min_vz_sigmas;
-  return d;
-}
 
 struct LaunchedRate {
   int within = 0, ever = 0;
@@ -597,10 +589,8 @@ struct LaunchedRate {
 
 // grSim's published floor model (chips_proj's tracker runs with it).
 BallModelStraightTwoPhase grsim_model() {
-  BallModelStraightTwoPhase m;
+  BallModelStraightTwoPhase m = grsim_ball();
   m.acc_slide_m_s2 = -14.0;
-  m.acc_roll_m_s2 = -0.7;
-  m.k_switch = 0.7;
   return m;
 }
 
@@ -635,7 +625,7 @@ TEST(ChipFit, OneCameraChipFromAKnownLaunchIsRecognisedEarlier) {
   for (const bool grsim : {true, false}) {
     const BallModelStraightTwoPhase model = grsim ? grsim_model() : BallModelStraightTwoPhase{};
     const LaunchedRate now = launched_chip_rate(200, 12000, 9, ChipDetectOptions{}, model);
-    const LaunchedRate before = launched_chip_rate(200, 12000, 9, options_before_kicked_floor(), model);
+    const LaunchedRate before = launched_chip_rate(200, 12000, 9, testing::options_before_kicked_floor(), model);
     std::printf("[one-camera chips with launch point, slide %.0f m/s^2] kicked floor: %d/200 within 9 frames (mean "
                 "first frame %.2f, %d ever); rolling floor, 8 sightings, 4 sigma: %d/200 (mean %.2f, %d ever)\n",
                 model.acc_slide_m_s2, now.within, now.mean, now.ever, before.within, before.mean, before.ever);

@@ -4,6 +4,7 @@
 
 #include "vigil/filters/ball_motion.h"
 #include "vigil/filters/ground_projection.h"
+#include "vigil/testing/chip_detect_options.h"
 
 #include <gtest/gtest.h>
 
@@ -236,18 +237,10 @@ int kick_watch_frames(bool chipped, const ChipDetectOptions& detect) {
   return 0;
 }
 
-// The options before the kicked floor hypothesis (chip_fit.h).
-ChipDetectOptions before_kicked_floor() {
-  ChipDetectOptions d;
-  d.kicked_floor = false;
-  d.min_sightings_launched = d.min_sightings;
-  d.min_vz_sigmas_launched = d.min_vz_sigmas;
-  return d;
-}
 
 TEST(ChipStage, AKickedChipSeenByOneCameraFliesWithinEightFrames) {
   const int now = kick_watch_frames(/*chipped=*/true, ChipDetectOptions{});
-  const int before = kick_watch_frames(/*chipped=*/true, before_kicked_floor());
+  const int before = kick_watch_frames(/*chipped=*/true, testing::options_before_kicked_floor());
   std::printf("[kick watch, one camera] chip flies after %d frames (before the kicked floor hypothesis: %d)\n", now,
               before);
   EXPECT_GT(now, 0);
