@@ -1,5 +1,7 @@
 #include "vigil/attention/window_manager.h"
 
+#include "vigil/attention/blob_isolation.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -177,6 +179,7 @@ void WindowManager::refocus(const ImageView& image, const Window& window, const 
   if (m.verdict != WindowVerdict::kValid && m.verdict != WindowVerdict::kNotABall) return;
   if (!(window.expected.radius_px > 0.0)) return;
   const double half = window.expected.radius_px + 0.5 * window.expected.blur_px + options_.refocus_margin_px;
+  const double extent_px = 2.0 * (window.expected.radius_px + 0.5 * window.expected.blur_px) + 2.0;
   // A few passes at most: a glint pulls the first centroid, so the first
   // focus rectangle may still hold part of it, or cut the ball.
   Eigen::Vector2d c = m.centroid_px;
@@ -188,10 +191,34 @@ void WindowManager::refocus(const ImageView& image, const Window& window, const 
                                 .intersect(inside);
     const PixelRect& b = m.moments.bright_bbox;
     const bool outside = b.x0 < focus.x0 || b.y0 < focus.y0 || b.x1 > focus.x1 || b.y1 > focus.y1;
-    if (focus.empty() || !(outside || recentred)) return;
+    if (focus.empty()) return;
     const int step = step_for_budget(focus.width(), focus.height(), options_.pixel_budget);
+    // A window read coarsely (its error bound outgrew the pixel budget)
+    // found the ball; its centroid is off by up to about a step, and the
+    // ball's own extent can be read at a finer one.
+    const bool coarse = pass == 0 && step < window.step;
+    // Bright pixels spread wider than one ball (its diameter and blur, and
+    // a pixel of rim each side): something else lies beside it.
+    const bool spread = b.width() > extent_px || b.height() > extent_px;
+    if (!(outside || recentred || coarse || spread)) return;
     BlobMoments again = window_moments(image, focus, step, options_.threshold, window.excised,
                                        options_.support_threshold);
+    if (step == 1 && again.bright_samples > 0) {
+      // Something apart from the ball but inside its focus: excise it
+      // (blob_isolation.h). The focus is read only when the window looked
+      // suspect, so the labelling costs one more read of a ball's extent
+      // then and nothing otherwise.
+      const std::uint8_t level = options_.support_threshold > 0 && options_.support_threshold < options_.threshold
+                                     ? options_.support_threshold
+                                     : options_.threshold;
+      std::vector<PixelRect> others = other_blobs(image, focus, level, window.excised);
+      if (!others.empty()) {
+        others.insert(others.end(), window.excised.begin(), window.excised.end());
+        again = window_moments(image, focus, step, options_.threshold, others, options_.support_threshold);
+        again.pixels_examined += focus.area();  // the labelling read the focus once more
+        m.isolated = true;
+      }
+    }
     const long read = m.moments.pixels_examined;
     const WindowVerdict verdict = judge(again, options_.ballness, window.expected);
     again.pixels_examined += read;

@@ -113,6 +113,11 @@ struct WindowOptions {
   /// it, 2-3 px off with the support centroid, which extrapolates it too.
   /// When specks beside the ball pull the centroid so far that the focus
   /// rectangle cuts the ball, the focus is centred once more on what it saw.
+  /// A window read coarsely (subsampled by the pixel budget) is refocused
+  /// too, whether or not anything lay outside: the paper's
+  /// resolution-for-area trade then pays the area only to find the ball,
+  /// not in its centroid (at a step of 2 the coarse centroids of the
+  /// renders were off by up to 1.8 px).
   bool refocus = true;
   double refocus_margin_px = 3.0;
   BallnessLimits ballness;
@@ -155,6 +160,9 @@ struct WindowMeasurement {
   bool extrapolated = false;
   /// Measured again in the ball's own extent (WindowOptions::refocus).
   bool refocused = false;
+  /// A blob apart from the ball inside that extent was excised
+  /// (blob_isolation.h); set when it was tried, whether or not kept.
+  bool isolated = false;
 };
 
 class WindowManager {

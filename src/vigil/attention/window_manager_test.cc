@@ -278,15 +278,24 @@ TEST(WindowManager, RefocusDropsAGlintInsideTheWindow) {
       EXPECT_TRUE(m.verdict != WindowVerdict::kValid || (m.centroid_px - truth).norm() > 0.5);
     }
   }
-  // A ball alone is measured once.
+  // A ball alone is measured once in a window read at full resolution; a
+  // window read coarsely is refocused at full resolution (see below).
   TestImage clean(400, 400);
   attention_testing::fill_noise(clean, 14.0, 2.0, rng);
   attention_testing::render_ball(clean, truth.x(), truth.y(), r);
   const WindowManager wm;
-  const std::vector<Window> w = wm.place(std::span(&q, 1), 400, 400);
+  const WindowRequest fine = request(0, truth.x() + 3.0, truth.y() - 2.0, 4.0, r);
+  const std::vector<Window> w = wm.place(std::span(&fine, 1), 400, 400);
+  ASSERT_EQ(w[0].step, 1);
   const WindowMeasurement m = wm.measure(clean.view(), w)[0];
   EXPECT_EQ(m.verdict, WindowVerdict::kValid);
   EXPECT_FALSE(m.refocused);
+  const std::vector<Window> wc = wm.place(std::span(&q, 1), 400, 400);
+  ASSERT_GT(wc[0].step, 1);
+  const WindowMeasurement mc = wm.measure(clean.view(), wc)[0];
+  EXPECT_EQ(mc.verdict, WindowVerdict::kValid);
+  EXPECT_TRUE(mc.refocused);
+  EXPECT_LT((mc.centroid_px - truth).norm(), 0.25);
 }
 
 // Specks beside the ball (the mocap render's, about 40 px from a thrown
@@ -318,6 +327,47 @@ TEST(WindowManager, RefocusRecentresWhenSpecksPullTheFocusOffTheBall) {
   attention_testing::render_ball(merged, truth.x() + 2.0 * r, truth.y(), r);
   const WindowMeasurement mm = wm.measure(merged.view(), w)[0];
   EXPECT_NE(mm.verdict, WindowVerdict::kValid) << to_string(mm.verdict);
+}
+
+// A speck just beside the ball, inside the ball's own extent (the renders'
+// distractors, 2-10 px from a passing ball's rim): the focus holds it too.
+// It is a blob apart from the ball, so it is excised and the centroid is
+// the ball's; a window read coarsely is refocused at full resolution.
+TEST(WindowManager, RefocusExcisesASpeckBesideTheBall) {
+  std::mt19937 rng(11);
+  const Eigen::Vector2d truth(200.3, 199.6);
+  const double r = 16.0;
+  for (const bool coarse : {false, true}) {
+    SCOPED_TRACE(coarse);
+    TestImage img(400, 400);
+    attention_testing::fill_noise(img, 14.0, 2.0, rng);
+    attention_testing::render_ball(img, truth.x(), truth.y(), r);
+    attention_testing::paint_disc(img, truth.x() + 4.0, truth.y() + r + 6.0, 3.0, 200);
+    // A far glint makes the first read refocus when the window is fine.
+    attention_testing::paint_disc(img, truth.x() - 24.0, truth.y() - 24.0, 2.0, 200);
+    const WindowRequest q = request(0, truth.x() + 2.0, truth.y() - 1.0, coarse ? 30.0 : 4.0, r);
+    const WindowManager wm;
+    const std::vector<Window> w = wm.place(std::span(&q, 1), 400, 400);
+    EXPECT_EQ(w[0].step > 1, coarse);
+    const WindowMeasurement m = wm.measure(img.view(), w)[0];
+    ASSERT_EQ(m.verdict, WindowVerdict::kValid) << to_string(m.verdict);
+    EXPECT_TRUE(m.refocused);
+    EXPECT_TRUE(m.isolated);
+    EXPECT_LT((m.centroid_px - truth).norm(), 0.25);
+  }
+  // Without the speck (the far glint alone) the centroid is as good: the
+  // speck, not the refocus, was what had to go.
+  TestImage img(400, 400);
+  attention_testing::fill_noise(img, 14.0, 2.0, rng);
+  attention_testing::render_ball(img, truth.x(), truth.y(), r);
+  attention_testing::paint_disc(img, truth.x() + 4.0, truth.y() + r + 6.0, 3.0, 200);
+  WindowOptions no_refocus;
+  no_refocus.refocus = false;
+  const WindowRequest q = request(0, truth.x() + 2.0, truth.y() - 1.0, 4.0, r);
+  const WindowManager plain(no_refocus);
+  const std::vector<Window> w = plain.place(std::span(&q, 1), 400, 400);
+  const WindowMeasurement m = plain.measure(img.view(), w)[0];
+  EXPECT_TRUE(m.verdict != WindowVerdict::kValid || (m.centroid_px - truth).norm() > 0.3);
 }
 
 TEST(WindowManager, PlaceAndMeasureIntoReuseStorage) {

@@ -161,6 +161,34 @@ StereoEvalResult evaluate_stereo(const CameraRig& rig, const std::filesystem::pa
   auto vec = [&](const char* x, const char* y, const char* z, std::size_t i) {
     return Eigen::Vector3d(points.column(x)[i], points.column(y)[i], points.column(z)[i]);
   };
+  // Each field's true balls and track points, paired one to one, nearest
+  // first (by the estimate), as the 1 kHz outputs are. A track point is
+  // scored for one ball only: when a ball had no track of its own (two
+  // balls in one hand, a ball being re-acquired), the nearest point is the
+  // other ball's, and scoring it twice would charge that ball's raw
+  // triangulation and estimate to both.
+  std::map<long long, std::map<int, std::size_t>> assigned;  // field -> ball -> points row
+  for (const auto& [key, rows] : rows_at) {
+    const double t = points.column("t_s")[rows.front()];
+    struct Pair { double d; int ball; std::size_t row; };
+    std::vector<Pair> pairs;
+    for (const auto& [ball, s] : series) {
+      Eigen::Vector3d truth_p;
+      if (!s.at(t, &truth_p)) continue;
+      for (std::size_t i : rows) {
+        const double d = (vec("x_m", "y_m", "z_m", i) - truth_p).norm();
+        if (d < o.match_radius_m * 2.0) pairs.push_back({d, ball, i});
+      }
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
+    std::map<int, std::size_t>& field = assigned[key];
+    std::vector<std::size_t> rows_used;
+    for (const Pair& p : pairs) {
+      if (field.count(p.ball) || std::find(rows_used.begin(), rows_used.end(), p.row) != rows_used.end()) continue;
+      field[p.ball] = p.row;
+      rows_used.push_back(p.row);
+    }
+  }
   for (const auto& [ball, s] : series) {
     bool was_out = false;
     double out_since = 0.0;
@@ -170,13 +198,11 @@ StereoEvalResult evaluate_stereo(const CameraRig& rig, const std::filesystem::pa
       const double t = points.column("t_s")[rows.front()];
       Eigen::Vector3d truth_p;
       if (!s.at(t, &truth_p)) continue;
-      // The nearest track point (by its estimate) follows this ball.
-      long best = -1;
-      double best_d = o.match_radius_m * 2.0;
-      for (std::size_t i : rows) {
-        const double d = (vec("x_m", "y_m", "z_m", i) - truth_p).norm();
-        if (d < best_d) best_d = d, best = static_cast<long>(i);
-      }
+      const std::map<int, std::size_t>& field = assigned[key];
+      const auto mine = field.find(ball);
+      const long best = mine == field.end() ? -1 : static_cast<long>(mine->second);
+      const double best_d =
+          best < 0 ? NAN : (vec("x_m", "y_m", "z_m", static_cast<std::size_t>(best)) - truth_p).norm();
       const bool view_all = in_view_of_all(rig, truth_p);
       const bool view_any = wholly_in_view_of_any(rig, truth_p, o.ball_radius_m);
       if (best >= 0 && view_all) {

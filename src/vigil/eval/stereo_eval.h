@@ -4,7 +4,9 @@
 //     truth at the same instant, in view and out of view;
 //   - at each field, the raw triangulation of the window centroids, the
 //     observer's estimate after the update, and its prediction before it
-//     (what placed the windows), all in view;
+//     (what placed the windows), all in view; true balls and track points
+//     are paired one to one, nearest first, so that a ball without a track
+//     of its own is not scored with another ball's;
 //   - identities: a swap is a track that moves from one true ball to
 //     another; a break is a true ball that changes track (it was lost and
 //     found again under a new id);
