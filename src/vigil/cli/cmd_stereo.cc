@@ -44,6 +44,7 @@ struct StereoArgs {
   bool no_impact_detection = false;
   bool no_held_mode = false;
   bool no_quiet_mode = false;
+  double held_jerk_sigma_m_s3 = -1.0;  // < 0: the options' default
   bool no_impact_learning = false;
   double quiet_accel_sigma_m_s2 = BallisticFilterOptions{}.quiet.accel_sigma_m_s2;
   bool no_sphere_centroid = false;
@@ -126,6 +127,7 @@ int run_stereo_command(const StereoArgs& a) {
   o.detect_impacts = !a.no_impact_detection;
   o.flight.held.enabled = !a.no_held_mode;
   o.flight.quiet.enabled = !a.no_quiet_mode;
+  if (a.held_jerk_sigma_m_s3 >= 0.0) o.flight.held.jerk_sigma_m_s3 = a.held_jerk_sigma_m_s3;
   o.learn_impact_law = !a.no_impact_learning;
   o.flight.quiet.accel_sigma_m_s2 = a.quiet_accel_sigma_m_s2;
   o.sphere_centroid = !a.no_sphere_centroid;
@@ -240,6 +242,9 @@ void setup_stereo(CLI::App& app) {
   cmd->add_flag("--no-impact-learning", a->no_impact_learning,
                 "apply reported impacts with the configured law only (no restitution and residual learnt "
                 "from the flights after them)");
+  cmd->add_option("--held-jerk", a->held_jerk_sigma_m_s3,
+                  "hand model: white jerk of a held ball's constant-acceleration model, 1-sigma over 1 s, m/s^3 "
+                  "(0: the random-acceleration model)");
   cmd->add_flag("--no-quiet-mode", a->no_quiet_mode,
                 "one flight model: no low-noise quiet flight mode beside the ordinary one");
   cmd->add_option("--quiet-accel-noise", a->quiet_accel_sigma_m_s2,

@@ -1,6 +1,7 @@
 #include "vigil/filters/ballistic_filter.h"
 
 #include <algorithm>
+#include <Eigen/Cholesky>
 #include <unsupported/Eigen/MatrixFunctions>
 #include <cmath>
 #include <numbers>
@@ -67,6 +68,9 @@ bool HeldModelOptions::IsValid(std::string* error) const {
   if (!(min_probability >= 0.0 && min_probability < 0.5)) return fail("min_probability must be in [0, 0.5)");
   if (!(gate_min_probability >= 0.0 && gate_min_probability <= 0.5))
     return fail("gate_min_probability must be in [0, 0.5]");
+  if (!(jerk_sigma_m_s3 >= 0.0) || !std::isfinite(jerk_sigma_m_s3)) return fail("jerk_sigma_m_s3 must be >= 0");
+  if (!(initial_accel_sigma_m_s2 >= 0.0) || !std::isfinite(initial_accel_sigma_m_s2))
+    return fail("initial_accel_sigma_m_s2 must be >= 0");
   return true;
 }
 
@@ -105,6 +109,8 @@ void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::
   if (!imm()) return;
   m_.fill(s_);
   mu_.fill(0.0);
+  held_a_ = HeldAcceleration{};
+  held_a_.P_aa = Eigen::Matrix3d::Identity() * o_.held.initial_accel_sigma_m_s2 * o_.held.initial_accel_sigma_m_s2;
   double flying = 1.0;
   if (held_mode_ >= 0) {
     const double h = std::clamp(o_.held.initial_held_probability, o_.held.min_probability,
@@ -154,6 +160,61 @@ void BallisticFilter::propagate_held(const HeldModelOptions& o, BallisticState& 
   s.P = 0.5 * (s.P + s.P.transpose());
 }
 
+void BallisticFilter::propagate_held_accelerating(double dt) {
+  if (dt <= 0.0) return;
+  BallisticState& s = m_[static_cast<std::size_t>(held_mode_)];
+  // The joint [p, v, a] under constant acceleration with white jerk q, per
+  // axis: F = [1 dt dt^2/2; 0 1 dt; 0 0 1] and the exact discrete noise.
+  using Mat9 = kalman::Mat<9>;
+  Mat9 P;
+  P << s.P, held_a_.P_ax.transpose(), held_a_.P_ax, held_a_.P_aa;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  Mat9 F = Mat9::Identity();
+  F.block<3, 3>(0, 3) = dt * I;
+  F.block<3, 3>(0, 6) = 0.5 * dt * dt * I;
+  F.block<3, 3>(3, 6) = dt * I;
+  const double q = o_.held.jerk_sigma_m_s3 * o_.held.jerk_sigma_m_s3;
+  const double d2 = dt * dt, d3 = d2 * dt, d4 = d3 * dt, d5 = d4 * dt;
+  Eigen::Matrix3d q1;
+  q1 << d5 / 20.0, d4 / 8.0, d3 / 6.0, d4 / 8.0, d3 / 3.0, d2 / 2.0, d3 / 6.0, d2 / 2.0, dt;
+  Mat9 Q;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Q.block<3, 3>(3 * r, 3 * c) = q * q1(r, c) * I;
+  s.x.head<3>() += dt * s.x.tail<3>() + 0.5 * d2 * held_a_.a;
+  s.x.tail<3>() += dt * held_a_.a;
+  P = F * P * F.transpose() + Q;
+  P = 0.5 * (P + P.transpose());
+  s.P = P.topLeftCorner<6, 6>();
+  held_a_.P_ax = P.bottomLeftCorner<3, 6>();
+  held_a_.P_aa = P.bottomRightCorner<3, 3>();
+}
+
+void BallisticFilter::condition_held_acceleration(const BallisticState& before) {
+  const BallisticState& after = m_[static_cast<std::size_t>(held_mode_)];
+  // a | x ~ N(a + K (x - x_before), P_aa - K P_xa), K = P_ax P_xx^-1; with x
+  // now N(x_after, P_after): mean a + K dx, covariance P_aa - K P_xa + K
+  // P_after K^T, cross-covariance K P_after.
+  const Eigen::LDLT<Mat6> ldlt(before.P);
+  if (ldlt.info() != Eigen::Success) return;
+  const kalman::Mat<3, 6> K = ldlt.solve(held_a_.P_ax.transpose()).transpose();
+  held_a_.a += K * (after.x - before.x);
+  held_a_.P_aa += -K * held_a_.P_ax.transpose() + K * after.P * K.transpose();
+  held_a_.P_aa = 0.5 * (held_a_.P_aa + held_a_.P_aa.transpose());
+  held_a_.P_ax = K * after.P;
+}
+
+template <int M>
+void BallisticFilter::update_held_acceleration(const kalman::Mat<M, 6>& H, const kalman::Innovation<M>& in) {
+  const BallisticState& s = m_[static_cast<std::size_t>(held_mode_)];
+  // The joint update's acceleration rows: K_a = P_ax H^T S^-1.
+  const kalman::Mat<3, M> K_a = held_a_.P_ax * H.transpose() * in.S_inv;
+  const kalman::Mat<M, 6> HP = H * s.P;
+  held_a_.a += K_a * in.y;
+  held_a_.P_aa -= K_a * H * held_a_.P_ax.transpose();
+  held_a_.P_aa = 0.5 * (held_a_.P_aa + held_a_.P_aa.transpose());
+  held_a_.P_ax -= K_a * HP;
+}
+
 Eigen::Matrix<double, BallisticFilter::kMaxModes, BallisticFilter::kMaxModes> BallisticFilter::transitions(
     double dt) const {
   // The chain's generator G (rates i -> j off the diagonal, rows summing to
@@ -200,8 +261,10 @@ void BallisticFilter::mix(double dt) {
     mixed[uj].x = x;
     mixed[uj].P = P;
   }
+  const BallisticState held_before = held_mode_ >= 0 ? m_[static_cast<std::size_t>(held_mode_)] : BallisticState{};
   m_ = mixed;
   mu_ = c;
+  if (held_accelerates()) condition_held_acceleration(held_before);
 }
 
 void BallisticFilter::combine() {
@@ -252,8 +315,9 @@ bool BallisticFilter::gates(int j) const {
 
 void BallisticFilter::propagate_mode(int j, double dt) {
   const auto uj = static_cast<std::size_t>(j);
-  if (kind_[uj] == Kind::kHeld) propagate_held(o_.held, m_[uj], dt);
-  else propagate(o_, accel_sigma_[uj], m_[uj], dt);
+  if (kind_[uj] != Kind::kHeld) propagate(o_, accel_sigma_[uj], m_[uj], dt);
+  else if (held_accelerates()) propagate_held_accelerating(dt);
+  else propagate_held(o_.held, m_[uj], dt);
 }
 
 void BallisticFilter::propagate(const BallisticFilterOptions& o, double accel_sigma_m_s2, BallisticState& s,
@@ -320,6 +384,12 @@ void BallisticFilter::predict_in_flight(double t_s) {
     m_[static_cast<std::size_t>(j)].t_s = t_s;
   }
   if (held_mode_ >= 0) m_[static_cast<std::size_t>(held_mode_)] = m_[0];
+  if (held_accelerates()) {
+    // Out there the only acceleration is gravity's.
+    held_a_.a = o_.gravity_m_s2;
+    held_a_.P_aa.setZero();
+    held_a_.P_ax.setZero();
+  }
   combine();
 }
 
@@ -420,6 +490,7 @@ void BallisticFilter::apply_pixel_update(const PinholeCamera& camera, const Eige
     const auto in_j = pixel_innovation_of(m_[j], camera, pixel, R_px2, exposure, &H);
     if (!in_j) continue;
     ll[j] = log_gaussian(in_j->nis, in_j->S.determinant(), 2);
+    if (static_cast<int>(j) == held_mode_ && held_accelerates()) update_held_acceleration<2>(H, *in_j);
     kalman::apply_update<6, 2>(m_[j].x, m_[j].P, H, *in_j);
   }
   weigh(ll);
@@ -465,6 +536,7 @@ void BallisticFilter::apply_position_update(const Eigen::Vector3d& z_m, const Ei
   for (std::size_t j = 0; j < static_cast<std::size_t>(modes_); ++j) {
     const auto in_j = kalman::innovation<6, 3>(z_m - m_[j].position(), m_[j].P, H, R_m2);
     ll[j] = log_gaussian(in_j.nis, in_j.S.determinant(), 3);
+    if (static_cast<int>(j) == held_mode_ && held_accelerates()) update_held_acceleration<3>(H, in_j);
     kalman::apply_update<6, 3>(m_[j].x, m_[j].P, H, in_j);
   }
   weigh(ll);
@@ -478,6 +550,9 @@ void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
 void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body, const ImpactLaw& law) {
   if (!imm()) return impact(o_, law, s_, body);
   for (int j = 0; j < modes_; ++j) impact(o_, law, m_[static_cast<std::size_t>(j)], body);
+  // The velocity after a hit is a new one: what the hand's acceleration
+  // knew of the old one no longer holds.
+  if (held_accelerates()) held_a_.P_ax.rightCols<3>().setZero();
   // A bat sends the ball flying: after a reported hit it is in flight.
   if (body && held_mode_ >= 0) {
     const double floor = o_.held.min_probability;

@@ -78,6 +78,19 @@ struct HeldModelOptions {
   /// random walk (bounded velocity), not without bound like a
   /// constant-velocity model's. <= 0: constant velocity (no relaxation).
   double velocity_time_constant_s = 0.3;
+  /// Constant acceleration instead (> 0): the held model's state also
+  /// holds the hand's acceleration, driven by white jerk of this size
+  /// (1-sigma over one second, m/s^3), and accel_sigma_m_s2 and
+  /// velocity_time_constant_s are not used. A hand carries a ball along a
+  /// smooth path and throws it with a sustained push (the renders' hands:
+  /// 30 m/s^2 for 0.14 s): a model that knows the push predicts the next
+  /// field to millimetres where the random-acceleration model's prediction
+  /// spreads 30 mm, so that the likelihoods tell a held ball from a flying
+  /// one. 0: the random-acceleration model.
+  double jerk_sigma_m_s3 = 0.0;
+  /// The hand's acceleration when nothing is known of it (a fresh track),
+  /// 1-sigma per axis (m/s^2); with jerk_sigma_m_s3 > 0 only.
+  double initial_accel_sigma_m_s2 = 20.0;
   /// Mean time a ball stays in flight before a hand takes it, and in a hand
   /// before it flies (s): the Markov chain's rates are their inverses.
   /// Flights of juggling balls last 0.3-1.3 s, holds 0.1-4 s.
@@ -276,6 +289,9 @@ class BallisticFilter {
   double held_probability() const { return held_mode_ >= 0 ? mu_[static_cast<std::size_t>(held_mode_)] : 0.0; }
   double mode_probability(int mode) const { return imm() ? mu_[static_cast<std::size_t>(mode)] : 1.0; }
   double quiet_probability() const { return quiet_mode_ >= 0 ? mu_[static_cast<std::size_t>(quiet_mode_)] : 0.0; }
+  /// The held model's estimate of the hand's acceleration (zero unless
+  /// HeldModelOptions::jerk_sigma_m_s3 > 0).
+  Eigen::Vector3d held_acceleration() const { return held_accelerates() ? held_a_.a : Eigen::Vector3d::Zero(); }
   /// One model's state (= state() with a single model).
   const BallisticState& model_state(int mode) const { return imm() ? m_[static_cast<std::size_t>(mode)] : s_; }
 
@@ -286,6 +302,26 @@ class BallisticFilter {
   void setup_modes();
   static void propagate(const BallisticFilterOptions& o, double accel_sigma_m_s2, BallisticState& s, double dt);
   static void propagate_held(const HeldModelOptions& o, BallisticState& s, double dt);
+  /// The held model's acceleration (HeldModelOptions::jerk_sigma_m_s3 > 0):
+  /// its mean, its covariance and its cross-covariance with the model's
+  /// [p, v]. Kept beside the model's BallisticState so that every model
+  /// shares the [p, v] state the mixing and the tracker work on.
+  struct HeldAcceleration {
+    Eigen::Vector3d a = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d P_aa = Eigen::Matrix3d::Zero();
+    kalman::Mat<3, 6> P_ax = kalman::Mat<3, 6>::Zero();
+  };
+  bool held_accelerates() const { return held_mode_ >= 0 && o_.held.jerk_sigma_m_s3 > 0.0; }
+  void propagate_held_accelerating(double dt);
+  /// The held model's [p, v] was replaced by (x, P) (the mixing, a flight
+  /// out of view): its acceleration follows as the held model's own
+  /// conditional distribution given [p, v].
+  void condition_held_acceleration(const BallisticState& before);
+  /// The acceleration's part of an update of the held model with
+  /// measurement matrix H and innovation `in`; call before the [p, v] part,
+  /// whose prior covariance it needs.
+  template <int M>
+  void update_held_acceleration(const kalman::Mat<M, 6>& H, const kalman::Innovation<M>& in);
   static void impact(const BallisticFilterOptions& o, const ImpactLaw& law, BallisticState& s,
                      const std::optional<StrikingBody>& body);
   void propagate_mode(int j, double dt);
@@ -307,6 +343,7 @@ class BallisticFilter {
   BallisticState s_;                         // the estimate (the mixture of the models)
   std::array<BallisticState, kMaxModes> m_;  // each model's state
   std::array<double, kMaxModes> mu_{1.0, 0.0, 0.0};
+  HeldAcceleration held_a_;
 };
 
 }  // namespace vigil

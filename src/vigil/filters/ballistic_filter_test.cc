@@ -193,6 +193,77 @@ TEST(BallisticFilter, HeldModeTakesOverWhenAHandCatchesTheBall) {
   }
 }
 
+// A hand holds a ball still, then throws it: a push of 30 m/s^2 upwards for
+// 0.14 s (the renders' hands), then free flight. The random-acceleration
+// hand model predicts each field of the push from the ball's velocity
+// alone, 4 mm short and more; the constant-acceleration model learns the
+// push within a few fields and predicts it to a fraction of that, so that
+// the held model, not a flight model, explains the throw.
+TEST(BallisticFilter, AcceleratingHandModelPredictsAThrowsPush) {
+  const PinholeCamera left = looking_at_origin({-1.0, -2.5, 1.2});
+  const PinholeCamera right = looking_at_origin({1.0, -2.5, 1.2});
+  const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * 0.04;
+  const Eigen::Vector3d p0(0.05, 0.0, 0.8), push(0.0, 0.0, 30.0), g(0, 0, -9.81);
+  const double t_push = 0.3, push_s = 0.14;
+  auto truth = [&](double t) -> Eigen::Vector3d {
+    if (t <= t_push) return p0;
+    const double s = std::min(t - t_push, push_s);
+    const Eigen::Vector3d p_r = p0 + 0.5 * s * s * push;
+    if (t <= t_push + push_s) return p_r;
+    const double f = t - t_push - push_s;
+    return p_r + push * push_s * f + 0.5 * f * f * g;
+  };
+  struct Run {
+    double push_prediction_error_m = 0.0;  // RMS over the push's last 5 fields
+    double held_during_push = 1.0;         // least held probability then
+    Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();
+  };
+  auto run = [&](double jerk) {
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> noise(0.0, 0.2);
+    BallisticFilterOptions o;
+    o.held.enabled = true;
+    o.held.jerk_sigma_m_s3 = jerk;
+    o.held.gate_min_probability = 0.0;
+    BallisticFilter f(o);
+    f.init(0.0, p0, Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d::Zero(), 0.1);
+    Run r;
+    double sq = 0.0;
+    int n = 0;
+    for (int k = 1; k <= 27; ++k) {
+      const double t = k / 60.0;
+      f.predict(t);
+      const bool late_push = t > t_push + push_s - 5.0 / 60.0 && t <= t_push + push_s;
+      if (late_push) sq += (f.state().position() - truth(t)).squaredNorm(), ++n;
+      for (const PinholeCamera* cam : {&left, &right}) {
+        const Eigen::Vector2d z = *cam->project(truth(t)) + Eigen::Vector2d(noise(rng), noise(rng));
+        const auto in = f.pixel_innovation(*cam, z, R);
+        EXPECT_TRUE(in.has_value());
+        if (in) f.apply_pixel_update(*cam, z, R, *in);
+      }
+      if (late_push) r.held_during_push = std::min(r.held_during_push, f.held_probability());
+      if (t <= t_push + push_s) r.acceleration = f.held_acceleration();
+      EXPECT_TRUE(f.state().x.allFinite());
+    }
+    r.push_prediction_error_m = std::sqrt(sq / n);
+    return r;
+  };
+  const Run random = run(0.0), accelerating = run(100.0);
+  std::printf("throw's push, one field ahead: constant acceleration %.2f mm (held %.2f, a_z %.1f m/s^2), "
+              "random acceleration %.2f mm (held %.2f)\n",
+              1e3 * accelerating.push_prediction_error_m, accelerating.held_during_push,
+              accelerating.acceleration.z(), 1e3 * random.push_prediction_error_m, random.held_during_push);
+  EXPECT_GT(random.push_prediction_error_m, 0.003);
+  EXPECT_LT(accelerating.push_prediction_error_m, 0.25 * random.push_prediction_error_m);
+  EXPECT_GT(accelerating.held_during_push, 0.9);
+  EXPECT_NEAR(accelerating.acceleration.z(), push.z(), 5.0);
+  // Sideways the estimate is noise: 8 fields of 0.5 mm depth noise fix an
+  // acceleration to several m/s^2.
+  EXPECT_LT(accelerating.acceleration.head<2>().norm(), 10.0);
+  // Without the constant-acceleration model there is no acceleration state.
+  EXPECT_EQ(random.acceleration, Eigen::Vector3d::Zero());
+}
+
 // A flight seen by two cameras at 60 Hz with 0.15 px centroid noise, with an
 // optional unmodelled sideways acceleration (a spinning ball's Magnus force).
 // Returns the position RMSE over the flight's second half and the quiet
