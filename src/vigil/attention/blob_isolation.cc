@@ -21,10 +21,34 @@ int find_root(std::vector<Run>& runs, int i) {
   return i;
 }
 
+PixelRect grown(const PixelRect& r, int by) { return PixelRect{r.x0 - by, r.y0 - by, r.x1 + by, r.y1 + by}; }
+
+// r cut back along one axis so that it no longer overlaps `keep`: along the
+// axis where the overlap is thinner (a neighbour beside the ball overlaps
+// its box in a sliver), from the side `keep` lies on. Empty when r lies
+// inside keep's extent on both axes (a blob within the ball's own box).
+PixelRect trimmed_off(PixelRect r, const PixelRect& keep) {
+  const PixelRect o = r.intersect(keep);
+  if (o.empty()) return r;
+  const bool beside_x = r.x0 < keep.x0 || r.x1 > keep.x1;
+  const bool beside_y = r.y0 < keep.y0 || r.y1 > keep.y1;
+  const bool cut_x = beside_x && (!beside_y || o.width() <= o.height());
+  if (cut_x) {
+    if (r.x0 < keep.x0) r.x1 = keep.x0;
+    else r.x0 = keep.x1;
+  } else if (beside_y) {
+    if (r.y0 < keep.y0) r.y1 = keep.y0;
+    else r.y0 = keep.y1;
+  } else {
+    return PixelRect{};
+  }
+  return r;
+}
+
 }  // namespace
 
 std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect, std::uint8_t threshold,
-                                   std::span<const PixelRect> excised, long max_pixels) {
+                                   std::span<const PixelRect> excised, int halo_px, long max_pixels) {
   std::vector<PixelRect> out;
   if (image.empty()) return out;
   const PixelRect c = rect.intersect(PixelRect{0, 0, image.width, image.height});
@@ -88,9 +112,11 @@ std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect
   if (comps.size() < 2) return out;
   const auto largest = std::max_element(comps.begin(), comps.end(),
                                         [](const Component& a, const Component& b) { return a.pixels < b.pixels; });
+  const PixelRect ball = grown(largest->box, halo_px);
   for (auto it = comps.begin(); it != comps.end(); ++it) {
-    if (it == largest || it->box.overlaps(largest->box)) continue;
-    out.push_back(it->box);
+    if (it == largest) continue;
+    const PixelRect r = trimmed_off(grown(it->box, halo_px), ball);
+    if (!r.empty()) out.push_back(r);
   }
   return out;
 }

@@ -8,10 +8,11 @@
 // rows, not blobs, so separation is done once, only where the window's
 // bright pixels span more than one ball could: the pixels at `threshold`
 // are split into 8-connected components, and every component but the
-// largest (the ball, by its area) is returned as a rectangle to excise, when
-// that rectangle does not reach into the largest's own bounding box.
-// A neighbour touching the ball is one component with it and is left to the
-// ballness test, as in the paper.
+// largest (the ball, by its area) is returned as a rectangle to excise,
+// trimmed so that it does not reach into the ball's own bounding box. A
+// neighbour whose bright pixels touch the ball's is one component with it
+// and is left to the ballness test, as in the paper; one that touches it
+// only through its dim rim is separated.
 
 #include <cstdint>
 #include <span>
@@ -21,13 +22,17 @@
 
 namespace vigil {
 
-/// The bounding boxes (half-open, full-resolution pixels) of the 8-connected
-/// components of pixels >= threshold in `rect` (clipped to the image; pixels
-/// inside `excised` are not read), except the largest, and except those whose
-/// box overlaps the largest's. Empty when `rect` holds fewer than two
-/// components, or more than `max_pixels` pixels (the labels need one int per
-/// pixel: the caller's focus rectangle is a ball's extent, a few thousand).
+/// Rectangles to excise so that the largest 8-connected component of the
+/// pixels >= threshold in `rect` (clipped to the image; pixels inside
+/// `excised` are not read) is measured alone: every other component's
+/// bounding box (half-open, full-resolution pixels) grown by `halo_px` (the
+/// neighbour's dim rim, below the threshold but above a support threshold),
+/// and cut back, along the axis where they overlap less, so that it does
+/// not reach into the largest's box grown by as much. A component within
+/// the largest's box on both axes is not returned. Empty when `rect` holds
+/// fewer than two components, or more than `max_pixels` pixels.
 std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect, std::uint8_t threshold,
-                                   std::span<const PixelRect> excised = {}, long max_pixels = 1 << 16);
+                                   std::span<const PixelRect> excised = {}, int halo_px = 0,
+                                   long max_pixels = 1 << 16);
 
 }  // namespace vigil

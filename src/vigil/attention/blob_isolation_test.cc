@@ -40,14 +40,44 @@ TEST(OtherBlobs, DiagonalNeighboursAreOneComponent) {
   EXPECT_TRUE(other_blobs(img.view(), PixelRect{0, 0, 40, 40}, 100).empty());
 }
 
-TEST(OtherBlobs, LeavesABlobWhoseBoxReachesIntoTheBallsAlone) {
-  // An arc around the ball: its box overlaps the ball's, so excising it
-  // would cut the ball; it is left to the ballness test.
+TEST(OtherBlobs, ABlobAroundTheBallIsCutBackToWhereItLiesBesideIt) {
+  // An arc above and left of the ball: its box overlaps the ball's, more
+  // thinly along y, so it is cut back there, to the part above the ball.
   TestImage img(80, 80);
   attention_testing::paint_disc(img, 40.0, 40.0, 10.0, 200);
   attention_testing::paint_rect(img, PixelRect{25, 20, 55, 22}, 200);
   attention_testing::paint_rect(img, PixelRect{25, 20, 27, 45}, 200);
-  EXPECT_TRUE(other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 100).empty());
+  const std::vector<PixelRect> others = other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 100);
+  ASSERT_EQ(others.size(), 1u);
+  EXPECT_EQ(others[0].x0, 25);
+  EXPECT_EQ(others[0].x1, 55);
+  EXPECT_EQ(others[0].y0, 20);
+  EXPECT_EQ(others[0].y1, 30);  // the ball's box starts at row 30
+  // A blob inside the ball's box on both axes (a glint on the ball) stays.
+  TestImage glint(80, 80);
+  attention_testing::paint_disc(glint, 40.0, 40.0, 10.0, 200);
+  attention_testing::paint_rect(glint, PixelRect{31, 31, 33, 33}, 0);
+  attention_testing::paint_rect(glint, PixelRect{32, 32, 33, 33}, 200);
+  EXPECT_TRUE(other_blobs(glint.view(), PixelRect{0, 0, 80, 80}, 100).empty());
+}
+
+TEST(OtherBlobs, ASpeckTouchingTheBallOnlyThroughItsDimRimIsApart) {
+  // At the bright threshold the speck is apart from the ball; its rim (dim,
+  // above a support threshold) touches the ball's. The returned rectangle
+  // holds the speck and its rim, and none of the ball's box grown by the
+  // halo.
+  TestImage img(80, 80);
+  attention_testing::paint_disc(img, 40.0, 40.0, 10.0, 200);  // x 30..50
+  attention_testing::paint_rect(img, PixelRect{24, 38, 28, 42}, 200);  // the speck
+  attention_testing::paint_rect(img, PixelRect{28, 38, 30, 42}, 60);   // its dim rim, up to the ball
+  const std::vector<PixelRect> bright = other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 100, {}, 1);
+  ASSERT_EQ(bright.size(), 1u);
+  EXPECT_EQ(bright[0].x0, 23);
+  EXPECT_EQ(bright[0].x1, 29);  // the ball's box grown by 1 starts at x = 29
+  EXPECT_EQ(bright[0].y0, 37);
+  EXPECT_EQ(bright[0].y1, 43);
+  // At the dim level the two are one blob.
+  EXPECT_TRUE(other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 50, {}, 1).empty());
 }
 
 TEST(OtherBlobs, ClipsToTheImageSkipsExcisedPixelsAndRefusesLargeRectangles) {
@@ -58,7 +88,7 @@ TEST(OtherBlobs, ClipsToTheImageSkipsExcisedPixelsAndRefusesLargeRectangles) {
   EXPECT_EQ(other_blobs(img.view(), beyond, 100).size(), 1u);
   const PixelRect speck_owner{0, 0, 10, 10};  // another window's pixels
   EXPECT_TRUE(other_blobs(img.view(), beyond, 100, std::span(&speck_owner, 1)).empty());
-  EXPECT_TRUE(other_blobs(img.view(), beyond, 100, {}, 100).empty());
+  EXPECT_TRUE(other_blobs(img.view(), beyond, 100, {}, 0, 100).empty());
   EXPECT_TRUE(other_blobs(ImageView{}, beyond, 100).empty());
   EXPECT_TRUE(other_blobs(img.view(), PixelRect{10, 10, 10, 40}, 100).empty());
 }
