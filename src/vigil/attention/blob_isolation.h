@@ -9,10 +9,13 @@
 // bright pixels span more than one ball could: the pixels at `threshold`
 // are split into 8-connected components, and every component but the
 // largest (the ball, by its area) is returned as a rectangle to excise,
-// trimmed so that it does not reach into the ball's own bounding box. A
-// neighbour whose bright pixels touch the ball's is one component with it
-// and is left to the ballness test, as in the paper; one that touches it
-// only through its dim rim is separated.
+// trimmed so that it does not reach into the ball's own bounding box. The
+// window manager labels at the support threshold: a neighbour that touches
+// the ball there, if only through its dim rim, is one component with it and
+// is left to the ballness test, as in the paper. (Labelling at the bright
+// threshold separates such specks, but also cuts a ball's own dim,
+// blurred ends from it: on the five-ball render the estimate's RMSE rose
+// from 0.58 to 1.06 mm.)
 
 #include <cstdint>
 #include <span>
