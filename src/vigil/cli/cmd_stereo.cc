@@ -44,6 +44,7 @@ struct StereoArgs {
   bool no_impact_detection = false;
   bool no_held_mode = false;
   bool no_quiet_mode = false;
+  bool no_wide_look = false;
   double held_jerk_sigma_m_s3 = -1.0;  // < 0: the options' default
   bool no_impact_learning = false;
   double quiet_accel_sigma_m_s2 = BallisticFilterOptions{}.quiet.accel_sigma_m_s2;
@@ -127,6 +128,7 @@ int run_stereo_command(const StereoArgs& a) {
   o.detect_impacts = !a.no_impact_detection;
   o.flight.held.enabled = !a.no_held_mode;
   o.flight.quiet.enabled = !a.no_quiet_mode;
+  o.wide_look = !a.no_wide_look;
   if (a.held_jerk_sigma_m_s3 >= 0.0) o.flight.held.jerk_sigma_m_s3 = a.held_jerk_sigma_m_s3;
   o.learn_impact_law = !a.no_impact_learning;
   o.flight.quiet.accel_sigma_m_s2 = a.quiet_accel_sigma_m_s2;
@@ -165,7 +167,7 @@ int run_stereo_command(const StereoArgs& a) {
               << "  windows: " << s.windows << " (valid " << s.valid << ", empty " << s.empty << ", not a ball "
               << s.not_a_ball << ", truncated " << s.truncated << ", out of frame " << s.out_of_frame
               << "; second looks at cut blobs " << s.second_looks << ", of them cut by the image border "
-              << s.edge_cuts << ")\n"
+              << s.edge_cuts << "; failed windows placed again for the hand model too " << s.wide_looks << ")\n"
               << "  balls: acquired " << s.acquired << ", lost " << s.lost << ", re-acquired " << s.reacquired
               << "; impacts reported " << s.impacts_reported << ", detected " << s.impacts_detected
               << "; manoeuvre retries " << s.manoeuvres << " (undone the field after " << s.manoeuvres_undone
@@ -245,6 +247,8 @@ void setup_stereo(CLI::App& app) {
   cmd->add_option("--held-jerk", a->held_jerk_sigma_m_s3,
                   "hand model: white jerk of a held ball's constant-acceleration model, 1-sigma over 1 s, m/s^3 "
                   "(0: the random-acceleration model)");
+  cmd->add_flag("--no-wide-look", a->no_wide_look,
+                "size windows for the whole mixture, hand model included, from the start (no narrow window first)");
   cmd->add_flag("--no-quiet-mode", a->no_quiet_mode,
                 "one flight model: no low-noise quiet flight mode beside the ordinary one");
   cmd->add_option("--quiet-accel-noise", a->quiet_accel_sigma_m_s2,

@@ -280,6 +280,31 @@ void BallisticFilter::combine() {
   s_.P = 0.5 * (s_.P + s_.P.transpose());
 }
 
+BallisticState BallisticFilter::window_state() const {
+  if (!imm()) return s_;
+  double total = 0.0;
+  bool all_gate = true;
+  for (int j = 0; j < modes_; ++j) {
+    if (gates(j)) total += mu_[static_cast<std::size_t>(j)];
+    else all_gate = false;
+  }
+  if (all_gate || !(total > 0.0)) return s_;
+  BallisticState w;
+  w.t_s = s_.t_s;
+  w.x.setZero();
+  for (int j = 0; j < modes_; ++j)
+    if (gates(j)) w.x += mu_[static_cast<std::size_t>(j)] / total * m_[static_cast<std::size_t>(j)].x;
+  w.P.setZero();
+  for (int j = 0; j < modes_; ++j) {
+    if (!gates(j)) continue;
+    const auto uj = static_cast<std::size_t>(j);
+    const Vec6 d = m_[uj].x - w.x;
+    w.P += mu_[uj] / total * (m_[uj].P + d * d.transpose());
+  }
+  w.P = 0.5 * (w.P + w.P.transpose());
+  return w;
+}
+
 void BallisticFilter::weigh(const std::array<double, kMaxModes>& log_likelihood) {
   double top = -1e300;
   for (int j = 0; j < modes_; ++j) top = std::max(top, log_likelihood[static_cast<std::size_t>(j)]);

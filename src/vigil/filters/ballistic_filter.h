@@ -278,6 +278,13 @@ class BallisticFilter {
 
   /// The estimate: with more than one model, their mixture.
   const BallisticState& state() const { return s_; }
+  /// The mixture of the models that take part in the gate (gates()): where
+  /// a centroid will be accepted, which is what a window must cover first.
+  /// It differs from state() only while the held model is too unlikely to
+  /// gate; its wide prediction (30 mm a field) would otherwise size every
+  /// flying ball's windows, and a large window holds more of what is not
+  /// the ball (StereoTracker looks wider only when this window fails).
+  BallisticState window_state() const;
   double time() const { return s_.t_s; }
   const BallisticFilterOptions& options() const { return o_; }
   /// The models' indices: flight is 0; held and quiet follow when enabled,

@@ -358,6 +358,43 @@ TEST(BallisticFilter, ThreeModesMixAndStayNormalised) {
   EXPECT_LT((f.state().position() - mean).norm(), 1e-9);
 }
 
+// The windows' state is the mixture of the models that gate: without the
+// held model while it is too unlikely to gate, the whole mixture once it is.
+TEST(BallisticFilter, WindowStateLeavesOutAModelThatDoesNotGate) {
+  BallisticFilterOptions o;
+  o.held.enabled = true;
+  o.quiet.enabled = true;
+  BallisticFilter f(o);
+  f.init(0.0, Eigen::Vector3d(0, 0, 1), Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d(0, 0, 3), 0.01);
+  // A flight measured for a while: the held model falls to a few percent.
+  const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 1e-8;
+  for (int k = 1; k <= 30; ++k) {
+    const double t = k / 60.0;
+    f.predict(t);
+    const Eigen::Vector3d z(0, 0, 1 + 3 * t - 0.5 * 9.81 * t * t);
+    f.apply_position_update(z, R, f.position_innovation(z, R));
+  }
+  f.predict(31 / 60.0);
+  ASSERT_LT(f.held_probability(), o.held.gate_min_probability);
+  ASSERT_GT(f.held_probability(), 0.0);
+  const BallisticState w = f.window_state(), all = f.state();
+  // The held model's spread is left out: a far smaller window.
+  EXPECT_LT(w.position_covariance().trace(), 0.5 * all.position_covariance().trace());
+  // What is left is the flight models' own mixture.
+  const double flight = f.mode_probability(0), quiet = f.quiet_probability();
+  const Eigen::Vector3d mean =
+      (flight * f.model_state(0).position() + quiet * f.model_state(f.quiet_mode()).position()) / (flight + quiet);
+  EXPECT_LT((w.position() - mean).norm(), 1e-12);
+  // Once the held model gates, the windows cover the whole mixture.
+  BallisticFilterOptions gating = o;
+  gating.held.gate_min_probability = 0.0;
+  BallisticFilter g(gating);
+  g.init(0.0, Eigen::Vector3d(0, 0, 1), Eigen::Matrix3d::Identity() * 1e-6, Eigen::Vector3d(0, 0, 3), 0.01);
+  g.predict(0.1);
+  EXPECT_EQ(g.window_state().x, g.state().x);
+  EXPECT_EQ(g.window_state().P, g.state().P);
+}
+
 TEST(BallisticFilter, HeldModelVelocityStaysBoundedAndModesDoNotMix) {
   // Alone (mode switches practically never happen), the held model's
   // velocity variance settles at q tau / 2 (a hand's reach), where a

@@ -64,6 +64,7 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
     s.lost += r.lost;
     s.second_looks += r.second_looks;
     s.edge_cuts += r.edge_cuts;
+    s.wide_looks += r.wide_looks;
     out.write_field(r);
     if (options.on_field) options.on_field(r, s.fields);
     if (std::isnan(next_output) && !std::isnan(latency)) {

@@ -41,6 +41,7 @@ struct StereoRunSummary {
   long manoeuvres_undone = 0;  // of them, undone the field after (an outlier in one camera)
   long searches = 0, acquired = 0, reacquired = 0, lost = 0;
   long second_looks = 0, edge_cuts = 0;  // cut blobs measured again; of them, balls cut by the image border
+  long wide_looks = 0;                    // failed windows placed again for the whole mixture
   double latency_s = 0.0;
   double first_t_s = 0.0, last_t_s = 0.0;
 };

@@ -356,6 +356,7 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
   std::vector<int> request_track;
   std::vector<Window> windows;
   std::vector<WindowMeasurement> measurements;
+  std::vector<std::optional<WindowRequest>> wide;  // per request: the whole mixture's, when wider
   for (Track& track : tracks_) {
     if (track.status == Status::kCoasting) continue;
     predict_for_field(track.filter, track.out_of_view, t_mid_s);
@@ -364,33 +365,24 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
     track.camera_failures.resize(rig_.size(), 0);
   }
   for (int c = 0; c < rig_.size(); ++c) {
-    const PinholeCamera& camera = rig_.camera(c);
     requests.clear();
     request_track.clear();
+    wide.clear();
     for (const Track& track : tracks_) {
       if (track.status == Status::kCoasting) continue;
-      const BallisticState& s = track.filter.state();
-      const auto px = camera.project(s.position());
-      if (!px) continue;  // behind this camera: nothing to look at
-      const Eigen::Matrix<double, 2, 3> J = camera.projection_jacobian(s.position());
-      WindowRequest r;
-      r.ball_id = track.id;
-      r.predicted_px = *px;
-      r.covariance_px2 = J * s.position_covariance() * J.transpose();
-      r.ball_radius_px = expected_radius_px(camera, s.position());
-      const Eigen::Vector2d image_velocity = J * s.velocity();
-      r.blur_px = image_velocity.norm() * o_.exposure_s;
-      const Eigen::Matrix2d image_velocity_cov = J * s.P.bottomRightCorner<3, 3>() * J.transpose();
-      r.blur_direction = known_blur_direction(image_velocity, image_velocity_cov,
-                                              windows_.options().ballness.max_orientation_error_rad);
-      r.consecutive_failures = track.camera_failures[c];
-      requests.push_back(r);
+      const BallisticState s = o_.wide_look ? track.filter.window_state() : track.filter.state();
+      const std::optional<WindowRequest> r = window_request(track, c, s);
+      if (!r) continue;  // behind this camera: nothing to look at
+      requests.push_back(*r);
       request_track.push_back(track.id);
+      const bool narrower = o_.wide_look && (s.P - track.filter.state().P).norm() > 0.0;
+      wide.push_back(narrower ? window_request(track, c, track.filter.state()) : std::nullopt);
     }
     if (requests.empty()) continue;
     windows_.place_into(requests, images[c].width, images[c].height, windows);
     windows_.measure_into(images[c], windows, measurements);
     if (o_.second_look || o_.edge_cut) second_look(images[c], requests, windows, measurements, report);
+    if (o_.wide_look) wide_look(images[c], requests, wide, windows, measurements, report);
     for (std::size_t i = 0; i < windows.size(); ++i) {
       WindowRecord rec;
       rec.track_id = request_track[i];
@@ -417,6 +409,48 @@ void StereoTracker::measure_windows(double t_mid_s, std::span<const ImageView> i
       }
       report.window_records.push_back(rec);
     }
+  }
+}
+
+std::optional<WindowRequest> StereoTracker::window_request(const Track& track, int c,
+                                                           const BallisticState& s) const {
+  const PinholeCamera& camera = rig_.camera(c);
+  const auto px = camera.project(s.position());
+  if (!px) return std::nullopt;
+  const Eigen::Matrix<double, 2, 3> J = camera.projection_jacobian(s.position());
+  WindowRequest r;
+  r.ball_id = track.id;
+  r.predicted_px = *px;
+  r.covariance_px2 = J * s.position_covariance() * J.transpose();
+  r.ball_radius_px = expected_radius_px(camera, s.position());
+  const Eigen::Vector2d image_velocity = J * s.velocity();
+  r.blur_px = image_velocity.norm() * o_.exposure_s;
+  const Eigen::Matrix2d image_velocity_cov = J * s.P.bottomRightCorner<3, 3>() * J.transpose();
+  r.blur_direction = known_blur_direction(image_velocity, image_velocity_cov,
+                                          windows_.options().ballness.max_orientation_error_rad);
+  r.consecutive_failures = track.camera_failures[static_cast<std::size_t>(c)];
+  return r;
+}
+
+void StereoTracker::wide_look(const ImageView& image, std::span<const WindowRequest> requests,
+                              std::span<const std::optional<WindowRequest>> wide, std::vector<Window>& windows,
+                              std::vector<WindowMeasurement>& measurements, FieldReport& report) const {
+  std::vector<WindowRequest> again;
+  std::vector<Window> placed;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const WindowMeasurement& m = measurements[i];
+    if (!wide[i] || m.out_of_frame || m.verdict == WindowVerdict::kValid) continue;
+    // The other windows stay as they were placed, so that the overlap
+    // order and the excised rectangles are those of the wider window.
+    again.assign(requests.begin(), requests.end());
+    again[i] = *wide[i];
+    windows_.place_into(again, image.width, image.height, placed);
+    WindowMeasurement m2 = windows_.measure_one(image, placed[i]);
+    report.window_pixels += m2.moments.pixels_examined;
+    ++report.wide_looks;
+    if (m2.verdict != WindowVerdict::kValid) continue;
+    windows[i] = placed[i];
+    measurements[i] = m2;
   }
 }
 

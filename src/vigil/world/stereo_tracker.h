@@ -151,6 +151,14 @@ struct StereoTrackerOptions {
   /// (6 m/s to rest: the recording's catches), which moves it by a ball
   /// diameter from a ballistic prediction: the first window cuts it.
   bool second_look = true;
+  /// Wide look: windows are placed for the models that gate
+  /// (BallisticFilter::window_state: a flying ball's windows are not sized
+  /// for the hand model it is 2 % likely to be in). A window that then
+  /// fails (nothing, or not a ball, in it) is placed again for the whole
+  /// mixture, hand included, and measured again in the same image: a catch
+  /// moves the ball out of the flight's window within one field. On the
+  /// renders: two 0.511 -> 0.496 of raw, five 1.002 -> 0.850.
+  bool wide_look = true;
   /// A ball cut by the image border (re-entering the view) is measured from
   /// its visible part and its predicted radius (edge_cut_ball), with the
   /// noise that inference has, instead of waiting a field until it is whole.
@@ -198,6 +206,7 @@ struct FieldReport {
   int gated_out = 0;        // valid centroids that failed the gate
   int second_looks = 0;     // windows measured again around a cut blob
   int edge_cuts = 0;        // of which: balls cut by the image border, measured from the visible part
+  int wide_looks = 0;       // failed windows placed again for the whole mixture (wide_look)
   int impacts_reported = 0, impacts_detected = 0;
   int manoeuvres = 0;       // fields updated again with the velocity widened (manoeuvre retry)
   int manoeuvres_undone = 0;  // retries the next field found to be an outlier (the rival won)
@@ -300,6 +309,12 @@ class StereoTracker {
   ExposureModel exposure_model(Track& track, double t_mid_s);
   Track* track_for_impact(const ImpactReport& impact, std::vector<Track>& tracks) const;
   void measure_windows(double t_mid_s, std::span<const ImageView> images, FieldReport& report);
+  /// The window request for `track` in camera c from the prediction `s`;
+  /// none when the ball is behind the camera.
+  std::optional<WindowRequest> window_request(const Track& track, int c, const BallisticState& s) const;
+  void wide_look(const ImageView& image, std::span<const WindowRequest> requests,
+                 std::span<const std::optional<WindowRequest>> wide, std::vector<Window>& windows,
+                 std::vector<WindowMeasurement>& measurements, FieldReport& report) const;
   void second_look(const ImageView& image, std::span<const WindowRequest> requests, std::vector<Window>& windows,
                    std::vector<WindowMeasurement>& measurements, FieldReport& report) const;
   void update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,

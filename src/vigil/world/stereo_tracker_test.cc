@@ -188,6 +188,63 @@ TEST(StereoTracker, ABallCaughtCarriedHeldAndThrownAgainKeepsItsIdentity) {
   EXPECT_FALSE(without.empty());
 }
 
+// A ball dropped 0.9 m into a hand that stops it dead, seen at 30 Hz: by
+// the next field the flight's prediction has fallen 140 mm (30 px) below the
+// hand. The windows, sized for the flight models first, miss it, and the
+// wide look places them again for the whole mixture. That does not find
+// this ball either: the hand model inherits the falling velocity, so no
+// model predicts a dead stop, and the windows grown after the failures find
+// it two fields later, as the whole mixture's windows did before. What
+// this shows: the wide look runs only after a failed window, never for a
+// ball that flies as predicted, and keeps the catch as it was.
+TEST(StereoTracker, TheWideLookRunsOnlyAfterAFailedWindowAndKeepsACatch) {
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  constexpr double kFieldHz = 30.0;
+  const Eigen::Vector3d top(0.05, 0.0, 1.8), hand(0.05, 0.0, 0.9);
+  const double fall_s = std::sqrt(2.0 * 0.9 / 9.81);
+  // Caught just after a field.
+  const double t_catch = std::ceil((0.3 + fall_s) * kFieldHz) / kFieldHz + 0.001, t_drop = t_catch - fall_s;
+  auto truth = [&](double t) -> Eigen::Vector3d {
+    if (t < t_drop) return top;
+    if (t >= t_catch) return hand;
+    return top - Eigen::Vector3d(0, 0, 0.5 * 9.81 * (t - t_drop) * (t - t_drop));
+  };
+  const int first_after = static_cast<int>(std::ceil(t_catch * kFieldHz));
+  std::vector<int> first_measured;
+  for (const bool wide_look : {true, false}) {
+    SCOPED_TRACE(wide_look);
+    StereoTrackerOptions o;
+    o.expected_balls = 1;
+    o.wide_look = wide_look;
+    StereoTracker tracker(rig, o);
+    int wide_looks = 0, wide_looks_before_catch = 0, measured_again = -1;
+    for (int k = 0; k <= first_after + 6; ++k) {
+      const double t = k / kFieldHz;
+      std::vector<std::vector<std::uint8_t>> images;
+      std::vector<ImageView> views;
+      for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
+      for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+      const FieldReport r = tracker.process(t, views);
+      wide_looks += r.wide_looks;
+      if (t < t_catch) wide_looks_before_catch += r.wide_looks;
+      if (k < 3) continue;  // acquisition
+      const auto balls = tracker.state_at(t);
+      ASSERT_EQ(balls.size(), 1u) << "field " << k;
+      EXPECT_EQ(balls[0].id, 1);
+      if (k >= first_after && measured_again < 0 && balls[0].seen_last_field) measured_again = k - first_after;
+    }
+    EXPECT_EQ(wide_looks > 0, wide_look);
+    EXPECT_EQ(wide_looks_before_catch, 0);  // a ball that flies as predicted is found the first time
+    first_measured.push_back(measured_again);
+    const auto balls = tracker.state_at((first_after + 6) / kFieldHz);
+    ASSERT_EQ(balls.size(), 1u);
+    EXPECT_LT((balls[0].position_m - hand).norm(), 0.005);
+  }
+  EXPECT_GE(first_measured[0], 0);
+  EXPECT_LE(first_measured[0], 2);
+  EXPECT_EQ(first_measured[0], first_measured[1]);
+}
+
 // An unreported change of velocity along one camera's line of sight (a
 // glancing touch): that camera still sees the ball where it expects it, the
 // other does not. The manoeuvre retry widens the velocity and keeps both;
