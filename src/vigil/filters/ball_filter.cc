@@ -15,6 +15,7 @@ void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptio
   t_ = t;
   t_updated_ = t;
   s_kick_m_s_ = 0.0;
+  t_kick_ = t;
   nis_ = {};
 }
 
@@ -23,6 +24,8 @@ void BallFilter::predict(TimeS t, const BallModelStraightTwoPhase& model, const 
   if (dt <= 0.0) return;
   const BallMotion m = advance_ball(x_.head<2>(), x_.tail<2>(), dt, model, s_kick_m_s_);
   x_ << m.p_m, m.v_m_s;
+  acc_slide_m_s2_ = model.acc_slide_m_s2;
+  k_switch_ = model.k_switch;
 
   const double q_scale = nis_.q_scale(2, o.max_noise_scale);
   // Unmodelled accelerations (spin, carpet, curved paths) grow with speed; a
@@ -78,9 +81,24 @@ void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions
   t_updated_ = t_;
   const double s = x_.tail<2>().norm();
   if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
-  // A ball that speeds up without a kick being declared (slow push by a
-  // robot) restarts the phase bookkeeping from the higher speed.
-  if (s > s_kick_m_s_) s_kick_m_s_ = std::min(s, o.max_speed_m_s);  // the speed kept, not the one clamped away
+  // A speed above the kick speed (the estimate still converging after a
+  // kick, a slow push by a robot, noise) raises the kick speed to what that
+  // speed implies (implied_kick_speed).
+  if (s > s_kick_m_s_) s_kick_m_s_ = std::min(implied_kick_speed(s), o.max_speed_m_s);  // the speed kept, not the one clamped away
+}
+
+// The ball has been braked since the kick (t_kick_) at acc_slide if it
+// still slides: it was kicked at s plus what the slide took since. But no
+// more than s / k_switch: a ball kicked faster would roll already (it rolls
+// at s then, as assume_rolling has it). Taking s itself, as if the ball had
+// just been kicked, would start a new slide from it: the velocity estimate
+// lags behind a kick by a few frames, and the filter then brakes the ball
+// at acc_slide long after it rolls (vanish_b05: after each gap its
+// prediction fell behind, a kick was declared, and the slide restarted).
+double BallFilter::implied_kick_speed(double s) const {
+  const double since = std::max(t_ - t_kick_, 0.0);
+  const double slid = s + std::max(-acc_slide_m_s2_, 0.0) * since;
+  return std::max(s, std::min(slid, s / std::max(k_switch_, 1e-3)));
 }
 
 void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const BallFilterOptions& o) {
@@ -95,6 +113,7 @@ void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const Ball
   P_.block<2, 2>(2, 2) = sv * sv * Eigen::Matrix2d::Identity();
   nis_ = {};
   s_kick_m_s_ = v_guess_m_s.norm();
+  t_kick_ = t_;
 }
 
 void BallFilter::take_over(const Vec4& x, const Mat4& P, TimeS t, double kick_speed_m_s) {
@@ -103,6 +122,7 @@ void BallFilter::take_over(const Vec4& x, const Mat4& P, TimeS t, double kick_sp
   t_ = t;
   t_updated_ = t;
   s_kick_m_s_ = kick_speed_m_s;
+  t_kick_ = t;
   nis_ = {};
 }
 
@@ -112,6 +132,7 @@ void BallFilter::set_motion(const Eigen::Vector2d& p_m, const Eigen::Vector2d& v
   P_.block<2, 2>(0, 0) += extra_pos_sigma_m * extra_pos_sigma_m * Eigen::Matrix2d::Identity();
   P_.block<2, 2>(2, 2) += extra_vel_sigma_m_s * extra_vel_sigma_m_s * Eigen::Matrix2d::Identity();
   s_kick_m_s_ = v_m_s.norm();
+  t_kick_ = t_;
 }
 
 }  // namespace vigil

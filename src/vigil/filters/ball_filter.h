@@ -86,7 +86,10 @@ class BallFilter {
   /// The ball slides again from its current speed: a wall reversed its
   /// motion against its spin, so the floor's friction brakes it hard until
   /// it rolls at k_switch of that speed.
-  void restart_slide() { s_kick_m_s_ = x_.tail<2>().norm(); }
+  void restart_slide() {
+    s_kick_m_s_ = x_.tail<2>().norm();
+    t_kick_ = t_;
+  }
 
   /// Takes over a ball from another filter (the chip filter, on landing):
   /// state, covariance and time as given; the ball slides from speed
@@ -110,6 +113,9 @@ class BallFilter {
   TimeS t_ = 0.0;
   double s_kick_m_s_ = 0.0;  // speed at the last kick: decides slide vs roll
   TimeS t_updated_ = 0.0;    // time of the last update (manoeuvre re-update)
+  TimeS t_kick_ = 0.0;       // when the slide from s_kick_m_s_ started
+  double acc_slide_m_s2_ = 0.0, k_switch_ = 1.0;  // the model of the last predict
+  double implied_kick_speed(double speed_m_s) const;
   kalman::NisMonitor nis_;
 };
 

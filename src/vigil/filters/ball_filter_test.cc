@@ -1,5 +1,7 @@
 #include "vigil/filters/ball_filter.h"
 
+#include "vigil/filters/ball_motion.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -511,6 +513,65 @@ TEST(BallFilter, AfterAGapTheManoeuvreReUpdateStaysOut) {
   a.update(in, on);
   b.update(b.innovation(z, 1.0, off), off);
   EXPECT_NEAR((a.state() - b.state()).norm(), 0.0, 1e-12);
+}
+
+// The tracker restarts the velocity at a kick (or at a ball that left the
+// gate after a gap: the same branch) with a guess clamped to a typical kick
+// speed, 3 m/s, and the estimate climbs to the truth over the next frames.
+// grSim's ball (slide -10 m/s^2, roll -0.7 m/s^2, k_switch 0.7), at 0.4 s
+// after the restart, then unseen for 6 frames. Returns the mean and worst
+// position error at the gap's end over 10 seeds (3 mm of noise).
+// rolling: it rolls at 3.3 m/s all along (a kick declared after a gap, as in
+// vanish_b05); else kicked at 4.6 m/s a frame before the restart (it rolls
+// from 3.22 m/s after 0.14 s).
+std::pair<double, double> gap_error_after_restart(bool rolling) {
+  BallFilterOptions o;
+  BallModelStraightTwoPhase m;
+  m.acc_slide_m_s2 = -10.0;
+  m.acc_roll_m_s2 = -0.7;
+  m.k_switch = 0.7;
+  const double s0 = rolling ? 3.3 : 4.6, s_kick = rolling ? s0 / m.k_switch : s0;
+  auto truth = [&](double t) {
+    return advance_ball(Eigen::Vector2d::Zero(), Eigen::Vector2d(s0, 0.0), t, m, s_kick).p_m;
+  };
+  double sum = 0.0, worst = 0.0;
+  const int runs = 10;
+  for (int seed = 1; seed <= runs; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> noise(0.0, 0.003);
+    BallFilter f;
+    f.init(truth(0.0), 0.0, o);
+    f.predict(kDt60, m, o);  // seen first a frame after the kick
+    f.restart_velocity(Eigen::Vector2d(3.0, 0.0), o);
+    for (int k = 1; k <= 24; ++k) {
+      const double t = k * kDt60;
+      f.predict(t, m, o);
+      update(f, truth(t) + Eigen::Vector2d(noise(rng), noise(rng)), 1.0, o);
+    }
+    f.predict(30 * kDt60, m, o);
+    const double e = (f.position() - truth(30 * kDt60)).norm();
+    sum += e;
+    worst = std::max(worst, e);
+  }
+  return {sum / runs, worst};
+}
+
+// Raising the kick speed to the speed estimate itself whenever that is
+// higher started a new slide from it: a rolling ball restarted at 3 m/s
+// then slid at -10 m/s^2 from the speed the updates showed down to 0.7 of
+// it (measured over the 10 seeds: 40 mm mean error after the gap, 54 worst;
+// now 11 and 39: the first update's speed is only a frame's slide above the
+// estimate, which may still slide the ball). A true kick's climbing
+// estimate ended its slide early (17 mm mean, 39 worst; now 12 and 36: the
+// restart comes a frame after the kick, which the filter cannot know).
+TEST(BallFilter, AClimbingVelocityEstimateDoesNotRestartTheSlide) {
+  const auto [rolling_mean, rolling_worst] = gap_error_after_restart(/*rolling=*/true);
+  const auto [kicked_mean, kicked_worst] = gap_error_after_restart(/*rolling=*/false);
+  std::printf("[kick speed] error after a 6-frame gap, rolling ball restarted: mean %.1f mm, worst %.1f; kicked: "
+              "mean %.1f, worst %.1f\n",
+              1000 * rolling_mean, 1000 * rolling_worst, 1000 * kicked_mean, 1000 * kicked_worst);
+  EXPECT_LT(rolling_mean, 0.02);
+  EXPECT_LT(kicked_mean, 0.015);
 }
 
 }  // namespace

@@ -22,17 +22,26 @@ double damping_xy(const BallModelChipFixedLoss& model, int hops) {
   return hops == 0 ? model.damping_xy_first_hop : model.damping_xy_other_hops;
 }
 
+// A constant deceleration against the horizontal velocity v, over a step of
+// h: no more than stops the ball within the step (it does not turn back).
+Eigen::Vector2d horizontal_deceleration(const Eigen::Vector2d& v, double decel_m_s2, double h) {
+  const double s = v.norm();
+  if (!(decel_m_s2 > 0.0) || s <= 1e-9) return Eigen::Vector2d::Zero();
+  return -v / s * std::min(decel_m_s2, s / std::max(h, 1e-9));
+}
+
 // Free flight over dt: gravity, quadratic air drag a = -k |v| v (k per
-// metre), white-acceleration noise. The drag is integrated in steps of at
+// metre), a constant horizontal deceleration, white-acceleration noise. The drag is integrated in steps of at
 // most a frame (k |v| dt stays below a few per cent) by the midpoint rule; the covariance takes
 // the constant-velocity Jacobian, the drag's own being a small correction.
 void flight_step(kalman::Vec<6>& x, kalman::Mat<6>* P, double dt, const ChipFilterOptions& o) {
   const double g = o.gravity_m_s2;
-  if (o.drag_per_m > 0.0) {
+  if (o.drag_per_m > 0.0 || o.horizontal_decel_m_s2 > 0.0) {
     const int steps = std::max(1, static_cast<int>(std::ceil(dt / kDragStep_s)));
     const double h = dt / steps;
     auto accel = [&](const Eigen::Vector3d& v) {
       Eigen::Vector3d a = -o.drag_per_m * v.norm() * v;
+      a.head<2>() += horizontal_deceleration(v.head<2>(), o.horizontal_decel_m_s2, h);
       a.z() -= g;
       return a;
     };

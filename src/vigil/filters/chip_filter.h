@@ -6,7 +6,8 @@
 // sightings show a chip.
 // Process model: free flight under gravity, integrated exactly
 //   p <- p + v dt + g dt^2 / 2,  v <- v + g dt,  F = [I dt*I; 0 I],
-// plus white acceleration noise for spin and drag. When the centre comes
+// plus white acceleration noise for spin and drag (and, optionally, a
+// constant horizontal deceleration and quadratic drag). When the centre comes
 // down to the floor contact height the ball bounces: the vertical speed is
 // reversed and kept by damping_z, the horizontal speed by damping_xy (first
 // hop / later hops): SSL_BallModelChipFixedLoss. The Jacobian of the bounce
@@ -44,6 +45,12 @@ struct ChipFilterOptions {
   /// about five times as much: 0.039 /m fits its flights and gives
   /// chips_proj 39.8 mm.
   double drag_per_m = 0.0;
+  /// Constant deceleration of the horizontal velocity in flight, m/s^2 (>=
+  /// 0), whatever the speed: grSim's ball loses about 0.45 m/s^2 in the air
+  /// at 1 to 5 m/s alike (its sim_ball truth), which quadratic drag does not
+  /// describe. The tracker sets it from what measured flights show
+  /// (filters/flight_deceleration.h); 0: none.
+  double horizontal_decel_m_s2 = 0.0;
   /// How wrong the bounce model may be, added to the velocity at a bounce.
   double bounce_velocity_sigma_m_s = 0.25;
   /// A hop lower than this (its apex above the floor contact height) ends

@@ -1,6 +1,7 @@
 #include "vigil/filters/chip_filter.h"
 
 #include "vigil/filters/ground_projection.h"
+#include "vigil/testing/chip_flight.h"
 
 #include <gtest/gtest.h>
 
@@ -528,10 +529,9 @@ TEST(ChipFilter, AirDragSlowsTheFlightAsAQuadraticDragWould) {
   ChipFilterOptions o;
   o.drag_per_m = 0.04;
   BallModelChipFixedLoss model;
-  ChipFilter f;
   ChipFilter::Vec6 x;
   x << 0.0, 0.0, 0.3, 4.0, 1.0, 3.0;
-  f.init_state(x, ChipFilter::Mat6::Identity() * 1e-4, 0.0, 0.0215);
+  ChipFilter f = testing::flying_chip_filter(x);
   const double T = 0.4;
   f.predict(T, model, o);
   Eigen::Vector3d p = x.head<3>(), v = x.tail<3>();

@@ -266,6 +266,37 @@ double golden_section_minimum(F&& f, double lo, double hi, int iterations) {
 
 }  // namespace
 
+namespace {
+
+// 1-sigma of the slide deceleration from the chi2's curvature about its
+// minimum at best: chi2(a) ~ chi2(best) + (a - best)^2 / sigma^2, so the
+// mean rise over a step h each side is h^2 / sigma^2. The step is wide
+// (1 m/s^2): the chi2 is not smooth on a finer scale (the slide's end falls
+// between sightings). Scaled by chi2 per degree of freedom when the noise
+// is worse than measurement_sigma_m says (p0, v0 and a: 5 parameters).
+template <typename Chi2>
+double slide_sigma(const Chi2& chi2, double best, const FlatFit& at_best, double lo, double hi) {
+  constexpr double kStep_m_s2 = 1.0;
+  if (!at_best.ok) return std::numeric_limits<double>::infinity();
+  const double a_lo = std::max(best - kStep_m_s2, lo), a_hi = std::min(best + kStep_m_s2, hi);
+  // Against a search bound, one side only: the rise is measured there.
+  double rise = 0.0, step2 = 0.0;
+  int sides = 0;
+  for (const double a : {a_lo, a_hi}) {
+    const double h = a - best;
+    if (std::abs(h) < 1e-6) continue;
+    rise += chi2(a) - at_best.chi2;
+    step2 += h * h;
+    ++sides;
+  }
+  if (sides == 0 || !(rise > 0.0)) return std::numeric_limits<double>::infinity();
+  const int dof = 2 * at_best.n - 5;
+  const double noise_scale = dof > 0 ? std::max(at_best.chi2 / dof, 1.0) : 1.0;
+  return std::sqrt(step2 / rise * noise_scale);
+}
+
+}  // namespace
+
 SlideFit fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o, double lo,
                                 double hi) {
@@ -279,10 +310,38 @@ SlideFit fit_slide_acceleration(std::span<const GroundSighting> s, TimeS t0_s,
     const FlatFit f = fit_at(a);
     return f.ok ? f.chi2 : std::numeric_limits<double>::infinity();
   };
-  if (!start.ok) return {0.5 * (lo + hi), start};
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!start.ok) return {0.5 * (lo + hi), inf, start};
   // chi2 of the slide deceleration is unimodal over the plausible range.
   const double best = golden_section_minimum(chi2, lo, hi, 18);  // [-30, -0.5] to ~0.05 m/s^2
-  return {best, fit_at(best)};
+  const FlatFit at_best = fit_at(best);
+  return {best, slide_sigma(chi2, best, at_best, lo, hi), at_best};
+}
+
+SlideFit fit_slide_from_kick(std::span<const GroundSighting> s, const Eigen::Vector2d& p_kick_m, TimeS t_before_s,
+                             TimeS t_first_s, const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
+                             double lo, double hi) {
+  SlideFit slide = fit_slide_acceleration(s, t_first_s, model, o, lo, hi);
+  const double earliest = std::min(t_before_s, t_first_s);
+  TimeS t_start = t_first_s;
+  // Each pass: how far the track's start (p0 at t_start) still is beyond
+  // the kick point along its velocity, and how long the ball took for it
+  // at its speed there, slowing at the fitted slide (which it was, faster
+  // before): d = s h - a h^2 / 2 backwards, a < 0.
+  constexpr int kPasses = 2;
+  for (int pass = 0; pass < kPasses && slide.fit.ok; ++pass) {
+    const Eigen::Vector2d v = slide.fit.v0_m_s;
+    const double speed = v.norm();
+    if (speed < 1e-3) break;
+    const double d = (slide.fit.p0_m - p_kick_m).dot(v / speed);
+    const double a = -std::min(slide.acc_slide_m_s2, -1e-3);  // > 0
+    const double h = d > 0.0 ? (std::sqrt(speed * speed + 2.0 * a * d) - speed) / a : d / speed;
+    const TimeS t_next = std::clamp(t_start - h, earliest, t_first_s);
+    if (std::abs(t_next - t_start) < 1e-5) break;
+    t_start = t_next;
+    slide = fit_slide_acceleration(s, t_start, model, o, lo, hi);
+  }
+  return slide;
 }
 
 KickedSlideFit fit_kicked_slide(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,

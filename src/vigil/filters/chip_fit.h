@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <optional>
 #include <span>
 
@@ -96,14 +97,34 @@ FlatFit fit_flat(std::span<const GroundSighting> sightings, TimeS t0_s, const Ch
 /// The slide deceleration that best explains the sightings of a ball kicked
 /// at t0 (still sliding then; model's acc_roll and k_switch held): a
 /// golden-section search of the two-phase fit's chi2 over [lo, hi] m/s^2
-/// (negative), and that fit.
+/// (negative), and that fit; and how well the sightings determine the
+/// value: its 1-sigma from the chi2's curvature about the minimum,
+/// sigma^2 = 2 / (d^2 chi2 / da^2), taken over +-1 m/s^2 (and scaled up by
+/// chi2 per degree of freedom when the fit is worse than the noise says).
+/// A kick seen for too short a slide leaves the chi2 flat: a wide sigma
+/// (infinite when flat).
 struct SlideFit {
   double acc_slide_m_s2 = 0.0;
+  double sigma_m_s2 = std::numeric_limits<double>::infinity();
   FlatFit fit;  // p0, v0 and chi2 at acc_slide_m_s2
 };
 SlideFit fit_slide_acceleration(std::span<const GroundSighting> sightings, TimeS t0_s,
                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
                                 double lo_m_s2 = -30.0, double hi_m_s2 = -0.5);
+
+/// fit_slide_acceleration for a kick from p_kick, where the ball was last
+/// seen at t_before, before the sightings (the first at t_first): the
+/// slide starts at the kick, at an unknown instant in between, not at the
+/// first sighting. Started there, the fit would have the ball reach its
+/// rolling speed k_switch |v0| from a speed already braked for part of a
+/// frame: it would need a harder slide to end on time (grSim kicks just
+/// after a frame: -14 to -20 m/s^2 for its -10). The kick instant is where
+/// the fitted track, run back, passes p_kick (within [t_before, t_first]),
+/// refined with the fit from there; the fit returned is at that instant
+/// (fit.t0_s; p0 and v0 there).
+SlideFit fit_slide_from_kick(std::span<const GroundSighting> sightings, const Eigen::Vector2d& p_kick_m,
+                             TimeS t_before_s, TimeS t_first_s, const BallModelStraightTwoPhase& model,
+                             const ChipFitOptions& o, double lo_m_s2 = -30.0, double hi_m_s2 = -0.5);
 
 /// The same sightings explained by the tracker's own rolling model: kicked
 /// at t0 with velocity v0 from p0, then sliding and rolling as `model` says

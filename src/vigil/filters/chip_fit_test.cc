@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -535,6 +536,80 @@ TEST(ChipFit, SlideDecelerationOfAKickIsRecovered) {
   const double acc = f.acc_slide_m_s2, chi2 = f.fit.chi2;
   EXPECT_NEAR(acc, -10.0, 0.1);
   EXPECT_LT(chi2, 1e-2);
+}
+
+// How well a kick determines its slide deceleration (SlideFit::sigma_m_s2):
+// a kick at 5 m/s slides 150 ms of the 24 frames seen, and its chi2 rises
+// steeply off the minimum; one at 1.6 m/s slides 48 ms (three frames) and
+// leaves the chi2 nearly flat. The sigma says so (one camera, 3 mm: at most
+// 0.44 m/s^2 for the long slides, at least 1.30 for the short ones), and it
+// is honest: the long slides' values scatter by about their sigma (0.34).
+TEST(ChipFit, SlideSigmaIsSmallForALongSlideAndLargeForAShortOne) {
+  const BallModelStraightTwoPhase truth = grsim_ball();
+  BallModelStraightTwoPhase published = truth;
+  published.acc_slide_m_s2 = -14.0;
+  const ChipFitOptions o;
+  auto slide_fit = [&](double speed, unsigned seed) {
+    std::mt19937 rng(seed);
+    const TwoPhaseRoll r{{0.5, 0.3}, {0.8 * speed, 0.6 * speed}, truth, 0.0};
+    return fit_slide_acceleration(sightings(r, 1.0, 24, {kCamA}, kSigma, &rng), 1.0, published, o);
+  };
+  double largest_long = 0.0, smallest_short = std::numeric_limits<double>::infinity(), sum2 = 0.0;
+  const int n = 20;
+  for (unsigned seed = 0; seed < n; ++seed) {
+    const SlideFit fast = slide_fit(5.0, 700 + seed), slow = slide_fit(1.6, 800 + seed);
+    largest_long = std::max(largest_long, fast.sigma_m_s2);
+    smallest_short = std::min(smallest_short, slow.sigma_m_s2);
+    sum2 += std::pow(fast.acc_slide_m_s2 - truth.acc_slide_m_s2, 2);
+  }
+  const double scatter = std::sqrt(sum2 / n);
+  std::printf("[slide sigma] 5 m/s: largest %.2f m/s^2 (values scatter by %.2f); 1.6 m/s: smallest %.2f m/s^2\n",
+              largest_long, scatter, smallest_short);
+  EXPECT_LT(largest_long, 1.0);
+  EXPECT_GT(smallest_short, 2.5 * largest_long);
+  EXPECT_LT(scatter, 2.0 * largest_long);
+}
+
+// grSim kicks just after a frame: the ball has slid a whole frame when it is
+// first seen. A fit that starts the slide at the first sighting needs a
+// harder slide to reach the rolling speed (k_switch of the kick speed) on
+// time; started at the kick instant found from where the ball was last
+// seen, it finds grSim's -10 m/s^2, for a kick at any instant in the frame.
+TEST(ChipFit, SlideFitFromTheKickInstantFindsTheTrueSlide) {
+  const BallModelStraightTwoPhase truth = grsim_ball();
+  BallModelStraightTwoPhase published = truth;
+  published.acc_slide_m_s2 = -14.0;
+  const ChipFitOptions o;
+  const Eigen::Vector2d p_kick(0.5, 0.3);
+  const double t_first = 1.0, t_before = t_first - kDt60;
+  for (const double age_frames : {0.0, 0.5, 1.0}) {
+    const TwoPhaseRoll r{p_kick, {4.0, 1.0}, truth, age_frames * kDt60};
+    const std::vector<GroundSighting> g = sightings(r, t_first, 24, {kCamA, kCamB}, 0.0, nullptr);
+    const SlideFit from_first = fit_slide_acceleration(g, t_first, published, o);
+    const SlideFit from_kick = fit_slide_from_kick(g, p_kick, t_before, t_first, published, o);
+    std::printf("[slide from the kick] kicked %.1f frames before the first sighting: %.2f m/s^2 from it, %.2f from "
+                "the kick instant (%.1f frames before)\n",
+                age_frames, from_first.acc_slide_m_s2, from_kick.acc_slide_m_s2,
+                (t_first - from_kick.fit.t0_s) / kDt60);
+    EXPECT_NEAR(from_kick.acc_slide_m_s2, -10.0, 0.2) << age_frames << " frames";
+    EXPECT_NEAR(t_first - from_kick.fit.t0_s, age_frames * kDt60, 0.05 * kDt60) << age_frames << " frames";
+    if (age_frames == 1.0) {
+      EXPECT_LT(from_first.acc_slide_m_s2, -12.0);  // the bias the kick instant removes
+    }
+  }
+  // With noise, over random kicks a frame before their first sighting.
+  double sum = 0.0;
+  const int n = 20;
+  for (unsigned seed = 0; seed < n; ++seed) {
+    std::mt19937 rng(9300 + seed);
+    std::uniform_real_distribution<double> speed(2.5, 6.0), dir(-3.14, 3.14);
+    const double s = speed(rng), a = dir(rng);
+    const TwoPhaseRoll r{p_kick, {s * std::cos(a), s * std::sin(a)}, truth, kDt60};
+    const std::vector<GroundSighting> g = sightings(r, t_first, 24, {kCamA, kCamB}, kSigma, &rng);
+    const Eigen::Vector2d seen_before = p_kick + Eigen::Vector2d(kSigma * 0.5, -kSigma * 0.5);
+    sum += fit_slide_from_kick(g, seen_before, t_before, t_first, published, o).acc_slide_m_s2;
+  }
+  EXPECT_NEAR(sum / n, -10.0, 0.3);
 }
 
 }  // namespace

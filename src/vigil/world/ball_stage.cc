@@ -259,7 +259,7 @@ void select_primary(StepContext& c) {
 
 void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const JoinedStep& step,
                  TrackerData& d, BallStageScratch& scratch) {
-  StepContext c{o, cameras, step, d, scratch, ChipContext{o, cameras, step, d}};
+  StepContext c{o, cameras, step, d, scratch, ChipContext{o, cameras, step, d, {}}};
   scratch.bodies.clear();
   scratch.body_track.clear();
   robot_bodies_at(d, step.t_s, scratch.bodies, &scratch.body_track);

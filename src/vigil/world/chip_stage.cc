@@ -26,6 +26,29 @@ ChipFitOptions fit_options(const ChipContext& c) {
   return f;
 }
 
+// A flight starts (or starts anew): no hop of it fitted yet.
+void start_hop_fits(FlightState& f) {
+  f.hop_fit.clear();
+  f.hop_fit_hops = f.filter.hops();
+}
+
+// The current hop's measured centres are all in: their fit joins what the
+// hops show of the deceleration in flight.
+void close_hop(const ChipContext& c, FlightState& f) {
+  c.d.flight_decel.add(f.hop_fit.result());
+  start_hop_fits(f);
+}
+
+// A measured centre of a flying ball feeds the fit of its hop; the first
+// one after a bounce closes the hop before. Centres at the floor are left
+// out: the ball may be in contact there, bouncing, off the parabola.
+void fit_hop(const ChipContext& c, FlightState& f, TimeS t, const Eigen::Vector3d& p_F_m) {
+  if (c.o.chips.learn_flight_decel_after <= 0) return;
+  if (f.filter.hops() != f.hop_fit_hops) close_hop(c, f);
+  if (p_F_m.z() < c.o.contact.ball_radius_m + c.o.chips.reported_lift_m) return;
+  f.hop_fit.add(t, p_F_m.head<2>());
+}
+
 // The flight is over: the rolling filter takes the ball from the chip
 // filter's state. aborted: the ball was lost in the air (caught, or hit
 // something), so its velocity is unknown again.
@@ -38,9 +61,16 @@ void end_flight(const ChipContext& c, BallSlot& slot, bool aborted) {
     P4.bottomRightCorner<2, 2>() += sv * sv * Eigen::Matrix2d::Identity();
     ++c.d.counters.chip_flights_aborted;
   } else {
+    close_hop(c, slot.flight);  // (a ball lost in the air may have been hit: its hop is not fitted)
     ++c.d.counters.chip_landings;
   }
-  slot.filter.take_over(x4, P4, f.time(), x4.tail<2>().norm());
+  // With chips.landed_ball_rolls, a ball that hopped to rest on the floor
+  // rolls (tracker_options.h). One lost in the air may have been hit: its
+  // motion is unknown, and it slides from its speed as after a kick.
+  const double speed = x4.tail<2>().norm();
+  const bool rolls = !aborted && c.o.chips.landed_ball_rolls;
+  const double kick_speed = rolls ? speed / std::max(c.d.ball_model.k_switch, 1e-3) : speed;
+  slot.filter.take_over(x4, P4, f.time(), kick_speed);
   slot.flight.active = false;
   slot.chip_watch.clear();
 }
@@ -51,7 +81,8 @@ double sighting_weight(const ChipContext& c, const BallSighting& s) {
 
 void take_off(const ChipContext& c, BallSlot& slot, const BallisticFit& fit, TimeS t_kick) {
   slot.flight.active = true;
-  slot.flight.filter.init(fit, c.step.t_s, c.o.contact.ball_radius_m, c.d.chip_model, c.o.chips.filter);
+  slot.flight.filter.init(fit, c.step.t_s, c.o.contact.ball_radius_m, c.d.chip_model, flight_filter_options(c.o, c.d));
+  start_hop_fits(slot.flight);
   slot.flight.t_kick_s = t_kick;
   slot.flight.missed_frames = 0;
   slot.flight.seen_this_step = true;
@@ -146,6 +177,7 @@ bool restart_flight_at_measured_centre(const ChipContext& c, BallSlot& slot, std
   ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
   P.diagonal() << sp * sp, sp * sp, sp * sp, sv * sv, sv * sv, sv * sv;
   f.filter.init_state(x, P, c.step.t_s, c.o.contact.ball_radius_m);
+  start_hop_fits(f);  // the hop it was hit in is not a free one
   f.t_kick_s = slot.t_last_seen_s;
   used[best] = true;
   for (int i = 0; i < static_cast<int>(used.size()); ++i)  // the other cameras' views of the same centre
@@ -157,10 +189,22 @@ bool restart_flight_at_measured_centre(const ChipContext& c, BallSlot& slot, std
 
 }  // namespace
 
+ChipFilterOptions flight_filter_options(const TrackerOptions& o, const TrackerData& d) {
+  ChipFilterOptions f = o.chips.filter;
+  const int after = o.chips.learn_flight_decel_after;
+  const FlightDecelerationEstimate& e = d.flight_decel;
+  if (after <= 0 || e.hops() < after) return f;
+  f.horizontal_decel_m_s2 = std::max(e.decel_m_s2(), 0.0);
+  // The process noise stands for what the model does not know: less, once
+  // the hops have shown the deceleration (never more than without it).
+  f.accel_sigma_m_s2 = std::min(f.accel_sigma_m_s2, e.unmodelled_accel_sigma_m_s2());
+  return f;
+}
+
 bool predict_flight(const ChipContext& c, BallSlot& slot) {
   if (!slot.flight.active) return false;
   slot.flight.seen_this_step = false;
-  slot.flight.filter.predict(c.step.t_s, c.d.chip_model, c.o.chips.filter);
+  slot.flight.filter.predict(c.step.t_s, c.d.chip_model, flight_filter_options(c.o, c.d));
   if (slot.flight.filter.landed()) {
     end_flight(c, slot, /*aborted=*/false);
     return false;
@@ -174,6 +218,7 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
   for (BallSlot& slot : c.d.balls) {
     if (!slot.active || !slot.flight.active) continue;
     FlightState& f = slot.flight;
+    const ChipFilterOptions flight = flight_filter_options(c.o, c.d);
     bool expected = false;
     bool seen = false;
     // One camera at a time: each has its own projection of the same ball
@@ -195,14 +240,14 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
         if (s.camera_slot != cam || used[i]) continue;
         if (!std::isnan(s.z_m)) {
           const Eigen::Vector3d p(s.p_F_m.x(), s.p_F_m.y(), s.z_m);
-          const auto in = f.filter.innovation_point(p, sighting_weight(c, s), c.o.chips.filter);
+          const auto in = f.filter.innovation_point(p, sighting_weight(c, s), flight);
           if (in.nis < best_point_in.nis) {
             best_point_in = in;
             best_point = i;
           }
           continue;
         }
-        const auto in = f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter);
+        const auto in = f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), flight);
         if (in.nis < best_in.nis) {
           best_in = in;
           best = i;
@@ -211,6 +256,8 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
       if (best_point >= 0) {
         best = best_point;
         f.filter.update_point(best_point_in);
+        const BallSighting& s = c.step.ball_sightings[best];
+        fit_hop(c, f, c.step.t_s, Eigen::Vector3d(s.p_F_m.x(), s.p_F_m.y(), s.z_m));
       } else if (best >= 0) {
         f.filter.update(centre, best_in);
       } else {
@@ -256,6 +303,7 @@ void take_off_measured(const ChipContext& c, BallSlot& slot, double z_m) {
   for (int k = 3; k < 6; ++k) P(k, k) += sv * sv;
   slot.flight.active = true;
   slot.flight.filter.init_state(x, P, slot.filter.time(), c.o.contact.ball_radius_m);
+  start_hop_fits(slot.flight);
   slot.flight.t_kick_s = slot.t_last_seen_s;
   slot.flight.missed_frames = 0;
   slot.flight.seen_this_step = true;
@@ -353,16 +401,19 @@ void learn_slide(const ChipContext& c, const KickWatch& k) {
   if (m < 12) return;
   const std::span<const GroundSighting> s(sightings.data(), m);
   ChipFitOptions fit = fit_options(c);
-  const SlideFit slide = fit_slide_acceleration(s, t0, c.d.ball_model, fit);
+  // The slide starts at the kick, between the last sighting before it and
+  // the first after (chip_fit.h).
+  const SlideFit slide = fit_slide_from_kick(s, k.p_kick_m, k.t_kick_s, t0, c.d.ball_model, fit);
   const FlatFit& kicked = slide.fit;
   const double acc = slide.acc_slide_m_s2, chi2 = kicked.chi2;
   // Only clean kicks: consistent with the noise, fast enough to slide for
-  // a few frames, and not at the search's ends.
+  // a few frames, not at the search's ends, and determining the value (a
+  // slide seen too briefly leaves the chi2 flat: its minimum is noise).
   if (!kicked.ok || !(chi2 <= 2.0 * (2 * m - 5)) || kicked.v0_m_s.norm() < 1.5 || acc < -29.0 || acc > -1.0) return;
+  if (!(slide.sigma_m_s2 <= c.o.chips.learn_slide_max_sigma_m_s2)) return;
   SlideEstimate& e = c.d.slide;
-  e.sum_m_s2 += acc;
-  ++e.kicks;
-  if (e.kicks >= after) c.d.ball_model.acc_slide_m_s2 = e.sum_m_s2 / e.kicks;
+  e.add(acc, slide.sigma_m_s2);
+  if (e.kicks >= after) c.d.ball_model.acc_slide_m_s2 = e.acc_slide_m_s2();
 }
 
 // Whether a kicker put the ball in motion: the speed its sightings show
@@ -493,7 +544,9 @@ bool hop_off_wall(const ChipContext& c, BallSlot& slot, const WallBounce& b, int
   P(5, 5) = sz * sz;
   FlightState& f = slot.flight;
   f.filter.init_state(x, P, b.t_contact_s, r);
-  f.filter.predict(std::max(c.step.t_s, b.t_contact_s), c.d.chip_model, c.o.chips.filter);
+  start_hop_fits(f);
+  const ChipFilterOptions flight = flight_filter_options(c.o, c.d);
+  f.filter.predict(std::max(c.step.t_s, b.t_contact_s), c.d.chip_model, flight);
   f.active = true;
   f.t_kick_s = b.t_contact_s;
   f.missed_frames = 0;
@@ -506,12 +559,12 @@ bool hop_off_wall(const ChipContext& c, BallSlot& slot, const WallBounce& b, int
     if (s.joined != observation) continue;
     if (!std::isnan(s.z_m)) {
       const auto in = f.filter.innovation_point(Eigen::Vector3d(s.p_F_m.x(), s.p_F_m.y(), s.z_m),
-                                                sighting_weight(c, s), c.o.chips.filter);
+                                                sighting_weight(c, s), flight);
       f.filter.update_point(in);
     } else {
       const Eigen::Vector3d centre = c.cameras.centre(s.camera_slot);
       if (centre.z() <= f.filter.position().z() + 0.1) continue;
-      f.filter.update(centre, f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), c.o.chips.filter));
+      f.filter.update(centre, f.filter.innovation(s.p_F_m, centre, sighting_weight(c, s), flight));
     }
     f.seen_this_step = true;
   }

@@ -36,6 +36,11 @@ struct ChipContext {
   std::span<const RobotBody> bodies;  // the robots at the step's instant
 };
 
+/// The chip filter's options in use: the configured ones, with the
+/// horizontal deceleration in flight and the process noise learned from
+/// measured hops once there are chips.learn_flight_decel_after of them.
+ChipFilterOptions flight_filter_options(const TrackerOptions& o, const TrackerData& d);
+
 /// Step 1: predict a flying slot to the step's instant; hands it back to the
 /// rolling filter when it has landed. Returns whether it still flies.
 bool predict_flight(const ChipContext& c, BallSlot& slot);

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <random>
 #include <vector>
 
 namespace vigil {
@@ -180,6 +181,24 @@ TEST(ChipStage, AFlightHitInTheAirStartsAgainFromTheMeasuredCentre) {
 namespace vigil {
 namespace {
 
+// One camera's ground sighting `seen` at t, as the step it makes; the ball
+// stage's part: the rolling filter takes it (started by the first).
+JoinedStep rolling_step(const TrackerOptions& o, const BallModelStraightTwoPhase& model, BallSlot& slot,
+                        const Eigen::Vector2d& seen, TimeS t, bool first) {
+  JoinedStep step;
+  step.t_s = t;
+  step.camera_mask = 1u;
+  step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, std::numeric_limits<double>::quiet_NaN(), 1u});
+  step.ball_sightings.push_back(BallSighting{seen, 0, 0, std::numeric_limits<double>::quiet_NaN()});
+  if (first) {
+    slot.filter.init(seen, t, o.ball_filter);
+  } else {
+    slot.filter.predict(t, model, o.ball_filter);
+    slot.filter.update(slot.filter.innovation(seen, 1.0, o.ball_filter), o.ball_filter);
+  }
+  return step;
+}
+
 // The kick watch on one camera's ground projections: a ball rests at the
 // origin for six frames, then is kicked (t = 5.5 frames), either chipped at
 // (2, 0.5) m/s and 3 m/s up or along the floor at (3, 1) m/s sliding at
@@ -214,17 +233,7 @@ int kick_watch_frames(bool chipped, const ChipDetectOptions& detect) {
   for (int k = 0; k < 36; ++k) {
     const TimeS t = k / 60.0;
     const Eigen::Vector2d seen = ground_projection(at(t), centre, r);
-    JoinedStep step;
-    step.t_s = t;
-    step.camera_mask = 1u;
-    step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, std::numeric_limits<double>::quiet_NaN(), 1u});
-    step.ball_sightings.push_back(BallSighting{seen, 0, 0, std::numeric_limits<double>::quiet_NaN()});
-    if (k == 0) {
-      slot.filter.init(seen, t, o.ball_filter);
-    } else {
-      slot.filter.predict(t, d.ball_model, o.ball_filter);
-      slot.filter.update(slot.filter.innovation(seen, 1.0, o.ball_filter), o.ball_filter);
-    }
+    const JoinedStep step = rolling_step(o, d.ball_model, slot, seen, t, /*first=*/k == 0);
     const ChipContext c{o, cameras, step, d, {}};
     if (t > t_kick && (k - 1) / 60.0 < t_kick) start_kick_watch(c, slot);
     watch_for_chip(c, slot, 0);  // keeps the hypothesis' own sightings (the speed before the kick)
@@ -250,6 +259,91 @@ TEST(ChipStage, AKickedChipSeenByOneCameraFliesWithinEightFrames) {
 
 TEST(ChipStage, AKickAlongTheFloorNeverFlies) {
   EXPECT_EQ(kick_watch_frames(/*chipped=*/false, ChipDetectOptions{}), 0);
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// A ball kicked along the floor at speed_m_s in +x from rest at the origin,
+// sliding at -10 m/s^2 down to k_switch (0.7) of its speed, then rolling;
+// one camera, sightings with 3 mm of noise (seeded). The kick watch runs
+// until it ends and learns from the kick (learn_slide). Returns the acc_slide
+// in use afterwards; d carries what was learned before.
+double acc_slide_after_floor_kick(TrackerData& d, double speed_m_s, unsigned seed) {
+  OneCameraWorld w;
+  w.d = d;
+  const TrackerOptions& o = w.o;
+  BallModelStraightTwoPhase truth = w.d.ball_model;
+  truth.acc_slide_m_s2 = -10.0;
+  BallSlot& slot = w.d.balls[0];
+  slot = BallSlot{};
+  slot.active = true;
+  slot.track_id = 1;
+  w.d.primary = 0;
+  w.d.kick_watch = KickWatch{};
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  const double t_kick = 5.5 / 60.0;
+  for (int k = 0; k < 40; ++k) {
+    const TimeS t = k / 60.0;
+    const double tau = std::max(t - t_kick, 0.0);
+    const BallMotion m = advance_ball(Eigen::Vector2d::Zero(), Eigen::Vector2d(speed_m_s, 0.0), tau, truth, speed_m_s);
+    const Eigen::Vector2d seen = m.p_m + Eigen::Vector2d(noise(rng), noise(rng));
+    const JoinedStep step = rolling_step(o, w.d.ball_model, slot, seen, t, /*first=*/k == 0);
+    const ChipContext c{o, w.cameras, step, w.d, {}};
+    if (t > t_kick && (k - 1) / 60.0 < t_kick) start_kick_watch(c, slot);
+    watch_for_chip(c, slot, 0);
+    const std::array<bool, 1> claimed{false};
+    watch_kick(c, claimed);
+    if (slot.flight.active) break;  // noise taken for a chip: nothing learned
+    slot.p_last_seen_m = seen;
+    slot.t_last_seen_s = t;
+  }
+  d.slide = w.d.slide;
+  d.ball_model.acc_slide_m_s2 = w.d.ball_model.acc_slide_m_s2;
+  return d.ball_model.acc_slide_m_s2;
+}
+
+TrackerData learning_world() {
+  TrackerData d;
+  d.ball_model.acc_slide_m_s2 = -14.0;  // published (grSim's), wrong
+  d.ball_model.acc_roll_m_s2 = -0.7;
+  d.ball_model.k_switch = 0.7;
+  return d;
+}
+
+// A fast kick slides for over 100 ms: its sightings determine the slide,
+// and five such kicks teach the model the truth.
+TEST(ChipStage, LongSlidesTeachTheSlideDeceleration) {
+  TrackerData d = learning_world();
+  for (unsigned seed = 1; seed <= 5; ++seed) acc_slide_after_floor_kick(d, 5.0, seed);
+  ASSERT_GE(d.slide.kicks, TrackerOptions{}.chips.learn_slide_after);
+  // (The kick is half a frame before the first sighting: the fit starts the
+  // slide at the kick instant, chip_fit.h fit_slide_from_kick.)
+  EXPECT_NEAR(d.ball_model.acc_slide_m_s2, -10.0, 0.3);
+  EXPECT_GT(std::abs(d.ball_model.acc_slide_m_s2 + 14.0), 2.0);  // off the published value
+}
+
+// A kick at 1.6 m/s slides for 48 ms (three frames) before it rolls: the
+// fit's chi2 hardly changes over several m/s^2 and its minimum is noise.
+// Such kicks must not move what the long slides taught.
+TEST(ChipStage, ShortSlidesDoNotMoveTheLearnedSlideDeceleration) {
+  TrackerData d = learning_world();
+  for (unsigned seed = 1; seed <= 5; ++seed) acc_slide_after_floor_kick(d, 5.0, seed);
+  const double learned = d.ball_model.acc_slide_m_s2;
+  double largest_move = 0.0;  // by one short kick
+  for (unsigned seed = 100; seed < 112; ++seed) {
+    const double before = d.ball_model.acc_slide_m_s2;
+    largest_move = std::max(largest_move, std::abs(acc_slide_after_floor_kick(d, 1.6, seed) - before));
+  }
+  std::printf("[learn_slide] after 5 long slides %.2f m/s^2, after 12 short ones too %.2f m/s^2 (%d kicks counted, "
+              "largest move by one %.2f m/s^2)\n",
+              learned, d.ball_model.acc_slide_m_s2, d.slide.kicks, largest_move);
+  EXPECT_LT(largest_move, 0.2);
+  EXPECT_NEAR(d.ball_model.acc_slide_m_s2, learned, 0.2);
 }
 
 }  // namespace

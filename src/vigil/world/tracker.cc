@@ -1,5 +1,6 @@
 #include "vigil/world/tracker.h"
 
+#include "vigil/world/chip_stage.h"
 #include "vigil/world/robot_stage.h"
 
 #include <array>
@@ -49,7 +50,7 @@ void Tracker::set_geometry(const FieldGeometry& geometry) {
   if (options_.learn_deceleration && data_.deceleration.ready(options_.deceleration))
     data_.ball_model.acc_roll_m_s2 = learned_roll;
   if (options_.chips.learn_slide_after > 0 && data_.slide.kicks >= options_.chips.learn_slide_after)
-    data_.ball_model.acc_slide_m_s2 = data_.slide.sum_m_s2 / data_.slide.kicks;
+    data_.ball_model.acc_slide_m_s2 = data_.slide.acc_slide_m_s2();
 }
 
 bool Tracker::sanitize(const CameraFrame& in, CameraFrame& out) {
@@ -318,7 +319,7 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
     BallEstimate b;
     b.track_id = s.track_id;
     if (s.flight.active) {  // in the air: 3D from the chip filter
-      const ChipFilter::Vec6 x6 = s.flight.filter.peek(t, data_.chip_model, options_.chips.filter);
+      const ChipFilter::Vec6 x6 = s.flight.filter.peek(t, data_.chip_model, flight_filter_options(options_, data_));
       b.p_F_m = x6.head<3>();
       b.v_F_m_s = x6.tail<3>();
       b.covariance = s.flight.filter.planar_covariance();  // the covariance at the last step, as for rolling balls

@@ -8,6 +8,7 @@
 #include "vigil/filters/ball_deceleration_estimator.h"
 #include "vigil/filters/ball_filter.h"
 #include "vigil/filters/chip_filter.h"
+#include "vigil/filters/flight_deceleration.h"
 #include "vigil/filters/robot_filter.h"
 #include "vigil/world/tracker_options.h"
 #include "vigil/world/world_state.h"
@@ -82,6 +83,8 @@ struct FlightState {
   int hop_counted = 0;       // the hop whose sightings are being counted
   int sightings_in_hop = 0;  // since its bounce
   bool hop_measured = false; // its bounce has fed the damping estimate
+  HopFit hop_fit;            // measured centres of the current hop
+  int hop_fit_hops = 0;      // the hop they belong to (filter.hops() then)
 };
 
 /// What the chip filter's bounces show of the floor: damping measured as
@@ -89,10 +92,16 @@ struct FlightState {
 /// has been seen a while) to the speed before it. Published values can be
 /// wrong; these replace them once there are enough bounces.
 /// The slide deceleration kicks show (chip_stage.cc, after a kick watch
-/// that saw no chip): the mean over qualifying kicks.
+/// that saw no chip): the inverse-variance mean over qualifying kicks, each
+/// weighed by how well its fit determines the value.
 struct SlideEstimate {
-  double sum_m_s2 = 0.0;
-  int kicks = 0;
+  WeightedEstimate fits;
+  int kicks = 0;  // qualifying kicks so far
+  void add(double acc_m_s2, double sigma_m_s2) {
+    fits.add(acc_m_s2, sigma_m_s2 * sigma_m_s2);
+    kicks = fits.count();
+  }
+  double acc_slide_m_s2() const { return fits.mean(); }
 };
 
 struct ChipDampingEstimate {
@@ -170,6 +179,7 @@ struct TrackerData {
   BallModelChipFixedLoss chip_model;     // in use: geometry's, then learned
   ChipDampingEstimate chip_damping;
   SlideEstimate slide;
+  FlightDecelerationEstimate flight_decel;  // from measured hops (chip_stage.cc)
   BallDecelerationEstimator deceleration;
   FieldWalls walls;  // where they stand: published, then what balls showed
   std::optional<KickEvent> kick;

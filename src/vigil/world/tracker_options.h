@@ -73,6 +73,29 @@ struct ChipOptions {
   /// kicks seen from their first frames (0: never). The sightings of a kick
   /// watch that found no chip are fitted with the two-phase model.
   int learn_slide_after = 5;
+  /// A kick counts only if its fit determines the slide deceleration to
+  /// this 1-sigma (m/s^2; filters/chip_fit.h, SlideFit), and then by the
+  /// inverse of its variance: a slide seen for a frame or two leaves the
+  /// fit's chi2 flat over several m/s^2, and its minimum is noise.
+  double learn_slide_max_sigma_m_s2 = 2.0;
+  /// Set the chip filter's horizontal deceleration in flight, and its
+  /// process noise, from what this many hops of measured flights (a source
+  /// that reports heights) show, 0: never (filters/flight_deceleration.h).
+  /// Each hop counts by how well it determines the value; the process noise
+  /// becomes what the hops leave unexplained, never more than
+  /// chips.filter.accel_sigma_m_s2.
+  int learn_flight_decel_after = 3;
+  /// A chip that has hopped to rest on the floor rolls when the rolling
+  /// filter takes it back: the floor's grip at each bounce has matched its
+  /// spin to its speed, so there is no slide phase braking it at acc_slide
+  /// (grSim's truth rolls at acc_roll, -0.7 m/s^2, from the first frames
+  /// after the last hop). false: it slides from its landing speed, as after
+  /// a kick. (true: chips_noproj 2.67 -> 2.52 mm, median 1.89 -> 1.85, and
+  /// chips_proj 37.39 -> 37.05 mm; but clean 0.66 -> 0.86 mm: a robot
+  /// drives into a ball just landed, which the contact model does not see,
+  /// and the wrong slide happened to trip the manoeuvre re-update there; off
+  /// by default until robot-driven contacts are modelled.)
+  bool landed_ball_rolls = false;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
@@ -164,6 +187,9 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.learn_damping_after", o.chips.learn_damping_after);
   v("chips.damping_sightings", o.chips.damping_sightings);
   v("chips.learn_slide_after", o.chips.learn_slide_after);
+  v("chips.learn_slide_max_sigma_m_s2", o.chips.learn_slide_max_sigma_m_s2);
+  v("chips.learn_flight_decel_after", o.chips.learn_flight_decel_after);
+  v("chips.landed_ball_rolls", o.chips.landed_ball_rolls);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
   v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);
@@ -177,6 +203,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.detect.max_chi2_per_dof", o.chips.detect.max_chi2_per_dof);
   v("chips.filter.accel_sigma_m_s2", o.chips.filter.accel_sigma_m_s2);
   v("chips.filter.drag_per_m", o.chips.filter.drag_per_m);
+  v("chips.filter.horizontal_decel_m_s2", o.chips.filter.horizontal_decel_m_s2);
   v("chips.filter.bounce_velocity_sigma_m_s", o.chips.filter.bounce_velocity_sigma_m_s);
   v("chips.filter.min_hop_height_m", o.chips.filter.min_hop_height_m);
   v("robot_filter.position_sigma_m", o.robot_filter.position_sigma_m);
