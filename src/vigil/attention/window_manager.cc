@@ -214,8 +214,9 @@ void WindowManager::refocus(const ImageView& image, const Window& window, const 
       std::vector<PixelRect> others = other_blobs(image, focus, level, window.excised);
       if (!others.empty()) {
         others.insert(others.end(), window.excised.begin(), window.excised.end());
+        const long first_read = again.pixels_examined;
         again = window_moments(image, focus, step, options_.threshold, others, options_.support_threshold);
-        again.pixels_examined += focus.area();  // the labelling read the focus once more
+        again.pixels_examined += first_read + focus.area();  // the first read, and the labelling's
         m.isolated = true;
       }
     }

@@ -161,7 +161,8 @@ struct WindowMeasurement {
   /// Measured again in the ball's own extent (WindowOptions::refocus).
   bool refocused = false;
   /// A blob apart from the ball inside that extent was excised
-  /// (blob_isolation.h); set when it was tried, whether or not kept.
+  /// (blob_isolation.h) in some refocus pass; that pass's read may still
+  /// have been dropped (the first measurement then stays).
   bool isolated = false;
 };
 

@@ -93,7 +93,9 @@ TEST(WindowManager, StepIsTheSmallestWithinTheBudget) {
     const long budget = 16 + rng() % 5000;
     const int s = WindowManager::step_for_budget(w, h, budget);
     ASSERT_LE(samples(w, h, s), budget) << w << "x" << h << " budget " << budget;
-    if (s > 1) ASSERT_GT(samples(w, h, s - 1), budget) << w << "x" << h << " budget " << budget;
+    if (s > 1) {
+      ASSERT_GT(samples(w, h, s - 1), budget) << w << "x" << h << " budget " << budget;
+    }
   }
   EXPECT_EQ(WindowManager::step_for_budget(30, 40, 1200), 1);  // the paper's window
   EXPECT_EQ(WindowManager::step_for_budget(31, 40, 1200), 2);
@@ -355,8 +357,8 @@ TEST(WindowManager, RefocusExcisesASpeckBesideTheBall) {
     EXPECT_TRUE(m.isolated);
     EXPECT_LT((m.centroid_px - truth).norm(), 0.25);
   }
-  // Without the speck (the far glint alone) the centroid is as good: the
-  // speck, not the refocus, was what had to go.
+  // Without the refocus (and so without the isolation) the speck stays in
+  // the moments: it pulls the centroid, or the blob fails the shape test.
   TestImage img(400, 400);
   attention_testing::fill_noise(img, 14.0, 2.0, rng);
   attention_testing::render_ball(img, truth.x(), truth.y(), r);

@@ -66,8 +66,8 @@ std::string tracker_summary(const Tracker& t) {
   const int slide_after = t.options().chips.learn_slide_after;
   s += fmt::format("ball model in use: acc_slide {:.2f} m/s^2{}, acc_roll {:.3f} m/s^2{}, k_switch {:.2f}\n",
                    m.acc_slide_m_s2,
-                   slide_after > 0 && t.data().slide.kicks >= slide_after
-                       ? fmt::format(" (learned from {} kicks)", t.data().slide.kicks)
+                   slide_after > 0 && t.data().slide.kicks() >= slide_after
+                       ? fmt::format(" (learned from {} kicks)", t.data().slide.kicks())
                        : std::string(" (published or default)"),
                    m.acc_roll_m_s2,
                    t.data().deceleration.ready(t.options().deceleration)

@@ -110,7 +110,8 @@ void BallisticFilter::init(double t_s, const Eigen::Vector3d& p_m, const Eigen::
   m_.fill(s_);
   mu_.fill(0.0);
   held_a_ = HeldAcceleration{};
-  held_a_.P_aa = Eigen::Matrix3d::Identity() * o_.held.initial_accel_sigma_m_s2 * o_.held.initial_accel_sigma_m_s2;
+  if (held_accelerates())
+    held_a_.P_aa = Eigen::Matrix3d::Identity() * o_.held.initial_accel_sigma_m_s2 * o_.held.initial_accel_sigma_m_s2;
   double flying = 1.0;
   if (held_mode_ >= 0) {
     const double h = std::clamp(o_.held.initial_held_probability, o_.held.min_probability,
@@ -189,18 +190,36 @@ void BallisticFilter::propagate_held_accelerating(double dt) {
   held_a_.P_aa = P.bottomRightCorner<3, 3>();
 }
 
-void BallisticFilter::condition_held_acceleration(const BallisticState& before) {
-  const BallisticState& after = m_[static_cast<std::size_t>(held_mode_)];
-  // a | x ~ N(a + K (x - x_before), P_aa - K P_xa), K = P_ax P_xx^-1; with x
-  // now N(x_after, P_after): mean a + K dx, covariance P_aa - K P_xa + K
-  // P_after K^T, cross-covariance K P_after.
-  const Eigen::LDLT<Mat6> ldlt(before.P);
-  if (ldlt.info() != Eigen::Success) return;
-  const kalman::Mat<3, 6> K = ldlt.solve(held_a_.P_ax.transpose()).transpose();
-  held_a_.a += K * (after.x - before.x);
-  held_a_.P_aa += -K * held_a_.P_ax.transpose() + K * after.P * K.transpose();
-  held_a_.P_aa = 0.5 * (held_a_.P_aa + held_a_.P_aa.transpose());
-  held_a_.P_ax = K * after.P;
+void BallisticFilter::mix_held_acceleration(const std::array<double, kMaxModes>& w, const Vec6& x_mixed) {
+  // The IMM mixing over the augmented state [p, v, a]. A flying ball that a
+  // hand takes has gravity's acceleration until the hand acts, and then
+  // whatever the hand gives it: a flight model contributes gravity with the
+  // hand's prior spread (initial_accel_sigma_m_s2), uncorrelated with its
+  // [p, v]. (With no spread, the held model met every catch sure of
+  // gravity and lost the recording's balls: estimate / raw 8.1.) The held
+  // model contributes its own.
+  const auto h = static_cast<std::size_t>(held_mode_);
+  auto accel_of = [&](std::size_t i) -> Eigen::Vector3d { return i == h ? held_a_.a : o_.gravity_m_s2; };
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < static_cast<std::size_t>(modes_); ++i) a += w[i] * accel_of(i);
+  const double s0 = o_.held.initial_accel_sigma_m_s2;
+  const Eigen::Matrix3d prior_aa = Eigen::Matrix3d::Identity() * s0 * s0;
+  HeldAcceleration out;
+  out.a = a;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(modes_); ++i) {
+    const Eigen::Vector3d da = accel_of(i) - a;
+    const Vec6 dx = m_[i].x - x_mixed;
+    out.P_aa += w[i] * da * da.transpose();
+    out.P_ax += w[i] * da * dx.transpose();
+    if (i == h) {
+      out.P_aa += w[i] * held_a_.P_aa;
+      out.P_ax += w[i] * held_a_.P_ax;
+    } else {
+      out.P_aa += w[i] * prior_aa;
+    }
+  }
+  out.P_aa = 0.5 * (out.P_aa + out.P_aa.transpose());
+  held_a_ = out;
 }
 
 template <int M>
@@ -260,11 +279,10 @@ void BallisticFilter::mix(double dt) {
     }
     mixed[uj].x = x;
     mixed[uj].P = P;
+    if (j == held_mode_ && held_accelerates()) mix_held_acceleration(w, x);
   }
-  const BallisticState held_before = held_mode_ >= 0 ? m_[static_cast<std::size_t>(held_mode_)] : BallisticState{};
   m_ = mixed;
   mu_ = c;
-  if (held_accelerates()) condition_held_acceleration(held_before);
 }
 
 void BallisticFilter::combine() {
@@ -573,11 +591,18 @@ void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body) {
 }
 
 void BallisticFilter::apply_impact(const std::optional<StrikingBody>& body, const ImpactLaw& law) {
-  if (!imm()) return impact(o_, law, s_, body);
-  for (int j = 0; j < modes_; ++j) impact(o_, law, m_[static_cast<std::size_t>(j)], body);
-  // The velocity after a hit is a new one: what the hand's acceleration
-  // knew of the old one no longer holds.
-  if (held_accelerates()) held_a_.P_ax.rightCols<3>().setZero();
+  if (!imm()) {
+    impact(o_, law, s_, body);
+    return;
+  }
+  for (int j = 0; j < modes_; ++j) {
+    const std::optional<Eigen::Matrix3d> A = impact(o_, law, m_[static_cast<std::size_t>(j)], body);
+    if (j != held_mode_ || !held_accelerates()) continue;
+    // The hand's acceleration keeps its link to the velocity through the
+    // same linear map; a velocity unknown again has none.
+    if (A) held_a_.P_ax.rightCols<3>() = held_a_.P_ax.rightCols<3>() * A->transpose();
+    else held_a_.P_ax.rightCols<3>().setZero();
+  }
   // A bat sends the ball flying: after a reported hit it is in flight.
   if (body && held_mode_ >= 0) {
     const double floor = o_.held.min_probability;
@@ -598,8 +623,8 @@ void BallisticFilter::widen_velocity(double sigma_m_s) {
   combine();
 }
 
-void BallisticFilter::impact(const BallisticFilterOptions& o, const ImpactLaw& law, BallisticState& s,
-                             const std::optional<StrikingBody>& body) {
+std::optional<Eigen::Matrix3d> BallisticFilter::impact(const BallisticFilterOptions& o, const ImpactLaw& law,
+                                                       BallisticState& s, const std::optional<StrikingBody>& body) {
   if (!body) {
     // Nothing known about the hit: the velocity after it is (nearly)
     // independent of the one before, the cross-covariance with the
@@ -608,7 +633,7 @@ void BallisticFilter::impact(const BallisticFilterOptions& o, const ImpactLaw& l
     s.P.topRightCorner<3, 3>().setZero();
     s.P.bottomLeftCorner<3, 3>().setZero();
     s.P.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * sigma * sigma;
-    return;
+    return std::nullopt;
   }
   // Restitution along the body's motion (a bat moves along its face's
   // normal): the relative normal velocity reverses and loses (1 - e); the
@@ -630,6 +655,7 @@ void BallisticFilter::impact(const BallisticFilterOptions& o, const ImpactLaw& l
   s.P.bottomRightCorner<3, 3>() += se * se * n * n.transpose() +
                                    Eigen::Matrix3d::Identity() * law.residual_sigma_m_s * law.residual_sigma_m_s;
   s.P = 0.5 * (s.P + s.P.transpose());
+  return A;
 }
 
 }  // namespace vigil

@@ -320,16 +320,19 @@ class BallisticFilter {
   };
   bool held_accelerates() const { return held_mode_ >= 0 && o_.held.jerk_sigma_m_s3 > 0.0; }
   void propagate_held_accelerating(double dt);
-  /// The held model's [p, v] was replaced by (x, P) (the mixing, a flight
-  /// out of view): its acceleration follows as the held model's own
-  /// conditional distribution given [p, v].
-  void condition_held_acceleration(const BallisticState& before);
+  /// The held model's acceleration after the mixing (weights w of the
+  /// models into it, x_mixed its mixed [p, v]): the IMM mixing of the
+  /// augmented state, a flight model's acceleration being gravity give or
+  /// take the hand's prior.
+  void mix_held_acceleration(const std::array<double, kMaxModes>& w, const kalman::Vec<6>& x_mixed);
   /// The acceleration's part of an update of the held model with
   /// measurement matrix H and innovation `in`; call before the [p, v] part,
   /// whose prior covariance it needs.
   template <int M>
   void update_held_acceleration(const kalman::Mat<M, 6>& H, const kalman::Innovation<M>& in);
-  static void impact(const BallisticFilterOptions& o, const ImpactLaw& law, BallisticState& s,
+  /// Returns the velocity's linear map A (v_after - v_body = A (v_before -
+  /// v_body)), or none when the velocity after is unknown again.
+  static std::optional<Eigen::Matrix3d> impact(const BallisticFilterOptions& o, const ImpactLaw& law, BallisticState& s,
                      const std::optional<StrikingBody>& body);
   void propagate_mode(int j, double dt);
   /// The mode transition probabilities over dt (exp of the chain's generator).

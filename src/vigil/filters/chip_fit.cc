@@ -285,7 +285,9 @@ double slide_sigma(const Chi2& chi2, double best, const FlatFit& at_best, double
   for (const double a : {a_lo, a_hi}) {
     const double h = a - best;
     if (std::abs(h) < 1e-6) continue;
-    rise += chi2(a) - at_best.chi2;
+    const double c = chi2(a);
+    if (!std::isfinite(c)) continue;  // no fit there: says nothing of the curvature
+    rise += c - at_best.chi2;
     step2 += h * h;
     ++sides;
   }

@@ -16,7 +16,9 @@ void WeightedEstimate::add(double value, double variance) {
 }
 
 double WeightedEstimate::standard_error() const {
-  return sw_ > 0.0 ? std::sqrt(1.0 / sw_ + spread_variance() / n_) : 0.0;
+  // The mean weighs each value by w_i / sum w: with a spread tau^2 between
+  // true values its variance is 1 / sum w + tau^2 sum w^2 / (sum w)^2.
+  return sw_ > 0.0 ? std::sqrt(1.0 / sw_ + spread_variance() * sww_ / (sw_ * sw_)) : 0.0;
 }
 
 double WeightedEstimate::spread_variance() const {

@@ -146,7 +146,7 @@ void refresh_kick(StepContext& c) {
       if (f.hops() == 0) k.vz_m_s = f.velocity().z() + c.o.chips.filter.gravity_m_s2 * back;
       k.chip = true;
     }
-    const ChipFilter::Landing land = f.landing(c.d.chip_model, c.o.chips.filter);
+    const ChipFilter::Landing land = f.landing(c.d.chip_model, flight_filter_options(c.o, c.d));
     const BallStop stop = ball_stop(land.p_m, land.v_m_s, m, land.v_m_s.norm());
     k.p_stop_F_m = stop.p_m;
     k.t_stop_s = land.t_s + stop.t_s;

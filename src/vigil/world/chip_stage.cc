@@ -413,7 +413,7 @@ void learn_slide(const ChipContext& c, const KickWatch& k) {
   if (!(slide.sigma_m_s2 <= c.o.chips.learn_slide_max_sigma_m_s2)) return;
   SlideEstimate& e = c.d.slide;
   e.add(acc, slide.sigma_m_s2);
-  if (e.kicks >= after) c.d.ball_model.acc_slide_m_s2 = e.acc_slide_m_s2();
+  if (e.kicks() >= after) c.d.ball_model.acc_slide_m_s2 = e.acc_slide_m_s2();
 }
 
 // Whether a kicker put the ball in motion: the speed its sightings show

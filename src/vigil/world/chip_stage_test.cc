@@ -320,7 +320,7 @@ TrackerData learning_world() {
 TEST(ChipStage, LongSlidesTeachTheSlideDeceleration) {
   TrackerData d = learning_world();
   for (unsigned seed = 1; seed <= 5; ++seed) acc_slide_after_floor_kick(d, 5.0, seed);
-  ASSERT_GE(d.slide.kicks, TrackerOptions{}.chips.learn_slide_after);
+  ASSERT_GE(d.slide.kicks(), TrackerOptions{}.chips.learn_slide_after);
   // (The kick is half a frame before the first sighting: the fit starts the
   // slide at the kick instant, chip_fit.h fit_slide_from_kick.)
   EXPECT_NEAR(d.ball_model.acc_slide_m_s2, -10.0, 0.3);
@@ -341,7 +341,7 @@ TEST(ChipStage, ShortSlidesDoNotMoveTheLearnedSlideDeceleration) {
   }
   std::printf("[learn_slide] after 5 long slides %.2f m/s^2, after 12 short ones too %.2f m/s^2 (%d kicks counted, "
               "largest move by one %.2f m/s^2)\n",
-              learned, d.ball_model.acc_slide_m_s2, d.slide.kicks, largest_move);
+              learned, d.ball_model.acc_slide_m_s2, d.slide.kicks(), largest_move);
   EXPECT_LT(largest_move, 0.2);
   EXPECT_NEAR(d.ball_model.acc_slide_m_s2, learned, 0.2);
 }

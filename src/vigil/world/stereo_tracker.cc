@@ -449,6 +449,8 @@ void StereoTracker::wide_look(const ImageView& image, std::span<const WindowRequ
     report.window_pixels += m2.moments.pixels_examined;
     ++report.wide_looks;
     if (m2.verdict != WindowVerdict::kValid) continue;
+    // The record counts the measurement kept; the one it replaces was read too.
+    report.window_pixels += measurements[i].moments.pixels_examined - m2.moments.pixels_examined;
     windows[i] = placed[i];
     measurements[i] = m2;
   }
@@ -506,6 +508,8 @@ void StereoTracker::second_look(const ImageView& image, std::span<const WindowRe
     } else if (m2.verdict != WindowVerdict::kValid) {
       continue;
     }
+    // The record counts the measurement kept; the one it replaces was read too.
+    report.window_pixels += measurements[i].moments.pixels_examined - m2.moments.pixels_examined;
     windows[i] = placed[i];
     measurements[i] = m2;
   }

@@ -157,7 +157,11 @@ struct StereoTrackerOptions {
   /// fails (nothing, or not a ball, in it) is placed again for the whole
   /// mixture, hand included, and measured again in the same image: a catch
   /// moves the ball out of the flight's window within one field. On the
-  /// renders: two 0.511 -> 0.496 of raw, five 1.002 -> 0.850.
+  /// renders: two 0.511 -> 0.496 of raw, five 1.002 -> 0.850. What it finds
+  /// is gated as any centroid (by the models that gate): gating it by the
+  /// hand model too took a glint beside a flying ball
+  /// (StereoTracker.AnOutlierInOneCameraDoesNotUndoTheFlightsVelocity fails:
+  /// velocity 1.38 m/s off), though five went to 0.766.
   bool wide_look = true;
   /// A ball cut by the image border (re-entering the view) is measured from
   /// its visible part and its predicted radius (edge_cut_ball), with the

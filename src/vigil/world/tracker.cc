@@ -49,7 +49,7 @@ void Tracker::set_geometry(const FieldGeometry& geometry) {
   if (n > 0 && e.xy_other_n >= n) data_.chip_model.damping_xy_other_hops = learned.damping_xy_other_hops;
   if (options_.learn_deceleration && data_.deceleration.ready(options_.deceleration))
     data_.ball_model.acc_roll_m_s2 = learned_roll;
-  if (options_.chips.learn_slide_after > 0 && data_.slide.kicks >= options_.chips.learn_slide_after)
+  if (options_.chips.learn_slide_after > 0 && data_.slide.kicks() >= options_.chips.learn_slide_after)
     data_.ball_model.acc_slide_m_s2 = data_.slide.acc_slide_m_s2();
 }
 

@@ -96,11 +96,8 @@ struct FlightState {
 /// weighed by how well its fit determines the value.
 struct SlideEstimate {
   WeightedEstimate fits;
-  int kicks = 0;  // qualifying kicks so far
-  void add(double acc_m_s2, double sigma_m_s2) {
-    fits.add(acc_m_s2, sigma_m_s2 * sigma_m_s2);
-    kicks = fits.count();
-  }
+  void add(double acc_m_s2, double sigma_m_s2) { fits.add(acc_m_s2, sigma_m_s2 * sigma_m_s2); }
+  int kicks() const { return fits.count(); }  // qualifying kicks so far
   double acc_slide_m_s2() const { return fits.mean(); }
 };
 
