@@ -16,6 +16,8 @@ void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptio
   t_updated_ = t;
   s_kick_m_s_ = 0.0;
   t_kick_ = t;
+  acc_slide_m_s2_ = 0.0;
+  k_switch_ = 1.0;
   nis_ = {};
 }
 

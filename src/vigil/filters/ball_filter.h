@@ -108,6 +108,9 @@ class BallFilter {
   double kick_speed() const { return s_kick_m_s_; }
 
  private:
+  /// The kick speed a speed estimate above the current one implies
+  /// (ball_filter.cc).
+  double implied_kick_speed(double speed_m_s) const;
   Vec4 x_ = Vec4::Zero();
   Mat4 P_ = Mat4::Identity();
   TimeS t_ = 0.0;
@@ -115,7 +118,6 @@ class BallFilter {
   TimeS t_updated_ = 0.0;    // time of the last update (manoeuvre re-update)
   TimeS t_kick_ = 0.0;       // when the slide from s_kick_m_s_ started
   double acc_slide_m_s2_ = 0.0, k_switch_ = 1.0;  // the model of the last predict
-  double implied_kick_speed(double speed_m_s) const;
   kalman::NisMonitor nis_;
 };
 

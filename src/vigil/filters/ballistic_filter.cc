@@ -285,42 +285,46 @@ void BallisticFilter::mix(double dt) {
   mu_ = c;
 }
 
-void BallisticFilter::combine() {
-  s_.t_s = m_[0].t_s;
-  s_.x.setZero();
-  for (int j = 0; j < modes_; ++j) s_.x += mu_[static_cast<std::size_t>(j)] * m_[static_cast<std::size_t>(j)].x;
-  s_.P.setZero();
+BallisticState BallisticFilter::mixture(const std::array<bool, kMaxModes>& included) const {
+  // The moment-matched mixture of the included models, their
+  // probabilities renormalised over them.
+  double total = 0.0;
+  for (int j = 0; j < modes_; ++j)
+    if (included[static_cast<std::size_t>(j)]) total += mu_[static_cast<std::size_t>(j)];
+  BallisticState out;
+  out.t_s = m_[0].t_s;
+  out.x.setZero();
+  out.P.setZero();
+  if (!(total > 0.0)) return out;
+  for (int j = 0; j < modes_; ++j)
+    if (included[static_cast<std::size_t>(j)])
+      out.x += mu_[static_cast<std::size_t>(j)] / total * m_[static_cast<std::size_t>(j)].x;
   for (int j = 0; j < modes_; ++j) {
     const auto uj = static_cast<std::size_t>(j);
-    const Vec6 d = m_[uj].x - s_.x;
-    s_.P += mu_[uj] * (m_[uj].P + d * d.transpose());
+    if (!included[uj]) continue;
+    const Vec6 d = m_[uj].x - out.x;
+    out.P += mu_[uj] / total * (m_[uj].P + d * d.transpose());
   }
-  s_.P = 0.5 * (s_.P + s_.P.transpose());
+  out.P = 0.5 * (out.P + out.P.transpose());
+  return out;
+}
+
+void BallisticFilter::combine() {
+  std::array<bool, kMaxModes> all{};
+  for (int j = 0; j < modes_; ++j) all[static_cast<std::size_t>(j)] = true;
+  s_ = mixture(all);
 }
 
 BallisticState BallisticFilter::window_state() const {
   if (!imm()) return s_;
-  double total = 0.0;
-  bool all_gate = true;
+  std::array<bool, kMaxModes> gating{};
+  bool all_gate = true, any_gates = false;
   for (int j = 0; j < modes_; ++j) {
-    if (gates(j)) total += mu_[static_cast<std::size_t>(j)];
-    else all_gate = false;
+    gating[static_cast<std::size_t>(j)] = gates(j);
+    all_gate = all_gate && gates(j);
+    any_gates = any_gates || (gates(j) && mu_[static_cast<std::size_t>(j)] > 0.0);
   }
-  if (all_gate || !(total > 0.0)) return s_;
-  BallisticState w;
-  w.t_s = s_.t_s;
-  w.x.setZero();
-  for (int j = 0; j < modes_; ++j)
-    if (gates(j)) w.x += mu_[static_cast<std::size_t>(j)] / total * m_[static_cast<std::size_t>(j)].x;
-  w.P.setZero();
-  for (int j = 0; j < modes_; ++j) {
-    if (!gates(j)) continue;
-    const auto uj = static_cast<std::size_t>(j);
-    const Vec6 d = m_[uj].x - w.x;
-    w.P += mu_[uj] / total * (m_[uj].P + d * d.transpose());
-  }
-  w.P = 0.5 * (w.P + w.P.transpose());
-  return w;
+  return all_gate || !any_gates ? s_ : mixture(gating);
 }
 
 void BallisticFilter::weigh(const std::array<double, kMaxModes>& log_likelihood) {

@@ -339,6 +339,8 @@ class BallisticFilter {
   Eigen::Matrix<double, kMaxModes, kMaxModes> transitions(double dt) const;
   void mix(double dt);
   void combine();
+  /// The moment-matched mixture of the models marked included.
+  BallisticState mixture(const std::array<bool, kMaxModes>& included) const;
   /// Mode probabilities times the likelihoods (log), floored and normalised.
   void weigh(const std::array<double, kMaxModes>& log_likelihood);
   /// Whether mode j's validation region takes part in the gate.

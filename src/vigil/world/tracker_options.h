@@ -76,7 +76,9 @@ struct ChipOptions {
   /// A kick counts only if its fit determines the slide deceleration to
   /// this 1-sigma (m/s^2; filters/chip_fit.h, SlideFit), and then by the
   /// inverse of its variance: a slide seen for a frame or two leaves the
-  /// fit's chi2 flat over several m/s^2, and its minimum is noise.
+  /// fit's chi2 flat over several m/s^2, and its minimum is noise. (A
+  /// three-frame slide still reaches about 1.3 m/s^2 and counts, for
+  /// little: chip_stage_test's short kicks move the value by 0.05 at most.)
   double learn_slide_max_sigma_m_s2 = 2.0;
   /// Set the chip filter's horizontal deceleration in flight, and its
   /// process noise, from what this many hops of measured flights (a source
