@@ -435,24 +435,12 @@ std::optional<WindowRequest> StereoTracker::window_request(const Track& track, i
 void StereoTracker::wide_look(const ImageView& image, std::span<const WindowRequest> requests,
                               std::span<const std::optional<WindowRequest>> wide, std::vector<Window>& windows,
                               std::vector<WindowMeasurement>& measurements, FieldReport& report) const {
-  std::vector<WindowRequest> again;
-  std::vector<Window> placed;
   for (std::size_t i = 0; i < windows.size(); ++i) {
     const WindowMeasurement& m = measurements[i];
     if (!wide[i] || m.out_of_frame || m.verdict == WindowVerdict::kValid) continue;
-    // The other windows stay as they were placed, so that the overlap
-    // order and the excised rectangles are those of the wider window.
-    again.assign(requests.begin(), requests.end());
-    again[i] = *wide[i];
-    windows_.place_into(again, image.width, image.height, placed);
-    WindowMeasurement m2 = windows_.measure_one(image, placed[i]);
-    report.window_pixels += m2.moments.pixels_examined;
+    Look again = look_again(image, requests, i, *wide[i], report);
     ++report.wide_looks;
-    if (m2.verdict != WindowVerdict::kValid) continue;
-    // The record counts the measurement kept; the one it replaces was read too.
-    report.window_pixels += measurements[i].moments.pixels_examined - m2.moments.pixels_examined;
-    windows[i] = placed[i];
-    measurements[i] = m2;
+    if (again.measurement.verdict == WindowVerdict::kValid) keep_look(i, std::move(again), windows, measurements, report);
   }
 }
 
@@ -460,8 +448,6 @@ void StereoTracker::second_look(const ImageView& image, std::span<const WindowRe
                                 std::vector<Window>& windows, std::vector<WindowMeasurement>& measurements,
                                 FieldReport& report) const {
   const PixelRect frame{0, 0, image.width, image.height};
-  std::vector<WindowRequest> again;
-  std::vector<Window> placed;
   for (std::size_t i = 0; i < windows.size(); ++i) {
     const WindowMeasurement& m = measurements[i];
     if (m.out_of_frame || m.verdict != WindowVerdict::kTruncated) continue;
@@ -486,17 +472,15 @@ void StereoTracker::second_look(const ImageView& image, std::span<const WindowRe
     const double n = windows_.options().n_sigma;
     q.covariance_px2 = Eigen::Matrix2d::Identity() * (r * r / (n * n));
     q.consecutive_failures = 0;
-    again.assign(requests.begin(), requests.end());
-    again[i] = q;
-    windows_.place_into(again, image.width, image.height, placed);
-    WindowMeasurement m2 = windows_.measure_one(image, placed[i]);
-    report.window_pixels += m2.moments.pixels_examined;
+    Look again = look_again(image, requests, i, q, report);
     ++report.second_looks;
+    WindowMeasurement& m2 = again.measurement;
+    const Window& placed = again.window;
     if (cut_by_image) {
       // Cut by the image edge: looking again shows no more of it, but its
       // visible part and the predicted radius place its centre.
       if (m2.verdict != WindowVerdict::kTruncated) continue;
-      const auto ball = edge_cut_ball(m2.moments, placed[i].expected, placed[i].rect, frame,
+      const auto ball = edge_cut_ball(m2.moments, placed.expected, placed.rect, frame,
                                       windows_.options().ballness, o_.edge_cut_limits,
                                       windows_.options().centroid_noise);
       if (!ball) continue;
@@ -508,11 +492,31 @@ void StereoTracker::second_look(const ImageView& image, std::span<const WindowRe
     } else if (m2.verdict != WindowVerdict::kValid) {
       continue;
     }
-    // The record counts the measurement kept; the one it replaces was read too.
-    report.window_pixels += measurements[i].moments.pixels_examined - m2.moments.pixels_examined;
-    windows[i] = placed[i];
-    measurements[i] = m2;
+    keep_look(i, std::move(again), windows, measurements, report);
   }
+}
+
+StereoTracker::Look StereoTracker::look_again(const ImageView& image, std::span<const WindowRequest> requests,
+                                              std::size_t i, const WindowRequest& request,
+                                              FieldReport& report) const {
+  // The other windows stay as they were placed, so that the overlap order
+  // and the excised rectangles are those of the new window.
+  std::vector<WindowRequest> again(requests.begin(), requests.end());
+  again[i] = request;
+  std::vector<Window> placed;
+  windows_.place_into(again, image.width, image.height, placed);
+  Look look{placed[i], windows_.measure_one(image, placed[i])};
+  report.window_pixels += look.measurement.moments.pixels_examined;
+  return look;
+}
+
+void StereoTracker::keep_look(std::size_t i, Look look, std::vector<Window>& windows,
+                              std::vector<WindowMeasurement>& measurements, FieldReport& report) {
+  // The window record counts the measurement kept: the one it replaces was
+  // read too, and the new one is counted there instead of here.
+  report.window_pixels += measurements[i].moments.pixels_examined - look.measurement.moments.pixels_examined;
+  windows[i] = std::move(look.window);
+  measurements[i] = std::move(look.measurement);
 }
 
 void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowRecord* const> records,

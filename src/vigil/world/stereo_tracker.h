@@ -316,6 +316,17 @@ class StereoTracker {
   /// The window request for `track` in camera c from the prediction `s`;
   /// none when the ball is behind the camera.
   std::optional<WindowRequest> window_request(const Track& track, int c, const BallisticState& s) const;
+  /// Window i placed again for `request` (the others as they were) and
+  /// measured in the same image; its pixels are counted.
+  struct Look {
+    Window window;
+    WindowMeasurement measurement;
+  };
+  Look look_again(const ImageView& image, std::span<const WindowRequest> requests, std::size_t i,
+                  const WindowRequest& request, FieldReport& report) const;
+  /// The look replaces window i's first measurement.
+  static void keep_look(std::size_t i, Look look, std::vector<Window>& windows,
+                        std::vector<WindowMeasurement>& measurements, FieldReport& report);
   void wide_look(const ImageView& image, std::span<const WindowRequest> requests,
                  std::span<const std::optional<WindowRequest>> wide, std::vector<Window>& windows,
                  std::vector<WindowMeasurement>& measurements, FieldReport& report) const;
