@@ -27,6 +27,12 @@ std::string tracker_summary(const Tracker& t) {
                    c.chip_flights_aborted, cm.damping_z,
                    cm.damping_xy_first_hop,
                    cm.damping_xy_other_hops, ce.z_n, ce.xy_first_n, ce.xy_other_n);
+  const FlightDecelerationEstimate& fd = t.data().flight_decel;
+  s += fmt::format("flight braking: {:.3f} +- {:.3f} m/s^2 from {} hops fitted{}\n", fd.decel_m_s2(),
+                   fd.along.standard_error(), fd.hops(),
+                   fd.hops() >= t.options().chips.learn_flight_decel_after && t.options().chips.learn_flight_decel_after > 0
+                       ? " (in use)"
+                       : " (not yet in use)");
   const FieldWalls& w = t.data().walls;
   std::string faces;
   static constexpr const char* kWallNames[] = {"+x", "-x", "+y", "-y", "+x goal", "-x goal"};

@@ -95,7 +95,47 @@ bool linear_start(std::span<const GroundSighting> s, TimeS t0, const ChipFitOpti
   const Eigen::LDLT<Mat6> ldlt(A);
   if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return false;
   theta = ldlt.solve(b);
+  if (!theta.allFinite()) return false;
+  if (!(o.elevation_sigma_deg > 0.0)) return true;
+  // The elevation prior, linearised about this solve's horizontal velocity
+  // (or, when that is near zero, the way the sightings moved): v0_z =
+  // tan(elevation) (u . v0_xy), its sigma the angle's at a nominal speed.
+  Eigen::Vector2d u = theta.segment<2>(3);
+  if (u.norm() < 0.3 && s.size() >= 2) u = s.back().g_F_m - s.front().g_F_m;
+  if (u.norm() < 1e-9) return true;
+  u.normalize();
+  const double el = o.elevation_prior_deg * M_PI / 180.0, sel = o.elevation_sigma_deg * M_PI / 180.0;
+  const double speed = std::max(theta.segment<2>(3).norm(), 1.0);
+  Vec6 row = Vec6::Zero();
+  row(3) = -std::tan(el) * u.x();
+  row(4) = -std::tan(el) * u.y();
+  row(5) = 1.0;
+  const double sigma = speed * sel / (std::cos(el) * std::cos(el));
+  const double w = (o.measurement_sigma_m * o.measurement_sigma_m) / (sigma * sigma);
+  A.noalias() += w * row * row.transpose();
+  const Eigen::LDLT<Mat6> with_prior(A);
+  if (with_prior.info() != Eigen::Success) return false;
+  theta = with_prior.solve(b);
   return theta.allFinite();
+}
+
+// The elevation prior's term in a Gauss-Newton pass (chip_fit.h): residual
+// prior - atan2(vz, |v_xy|) in radians, and its gradient in theta.
+void add_elevation_prior(const Vec6& theta, const ChipFitOptions& o, Mat6& JtJ, Vec6& Jtr, double& chi2) {
+  if (!(o.elevation_sigma_deg > 0.0)) return;
+  const double vx = theta(3), vy = theta(4), vz = theta(5);
+  const double s = std::hypot(vx, vy), q = s * s + vz * vz;
+  if (s < 1e-6 || q < 1e-12) return;
+  const double sel = o.elevation_sigma_deg * M_PI / 180.0;
+  const double w = 1.0 / (sel * sel);
+  const double r = o.elevation_prior_deg * M_PI / 180.0 - std::atan2(vz, s);
+  Vec6 J = Vec6::Zero();
+  J(3) = -vz * vx / (s * q);
+  J(4) = -vz * vy / (s * q);
+  J(5) = s / q;
+  JtJ.noalias() += w * J * J.transpose();
+  Jtr += w * r * J;
+  chi2 += w * r * r;
 }
 
 }  // namespace
@@ -136,6 +176,7 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
       Jtr += w * r * priors[k].row;
       chi2 += w * r * r;
     }
+    add_elevation_prior(theta, o, JtJ, Jtr, chi2);
     fit.chi2 = chi2;
     if (it == o.gauss_newton_iterations) break;  // last pass: residual and JtJ at the solution
     const Eigen::LDLT<Mat6> ldlt(JtJ);
@@ -151,6 +192,80 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
   fit.v0_m_s = theta.tail<3>();
   fit.ok = fit.covariance.allFinite();
   return fit;
+}
+
+HopFit::Result fit_projected_hop(std::span<const GroundSighting> s, const ChipFitOptions& o, int min_sightings,
+                                 double min_span_s, double min_speed_m_s) {
+  HopFit::Result result;
+  if (static_cast<int>(s.size()) < std::max(min_sightings, 5)) return result;
+  TimeS t0 = s.front().t_s, t1 = s.front().t_s;
+  for (const GroundSighting& g : s) {
+    t0 = std::min(t0, g.t_s);
+    t1 = std::max(t1, g.t_s);
+  }
+  if (t1 - t0 < min_span_s) return result;
+  ChipFitOptions free = o;
+  free.launch.reset();
+  free.z0_prior_sigma_m = 0.0;
+  free.elevation_sigma_deg = 0.0;
+  const BallisticFit start = fit_ballistic(s, t0, free);
+  if (!start.ok || start.v0_m_s.head<2>().norm() < min_speed_m_s) return result;
+
+  using Mat7 = kalman::Mat<7>;
+  using Vec7 = kalman::Vec<7>;
+  Vec7 theta;
+  theta << start.p0_m, start.v0_m_s, 0.0;  // [p0, v0, a]
+  const double inv_var = 1.0 / (o.measurement_sigma_m * o.measurement_sigma_m);
+  Mat7 JtJ;
+  double chi2 = 0.0;
+  for (int it = 0; it <= o.gauss_newton_iterations + 2; ++it) {
+    JtJ.setZero();
+    Vec7 Jtr = Vec7::Zero();
+    chi2 = 0.0;
+    const Eigen::Vector2d v_xy = theta.segment<2>(3);
+    const double speed = v_xy.norm();
+    if (speed < 1e-6) return result;
+    const Eigen::Vector2d u = v_xy / speed;
+    const double a = theta(6);
+    // d(u)/d(v_xy): the braking turns with the velocity's direction.
+    const Eigen::Matrix2d du = (Eigen::Matrix2d::Identity() - u * u.transpose()) / speed;
+    for (const GroundSighting& g : s) {
+      const double tau = g.t_s - t0;
+      Eigen::Vector3d p = theta.head<3>() + theta.segment<3>(3) * tau;
+      p.head<2>() -= 0.5 * a * tau * tau * u;
+      p.z() -= 0.5 * o.gravity_m_s2 * tau * tau;
+      if (g.p_FC_m.z() - p.z() < 0.1) return result;
+      const Eigen::Vector2d r = g.g_F_m - ground_projection(p, g.p_FC_m, o.plane_z_m);
+      const Eigen::Matrix<double, 2, 3> Jp = ground_projection_jacobian(p, g.p_FC_m, o.plane_z_m);
+      Eigen::Matrix<double, 3, 7> dp = Eigen::Matrix<double, 3, 7>::Zero();
+      dp.block<3, 3>(0, 0).setIdentity();
+      dp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() * tau;
+      dp.block<2, 2>(0, 3) -= 0.5 * a * tau * tau * du;
+      dp.block<2, 1>(0, 6) = -0.5 * tau * tau * u;
+      const Eigen::Matrix<double, 2, 7> J = Jp * dp;
+      JtJ.noalias() += inv_var * J.transpose() * J;
+      Jtr.noalias() += inv_var * J.transpose() * r;
+      chi2 += inv_var * r.squaredNorm();
+    }
+    if (it == o.gauss_newton_iterations + 2) break;
+    const Eigen::LLT<Mat7> llt(JtJ);
+    if (llt.info() != Eigen::Success) return result;
+    const Vec7 step = llt.solve(Jtr);
+    if (!step.allFinite()) return result;
+    theta += step;
+  }
+  const Eigen::LLT<Mat7> llt(JtJ);
+  if (llt.info() != Eigen::Success) return result;
+  const Mat7 cov = llt.solve(Mat7::Identity());
+  const int dof = 2 * static_cast<int>(s.size()) - 7;
+  const double scale = std::max(1.0, chi2 / std::max(dof, 1));
+  const double var = cov(6, 6) * scale;
+  if (!std::isfinite(var) || !(var > 0.0) || !std::isfinite(theta(6))) return result;
+  result.ok = true;
+  result.decel_m_s2 = theta(6);
+  result.cross_accel_m_s2 = 0.0;
+  result.variance_m2_s4 = var;
+  return result;
 }
 
 FlatFit fit_flat(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
@@ -414,7 +529,8 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
   if (!d.ballistic.ok) return d;
   const double vz = d.ballistic.v0_m_s.z();
   const double vz_sigma = std::sqrt(std::max(d.ballistic.covariance(5, 5), 0.0));
-  const int dof = 2 * d.ballistic.n - 6 + (fit_options.launch ? 3 : (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0));
+  const int dof = 2 * d.ballistic.n - 6 + (fit_options.launch ? 3 : (fit_options.z0_prior_sigma_m > 0.0 ? 1 : 0)) +
+                  (fit_options.elevation_sigma_deg > 0.0 ? 1 : 0);
   const double apex = d.ballistic.p0_m.z() + vz * vz / (2.0 * fit_options.gravity_m_s2);
   const double vz_sigmas = kicked ? o.min_vz_sigmas_launched : o.min_vz_sigmas;
   const bool plausible = vz >= o.min_vz_m_s && vz >= vz_sigmas * vz_sigma && dof > 0 &&

@@ -24,6 +24,7 @@
 #pragma once
 
 #include "vigil/common/time.h"
+#include "vigil/filters/flight_deceleration.h"
 #include "vigil/filters/kalman.h"
 #include "vigil/measurements/field_geometry.h"
 
@@ -65,6 +66,16 @@ struct ChipFitOptions {
   double z0_prior_sigma_m = 0.1;
   /// When known, replaces the z0 prior.
   std::optional<LaunchPoint> launch;
+  /// A prior on the launch elevation, atan2(vz0, |v0_xy|), 1-sigma in
+  /// degrees; 0: none. One camera that a chip flies towards or away from
+  /// sees only a combination of the speed along its ray and the upward
+  /// speed for the first ~10 frames (both move the ground projection the
+  /// same way; only gravity's second-order terms tell them apart). Chip
+  /// kickers launch near a fixed angle (their mechanics: most near 45
+  /// degrees), so the angle splits the combination from the first frames;
+  /// the sightings take over as they accumulate.
+  double elevation_prior_deg = 0.0;
+  double elevation_sigma_deg = 0.0;
 };
 
 struct BallisticFit {
@@ -92,6 +103,20 @@ struct FlatFit {
 };
 
 BallisticFit fit_ballistic(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
+
+/// One hop's ground projections (a flight between two floor contacts, seen
+/// by cameras that report no heights) fitted by a parabola that also brakes
+/// horizontally: p_xy(t) = p0 + v0 tau - a u tau^2 / 2, u = v0_xy / |v0_xy|
+/// (grSim brakes a ball in the air at a constant 0.45 m/s^2, whatever its
+/// speed; real air drag is a tenth of that). Gauss-Newton in the seven
+/// unknowns from fit_ballistic's six (no launch or elevation prior: a hop
+/// after a bounce has neither). The result is what a measured hop's HopFit
+/// gives (flight_deceleration.h): a (positive when slowing), its variance
+/// from the fit (scaled up by chi2 per degree of freedom when worse than
+/// the noise), no cross term. Not ok when the hop is too short or slow to
+/// say anything, or one camera's view leaves the fit degenerate.
+HopFit::Result fit_projected_hop(std::span<const GroundSighting> sightings, const ChipFitOptions& o,
+                                 int min_sightings = 10, double min_span_s = 0.2, double min_speed_m_s = 0.5);
 FlatFit fit_flat(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
 
 /// The slide deceleration that best explains the sightings of a ball kicked

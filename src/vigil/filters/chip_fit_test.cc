@@ -752,5 +752,110 @@ TEST(ChipFit, KickedSlideFitFindsTheSlideUnderItsPrior) {
   EXPECT_GT(fit_kicked_slide(g, 1.0, model, o, 0.01).fit.chi2, 10.0);
 }
 
+// A hop that brakes horizontally at a constant rate along its velocity
+// (grSim's ball in the air), under gravity.
+struct BrakedHop {
+  Eigen::Vector3d p0, v0;
+  double decel = 0.45;
+  Eigen::Vector3d at(double tau) const {
+    const Eigen::Vector2d u = v0.head<2>().normalized();
+    Eigen::Vector3d p = p0 + v0 * tau;
+    p.head<2>() -= 0.5 * decel * tau * tau * u;
+    p.z() -= 0.5 * kG * tau * tau;
+    return p;
+  }
+  int frames() const { return static_cast<int>(2.0 * v0.z() / kG / kDt60); }  // until it lands
+};
+
+TEST(ChipFit, ProjectedHopFitRecoversTheBrakingExactlyWithoutNoise) {
+  const BrakedHop hop{{0.5, 0.3, kRadius}, {3.0, 1.0, 3.0}, 0.45};
+  const auto g = sightings(hop, 2.0, hop.frames(), {kCamA, kCamB}, 0.0, nullptr);
+  const HopFit::Result r = fit_projected_hop(g, ChipFitOptions{});
+  ASSERT_TRUE(r.ok);
+  EXPECT_NEAR(r.decel_m_s2, 0.45, 1e-4);
+  EXPECT_EQ(r.cross_accel_m_s2, 0.0);
+}
+
+// With 3 mm noise, over random hops seen by one camera or two: the fitted
+// braking scatters about the truth as its own sigma says, and two cameras
+// determine it better than one.
+TEST(ChipFit, ProjectedHopFitIsConsistentWithItsSigma) {
+  for (const int cameras : {1, 2}) {
+    double z2 = 0.0, z = 0.0, sigma = 0.0;
+    int n = 0;
+    for (int seed = 0; seed < 60; ++seed) {
+      std::mt19937 rng(21000 + seed);
+      std::uniform_real_distribution<double> pos(-2.0, 2.0), speed(1.5, 4.0), up(2.0, 3.5), dir(-3.14, 3.14);
+      const double s = speed(rng), a = dir(rng);
+      const BrakedHop hop{{pos(rng), pos(rng), kRadius}, {s * std::cos(a), s * std::sin(a), up(rng)}, 0.45};
+      const std::vector<Eigen::Vector3d> cams =
+          cameras == 2 ? std::vector<Eigen::Vector3d>{kCamA, kCamB} : std::vector<Eigen::Vector3d>{seed % 2 ? kCamA : kCamB};
+      const HopFit::Result r = fit_projected_hop(sightings(hop, 0.0, hop.frames(), cams, kSigma, &rng), ChipFitOptions{});
+      if (!r.ok) continue;
+      const double e = (r.decel_m_s2 - 0.45) / std::sqrt(r.variance_m2_s4);
+      z += e;
+      z2 += e * e;
+      sigma += std::sqrt(r.variance_m2_s4);
+      ++n;
+    }
+    std::printf("[projected hops, %d camera(s)] %d/60 fitted, mean z %.2f, rms z %.2f, mean sigma %.3f m/s^2\n",
+                cameras, n, z / n, std::sqrt(z2 / n), sigma / n);
+    EXPECT_GE(n, 55);
+    EXPECT_LT(std::abs(z / n), 0.5);
+    EXPECT_GT(std::sqrt(z2 / n), 0.6);
+    EXPECT_LT(std::sqrt(z2 / n), 1.5);
+    EXPECT_LT(sigma / n, cameras == 2 ? 0.1 : 0.4);
+  }
+}
+
+TEST(ChipFit, AProjectedHopTooShortOrTooSlowSaysNothing) {
+  const BrakedHop hop{{0.5, 0.3, kRadius}, {3.0, 1.0, 3.0}, 0.45};
+  EXPECT_FALSE(fit_projected_hop(sightings(hop, 0.0, 9, {kCamA}, 0.0, nullptr), ChipFitOptions{}).ok);  // 0.13 s
+  const BrakedHop up{{0.5, 0.3, kRadius}, {0.1, 0.0, 3.0}, 0.0};
+  EXPECT_FALSE(fit_projected_hop(sightings(up, 0.0, up.frames(), {kCamA}, 0.0, nullptr), ChipFitOptions{}).ok);
+}
+
+// One camera sees, for a chip's first frames, mostly a combination of the
+// speed along its ray and the upward speed. With a prior on the launch
+// elevation (45 +- 15 degrees) the fit of the first six frames after a kick
+// from a known point finds the upward speed about twice as well (median
+// error) as without, for chips launched anywhere between 30 and 60 degrees
+// in any direction. (Not every fit: along the ray a faster, higher launch
+// at the same angle projects nearly the same, and the prior does not bound
+// the speed. Measured: median 0.71 m/s against 1.40.)
+TEST(ChipFit, TheElevationPriorPinsDownAOneCameraChipEarly) {
+  std::vector<double> with_error, without_error;
+  for (int seed = 0; seed < 100; ++seed) {
+    std::mt19937 rng(22000 + seed);
+    std::uniform_real_distribution<double> speed(2.5, 5.0), elevation(30.0, 60.0), pos(-2.0, 2.0), dir(-3.14, 3.14);
+    const double s = speed(rng), el = elevation(rng) * std::numbers::pi / 180.0;
+    const Eigen::Vector2d from(pos(rng), pos(rng));
+    const double a = dir(rng);
+    const Eigen::Vector2d u(std::cos(a), std::sin(a));
+    const KickedChip c{chip({from.x(), from.y(), kRadius}, {s * std::cos(el) * u.x(), s * std::cos(el) * u.y(), s * std::sin(el)})};
+    const auto g = sightings(c, 0.0, 6, {kCamA}, kSigma, &rng);
+    ChipFitOptions o;
+    o.launch = c.launch();
+    const BallisticFit without = fit_ballistic(g, 0.0, o);
+    o.elevation_prior_deg = 45.0;
+    o.elevation_sigma_deg = 15.0;
+    const BallisticFit with = fit_ballistic(g, 0.0, o);
+    ASSERT_TRUE(with.ok);
+    if (!without.ok) continue;
+    const double vz = c.flight.v0.z() - kG * c.kick_lead_s;  // at the first sighting
+    with_error.push_back(std::abs(with.v0_m_s.z() - vz));
+    without_error.push_back(std::abs(without.v0_m_s.z() - vz));
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double m_with = median(with_error), m_without = median(without_error);
+  std::printf("[one camera, 6 frames] median vz error %.2f m/s with the elevation prior, %.2f without (%zu chips)\n",
+              m_with, m_without, with_error.size());
+  EXPECT_GE(with_error.size(), 90u);
+  EXPECT_LT(m_with, 0.6 * m_without);
+}
+
 }  // namespace
 }  // namespace vigil

@@ -51,10 +51,10 @@ HopFit::Result HopFit::result(int min_points, double min_speed_m_s) const {
   return r;
 }
 
-void FlightDecelerationEstimate::add(const HopFit::Result& r) {
+void FlightDecelerationEstimate::add(const HopFit::Result& r, bool has_cross) {
   if (!r.ok) return;
   along.add(r.decel_m_s2, r.variance_m2_s4);
-  cross.add(r.cross_accel_m_s2, r.variance_m2_s4);
+  if (has_cross) cross.add(r.cross_accel_m_s2, r.variance_m2_s4);
 }
 
 double FlightDecelerationEstimate::unmodelled_accel_sigma_m_s2() const {

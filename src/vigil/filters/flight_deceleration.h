@@ -51,7 +51,10 @@ struct FlightDecelerationEstimate {
   WeightedEstimate along;  // deceleration, m/s^2
   WeightedEstimate cross;  // acceleration across the motion, m/s^2
 
-  void add(const HopFit::Result& r);
+  /// A hop's fit. One without a cross term (a hop seen only as ground
+  /// projections: chip_fit.h, fit_projected_hop) teaches the deceleration
+  /// only.
+  void add(const HopFit::Result& r, bool has_cross = true);
   int hops() const { return along.count(); }
   double decel_m_s2() const { return along.mean(); }
   /// 1-sigma of the horizontal acceleration the learned model leaves

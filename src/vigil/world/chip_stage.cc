@@ -23,20 +23,40 @@ ChipFitOptions fit_options(const ChipContext& c) {
   f.gravity_m_s2 = c.o.chips.filter.gravity_m_s2;
   f.plane_z_m = c.o.contact.ball_radius_m;
   f.measurement_sigma_m = c.o.ball_filter.measurement_sigma_m;
+  f.elevation_prior_deg = c.o.chips.elevation_prior_deg;
+  f.elevation_sigma_deg = c.o.chips.elevation_sigma_deg;
   return f;
 }
 
 // A flight starts (or starts anew): no hop of it fitted yet.
 void start_hop_fits(FlightState& f) {
   f.hop_fit.clear();
+  f.hop_sightings.clear();
   f.hop_fit_hops = f.filter.hops();
 }
 
-// The current hop's measured centres are all in: their fit joins what the
-// hops show of the deceleration in flight.
+// The current hop's measured centres, or its ground projections, are all
+// in: their fit joins what the hops show of the deceleration in flight.
 void close_hop(const ChipContext& c, FlightState& f) {
   c.d.flight_decel.add(f.hop_fit.result());
+  const HopSightings& h = f.hop_sightings;
+  if (h.n > 0) {
+    std::array<GroundSighting, HopSightings::kCapacity> s;
+    for (int k = 0; k < h.n; ++k) {
+      const ChipWatch::Entry& e = h.entries[k];
+      s[k] = GroundSighting{e.t_s, Eigen::Vector2d(e.x_m, e.y_m), c.cameras.centre(e.camera_slot)};
+    }
+    c.d.flight_decel.add(fit_projected_hop(std::span(s.data(), h.n), fit_options(c)), /*has_cross=*/false);
+  }
   start_hop_fits(f);
+}
+
+// A ground projection the flight took feeds the fit of its hop, as
+// fit_hop does for measured centres.
+void fit_projected(const ChipContext& c, FlightState& f, const BallSighting& s) {
+  if (c.o.chips.learn_flight_decel_after <= 0) return;
+  if (f.filter.hops() != f.hop_fit_hops) close_hop(c, f);
+  f.hop_sightings.add(c.step.t_s, s.p_F_m, s.camera_slot);
 }
 
 // A measured centre of a flying ball feeds the fit of its hop; the first
@@ -260,6 +280,7 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
         fit_hop(c, f, c.step.t_s, Eigen::Vector3d(s.p_F_m.x(), s.p_F_m.y(), s.z_m));
       } else if (best >= 0) {
         f.filter.update(centre, best_in);
+        fit_projected(c, f, c.step.ball_sightings[best]);
       } else {
         continue;
       }

@@ -175,6 +175,100 @@ TEST(ChipStage, AFlightHitInTheAirStartsAgainFromTheMeasuredCentre) {
   EXPECT_LT(last_error, 0.005);
 }
 
+// A hop longer than HopSightings holds is thinned by whole frames: every
+// kept frame has both cameras' sightings, and they still span the hop.
+TEST(ChipStage, HopSightingsThinWholeFramesAndSpanTheHop) {
+  HopSightings h;
+  for (int frame = 0; frame < 100; ++frame)
+    for (int cam = 0; cam < 2; ++cam) h.add(frame / 60.0, Eigen::Vector2d(frame, cam), cam);
+  ASSERT_LE(h.n, HopSightings::kCapacity);
+  EXPECT_GE(h.n, HopSightings::kCapacity / 2);
+  ASSERT_EQ(h.n % 2, 0);
+  for (int k = 0; k < h.n; k += 2) {
+    EXPECT_EQ(h.entries[k].t_s, h.entries[k + 1].t_s);
+    EXPECT_EQ(h.entries[k].camera_slot, 0);
+    EXPECT_EQ(h.entries[k + 1].camera_slot, 1);
+  }
+  EXPECT_EQ(h.entries[0].t_s, 0.0);
+  EXPECT_GE(h.entries[h.n - 1].t_s, 96 / 60.0);
+}
+
+// Chips seen by two cameras that report no heights, braking in the air at
+// 0.45 m/s^2 as grSim's do: each flight is followed from its true launch
+// state by the chip stage (predict_flight, associate_flights) through its
+// first bounce; each first hop, closed by the first sighting after the
+// bounce, is fitted from its ground projections. After three hops the chip
+// filter brakes at what they show.
+TEST(ChipStage, FlightsSeenAsGroundProjectionsTeachTheBrakingInFlight) {
+  TrackerOptions o;
+  CameraRegistry cameras;
+  FieldGeometry geometry;
+  geometry.cameras.emplace_back(0, Eigen::Vector3d(3.0, 2.25, 4.0), std::nullopt);
+  geometry.cameras.emplace_back(1, Eigen::Vector3d(-3.0, 2.25, 4.0), std::nullopt);
+  cameras.set_calibration(geometry);
+  TrackerData d;
+  const double r = o.contact.ball_radius_m, g = o.chips.filter.gravity_m_s2, decel = 0.45;
+  EXPECT_EQ(flight_filter_options(o, d).horizontal_decel_m_s2, 0.0);
+  const Eigen::Vector3d launches[4][2] = {{{-1.0, 1.0, 0.0}, {3.0, 0.5, 3.0}},
+                                          {{1.0, 2.0, 0.0}, {-2.5, 1.0, 2.5}},
+                                          {{0.0, 3.0, 0.0}, {1.0, -3.0, 3.2}},
+                                          {{-2.0, 2.5, 0.0}, {3.5, -1.0, 2.8}}};
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  TimeS t0 = 0.0;
+  for (const auto& launch : launches) {
+    // The truth: braked parabola to the floor, one bounce (the chip model's
+    // damping), braked again.
+    const Eigen::Vector3d p0(launch[0].x(), launch[0].y(), r), v0 = launch[1];
+    const double t_land = 2.0 * v0.z() / g;
+    auto hop = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v, double tau) {
+      Eigen::Vector3d q = p + v * tau;
+      q.head<2>() -= 0.5 * decel * tau * tau * v.head<2>().normalized();
+      q.z() -= 0.5 * g * tau * tau;
+      return q;
+    };
+    Eigen::Vector3d p1 = hop(p0, v0, t_land);
+    p1.z() = r;
+    const Eigen::Vector2d v_xy = v0.head<2>() - decel * t_land * v0.head<2>().normalized();
+    const Eigen::Vector3d v1(v_xy.x() * d.chip_model.damping_xy_first_hop, v_xy.y() * d.chip_model.damping_xy_first_hop,
+                             v0.z() * d.chip_model.damping_z);
+    auto truth = [&](double tau) { return tau <= t_land ? hop(p0, v0, tau) : hop(p1, v1, tau - t_land); };
+
+    BallSlot& slot = d.balls[0];
+    slot = BallSlot{};
+    slot.active = true;
+    ChipFilter::Vec6 x;
+    x << p0, v0;
+    slot.flight.active = true;
+    slot.flight.filter.init_state(x, ChipFilter::Mat6::Identity() * 1e-4, t0, r);
+    const int frames = static_cast<int>((t_land + 0.1) * 60.0);
+    for (int k = 1; k <= frames; ++k) {
+      const TimeS tau = k / 60.0;
+      const Eigen::Vector3d p = truth(tau);
+      JoinedStep step;
+      step.t_s = t0 + tau;
+      step.camera_mask = 3u;
+      for (int cam = 0; cam < 2; ++cam) {
+        const Eigen::Vector2d seen =
+            ground_projection(p, cameras.centre(cam), r) + Eigen::Vector2d(noise(rng), noise(rng));
+        step.balls.push_back(JoinedBall{seen, o.cameras.max_confidence, std::numeric_limits<double>::quiet_NaN(), 1u << cam});
+        step.ball_sightings.push_back(BallSighting{seen, cam, cam, std::numeric_limits<double>::quiet_NaN()});
+      }
+      const ChipContext c{o, cameras, step, d, {}};
+      if (!predict_flight(c, slot)) break;
+      std::array<bool, 2> claimed{};
+      associate_flights(c, claimed);
+      ASSERT_TRUE(slot.flight.active) << "lost in the air at frame " << k;
+    }
+    t0 += 10.0;
+  }
+  std::printf("[projected flights] %d hops: braking %.3f +- %.3f m/s^2 (truth %.2f)\n", d.flight_decel.hops(),
+              d.flight_decel.decel_m_s2(), d.flight_decel.along.standard_error(), decel);
+  EXPECT_EQ(d.flight_decel.hops(), 4);
+  EXPECT_NEAR(d.flight_decel.decel_m_s2(), decel, 0.05);
+  EXPECT_NEAR(flight_filter_options(o, d).horizontal_decel_m_s2, d.flight_decel.decel_m_s2(), 1e-12);
+}
+
 }  // namespace
 }  // namespace vigil
 

@@ -73,6 +73,46 @@ struct KickWatch {
   ChipWatch watch;
 };
 
+/// The ground projections a flying ball was followed by in its current hop,
+/// for fit_projected_hop (filters/chip_fit.h) when the hop ends. Constant
+/// size: a long hop is thinned to every other frame when it fills (all of a
+/// frame's cameras kept: one camera alone determines the braking ten times
+/// worse than two), so that the sightings still span the whole hop.
+struct HopSightings {
+  static constexpr int kCapacity = 64;  // a 0.5 s hop seen by two cameras at 60 Hz
+  std::array<ChipWatch::Entry, kCapacity> entries{};
+  int n = 0;
+  int stride = 1;   // frames: every stride-th frame is kept
+  int frames = 0;   // frames offered since the hop began
+  TimeS t_last_s = -1e300;
+
+  void add(TimeS t, const Eigen::Vector2d& p, int camera_slot) {
+    if (t != t_last_s) {
+      ++frames;
+      t_last_s = t;
+    }
+    if ((frames - 1) % stride != 0) return;
+    if (n == kCapacity) {
+      // Keep the frames at even multiples of the stride (entries are in time order).
+      int kept = 0, frame = -1;
+      TimeS t_prev = -1e300;
+      for (int k = 0; k < n; ++k) {
+        if (entries[k].t_s != t_prev) {
+          ++frame;
+          t_prev = entries[k].t_s;
+        }
+        if (frame % 2 == 0) entries[kept++] = entries[k];
+      }
+      n = kept;
+      stride *= 2;
+      if ((frames - 1) % stride != 0) return;
+      if (n == kCapacity) return;  // one frame filled it (more cameras than room): keep what is there
+    }
+    entries[n++] = ChipWatch::Entry{t, static_cast<float>(p.x()), static_cast<float>(p.y()), camera_slot};
+  }
+  void clear() { *this = HopSightings{}; }
+};
+
 /// A ball in the air, followed by the chip filter until it rolls again.
 struct FlightState {
   bool active = false;
@@ -85,6 +125,7 @@ struct FlightState {
   bool hop_measured = false; // its bounce has fed the damping estimate
   HopFit hop_fit;            // measured centres of the current hop
   int hop_fit_hops = 0;      // the hop they belong to (filter.hops() then)
+  HopSightings hop_sightings;  // ground projections of the same hop
 };
 
 /// What the chip filter's bounces show of the floor: damping measured as

@@ -81,10 +81,13 @@ struct ChipOptions {
   /// little: chip_stage_test's short kicks move the value by 0.05 at most.)
   double learn_slide_max_sigma_m_s2 = 2.0;
   /// Set the chip filter's horizontal deceleration in flight, and its
-  /// process noise, from what this many hops of measured flights (a source
-  /// that reports heights) show, 0: never (filters/flight_deceleration.h).
-  /// Each hop counts by how well it determines the value; the process noise
-  /// becomes what the hops leave unexplained, never more than
+  /// process noise, from what this many hops show, 0: never
+  /// (filters/flight_deceleration.h): hops of measured flights (a source
+  /// that reports heights), and hops followed by ground projections alone
+  /// (filters/chip_fit.h, fit_projected_hop: chips_proj learns 0.53 +- 0.13
+  /// m/s^2 from 22 hops, truth 0.45, and goes 36.36 -> 29.25 mm). Each hop
+  /// counts by how well it determines the value; the process noise becomes
+  /// what the hops leave unexplained, never more than
   /// chips.filter.accel_sigma_m_s2.
   int learn_flight_decel_after = 3;
   /// A chip that has hopped to rest on the floor rolls when the rolling
@@ -98,6 +101,14 @@ struct ChipOptions {
   /// and the wrong slide happened to trip the manoeuvre re-update there; off
   /// by default until robot-driven contacts are modelled.)
   bool landed_ball_rolls = false;
+  /// A prior on a chip's launch elevation (filters/chip_fit.h,
+  /// ChipFitOptions): mean and 1-sigma, degrees; sigma 0: none. Wide: the
+  /// captures' chips leave at 27 to 55 degrees, the simulator's at 29 to 57.
+  /// (15: chips_proj 29.25 -> 27.37 mm; the simulated chips scenario, seeds
+  /// 7 / 3 / 11: 30.43 -> 30.45, 13.27 -> 13.33, 40.37 -> 37.08 mm. 10
+  /// helps chips_proj more, 26.47, but costs seed 7 1.3 mm.)
+  double elevation_prior_deg = 45.0;
+  double elevation_sigma_deg = 15.0;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
@@ -106,10 +117,11 @@ struct ChipOptions {
   /// first one's kick watch (its launch point), the second becoming an
   /// anchor of it: the rolling filter chasing a chip's ground projection
   /// sees a kick there within a few frames. 0: every kick starts its own
-  /// watch. (0.25: chips_proj 37.38 -> 36.35 mm; off by default, as it
-  /// moves the simulated match's learned slide deceleration, which some
-  /// kicks leave undetermined: 65.20 -> 65.26 mm.)
-  double keep_first_kick_s = 0.0;
+  /// watch. (0.25 against 0, with the projected hops' braking learned:
+  /// chips_proj 33.52 -> 29.25 mm; the simulated match 65.20 -> 65.18. It
+  /// was off while slides learned from kicks that hardly determine them
+  /// moved the match's slide deceleration.)
+  double keep_first_kick_s = 0.25;
   /// The chip test of a hypothesis' own sightings since an anchor (a kick,
   /// a bounce off a robot) passes its parabola through where the ball was
   /// last seen before it, if within chips.detect.max_launch_gap_s: one
@@ -192,6 +204,8 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.learn_slide_max_sigma_m_s2", o.chips.learn_slide_max_sigma_m_s2);
   v("chips.learn_flight_decel_after", o.chips.learn_flight_decel_after);
   v("chips.landed_ball_rolls", o.chips.landed_ball_rolls);
+  v("chips.elevation_prior_deg", o.chips.elevation_prior_deg);
+  v("chips.elevation_sigma_deg", o.chips.elevation_sigma_deg);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
   v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);
