@@ -11,16 +11,30 @@
 
 namespace vigil {
 
+namespace {
+
+// The launch direction in the plane (braking acts against it); zero when
+// the ball goes straight up.
+Eigen::Vector2d heading_of(const Eigen::Vector3d& v0) {
+  const double s = v0.head<2>().norm();
+  return s > 1e-9 ? Eigen::Vector2d(v0.head<2>() / s) : Eigen::Vector2d::Zero();
+}
+
+}  // namespace
+
 Eigen::Vector3d BallisticFit::position_at(TimeS t, double gravity_m_s2) const {
   const double tau = t - t0_s;
   Eigen::Vector3d p = p0_m + v0_m_s * tau;
+  p.head<2>() -= 0.5 * horizontal_decel_m_s2 * tau * tau * heading_of(v0_m_s);
   p.z() -= 0.5 * gravity_m_s2 * tau * tau;
   return p;
 }
 
 Eigen::Vector3d BallisticFit::velocity_at(TimeS t, double gravity_m_s2) const {
+  const double tau = t - t0_s;
   Eigen::Vector3d v = v0_m_s;
-  v.z() -= gravity_m_s2 * (t - t0_s);
+  v.head<2>() -= horizontal_decel_m_s2 * tau * heading_of(v0_m_s);
+  v.z() -= gravity_m_s2 * tau;
   return v;
 }
 
@@ -154,15 +168,25 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
     JtJ.setZero();
     Vec6 Jtr = Vec6::Zero();
     double chi2 = 0.0;
+    // The braking (if any) acts against the launch direction, which turns
+    // with v0: d(u)/d(v0_xy) = (I - u u^T) / |v0_xy|.
+    const double a = o.horizontal_decel_m_s2;
+    const double speed = theta.segment<2>(3).norm();
+    const Eigen::Vector2d u = heading_of(theta.tail<3>());
+    const Eigen::Matrix2d du =
+        speed > 1e-9 ? Eigen::Matrix2d((Eigen::Matrix2d::Identity() - u * u.transpose()) / speed) : Eigen::Matrix2d::Zero();
     for (const GroundSighting& g : s) {
       const double tau = g.t_s - t0_s;
       Eigen::Vector3d p = theta.head<3>() + theta.tail<3>() * tau;
+      p.head<2>() -= 0.5 * a * tau * tau * u;
       p.z() -= 0.5 * o.gravity_m_s2 * tau * tau;
       if (g.p_FC_m.z() - p.z() < 0.1) return fit;  // at or above a camera: nonsense
       const Eigen::Vector2d r = g.g_F_m - ground_projection(p, g.p_FC_m, o.plane_z_m);
       const Eigen::Matrix<double, 2, 3> Jp = ground_projection_jacobian(p, g.p_FC_m, o.plane_z_m);
+      Eigen::Matrix3d dv = Eigen::Matrix3d::Identity() * tau;
+      dv.topLeftCorner<2, 2>() -= 0.5 * a * tau * tau * du;
       Eigen::Matrix<double, 2, 6> J;
-      J << Jp, Jp * tau;
+      J << Jp, Jp * dv;
       JtJ.noalias() += inv_var * J.transpose() * J;
       Jtr.noalias() += inv_var * J.transpose() * r;
       chi2 += inv_var * r.squaredNorm();
@@ -190,6 +214,7 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
   fit.covariance = ldlt.solve(Mat6::Identity());
   fit.p0_m = theta.head<3>();
   fit.v0_m_s = theta.tail<3>();
+  fit.horizontal_decel_m_s2 = o.horizontal_decel_m_s2;
   fit.ok = fit.covariance.allFinite();
   return fit;
 }
@@ -208,6 +233,7 @@ HopFit::Result fit_projected_hop(std::span<const GroundSighting> s, const ChipFi
   free.launch.reset();
   free.z0_prior_sigma_m = 0.0;
   free.elevation_sigma_deg = 0.0;
+  free.horizontal_decel_m_s2 = 0.0;
   const BallisticFit start = fit_ballistic(s, t0, free);
   if (!start.ok || start.v0_m_s.head<2>().norm() < min_speed_m_s) return result;
 

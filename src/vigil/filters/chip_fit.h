@@ -76,6 +76,10 @@ struct ChipFitOptions {
   /// the sightings take over as they accumulate.
   double elevation_prior_deg = 0.0;
   double elevation_sigma_deg = 0.0;
+  /// The ball brakes horizontally in the air at this constant rate along
+  /// its launch direction (chip_filter.h, ChipFilterOptions); fit_ballistic
+  /// fits the parabola with it (its linear start without).
+  double horizontal_decel_m_s2 = 0.0;
 };
 
 struct BallisticFit {
@@ -86,6 +90,7 @@ struct BallisticFit {
   kalman::Mat<6> covariance = kalman::Mat<6>::Zero();  // of [p0, v0]
   double chi2 = 0.0;  // sum of squared residuals / sigma^2
   int n = 0;
+  double horizontal_decel_m_s2 = 0.0;  // the braking it was fitted with
 
   /// Position and velocity at t on the fitted parabola (no bounce).
   Eigen::Vector3d position_at(TimeS t, double gravity_m_s2) const;

@@ -767,6 +767,27 @@ struct BrakedHop {
   int frames() const { return static_cast<int>(2.0 * v0.z() / kG / kDt60); }  // until it lands
 };
 
+// A braked hop, fitted with the braking it has, is recovered exactly (and
+// position_at / velocity_at follow it); fitted as a free parabola, it
+// misses by centimetres by the end of the hop.
+TEST(ChipFit, BallisticFitWithTheBrakingRecoversABrakedHopExactly) {
+  const BrakedHop hop{{0.5, 0.3, kRadius}, {3.0, 1.0, 3.0}, 0.45};
+  const auto g = sightings(hop, 2.0, hop.frames(), {kCamA}, 0.0, nullptr);
+  ChipFitOptions o;
+  o.horizontal_decel_m_s2 = 0.45;
+  const BallisticFit f = fit_ballistic(g, 2.0, o);
+  ASSERT_TRUE(f.ok);
+  EXPECT_NEAR((f.p0_m - hop.p0).norm(), 0.0, 1e-5);
+  EXPECT_NEAR((f.v0_m_s - hop.v0).norm(), 0.0, 1e-4);
+  const double tau = hop.frames() * kDt60;
+  EXPECT_NEAR((f.position_at(2.0 + tau, kG) - hop.at(tau)).norm(), 0.0, 1e-4);
+  const Eigen::Vector2d v_xy = hop.v0.head<2>() - 0.45 * tau * hop.v0.head<2>().normalized();
+  EXPECT_NEAR((f.velocity_at(2.0 + tau, kG).head<2>() - v_xy).norm(), 0.0, 1e-4);
+  const BallisticFit free = fit_ballistic(g, 2.0, ChipFitOptions{});
+  ASSERT_TRUE(free.ok);
+  EXPECT_GT((free.position_at(2.0 + tau, kG) - hop.at(tau)).norm(), 0.01);
+}
+
 TEST(ChipFit, ProjectedHopFitRecoversTheBrakingExactlyWithoutNoise) {
   const BrakedHop hop{{0.5, 0.3, kRadius}, {3.0, 1.0, 3.0}, 0.45};
   const auto g = sightings(hop, 2.0, hop.frames(), {kCamA, kCamB}, 0.0, nullptr);

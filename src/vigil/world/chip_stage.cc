@@ -25,6 +25,7 @@ ChipFitOptions fit_options(const ChipContext& c) {
   f.measurement_sigma_m = c.o.ball_filter.measurement_sigma_m;
   f.elevation_prior_deg = c.o.chips.elevation_prior_deg;
   f.elevation_sigma_deg = c.o.chips.elevation_sigma_deg;
+  f.horizontal_decel_m_s2 = flight_filter_options(c.o, c.d).horizontal_decel_m_s2;
   return f;
 }
 
@@ -40,7 +41,7 @@ void start_hop_fits(FlightState& f) {
 void close_hop(const ChipContext& c, FlightState& f) {
   c.d.flight_decel.add(f.hop_fit.result());
   const HopSightings& h = f.hop_sightings;
-  if (h.n > 0) {
+  if (h.n > 0 && c.o.chips.learn_flight_decel_after > 0) {
     std::array<GroundSighting, HopSightings::kCapacity> s;
     for (int k = 0; k < h.n; ++k) {
       const ChipWatch::Entry& e = h.entries[k];
@@ -54,7 +55,6 @@ void close_hop(const ChipContext& c, FlightState& f) {
 // A ground projection the flight took feeds the fit of its hop, as
 // fit_hop does for measured centres.
 void fit_projected(const ChipContext& c, FlightState& f, const BallSighting& s) {
-  if (c.o.chips.learn_flight_decel_after <= 0) return;
   if (f.filter.hops() != f.hop_fit_hops) close_hop(c, f);
   f.hop_sightings.add(c.step.t_s, s.p_F_m, s.camera_slot);
 }
@@ -99,10 +99,20 @@ double sighting_weight(const ChipContext& c, const BallSighting& s) {
   return c.cameras.duty_confidence(s.camera_slot, s.p_F_m, c.step.t_s) / c.cameras.options().max_confidence;
 }
 
-void take_off(const ChipContext& c, BallSlot& slot, const BallisticFit& fit, TimeS t_kick) {
+// sightings: those the chip was recognised from, its first hop's so far
+// (they join the hop's braking fit).
+void take_off(const ChipContext& c, BallSlot& slot, const BallisticFit& fit, TimeS t_kick,
+              std::span<const GroundSighting> sightings) {
   slot.flight.active = true;
   slot.flight.filter.init(fit, c.step.t_s, c.o.contact.ball_radius_m, c.d.chip_model, flight_filter_options(c.o, c.d));
   start_hop_fits(slot.flight);
+  // Sightings carry the camera centre; the hop keeps the camera: find it.
+  for (const GroundSighting& g : sightings)
+    for (int cam = 0; cam < kMaxCameras; ++cam)
+      if (c.cameras.centre(cam) == g.p_FC_m) {
+        slot.flight.hop_sightings.add(g.t_s, g.g_F_m, cam);
+        break;
+      }
   slot.flight.t_kick_s = t_kick;
   slot.flight.missed_frames = 0;
   slot.flight.seen_this_step = true;
@@ -378,7 +388,7 @@ void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
     if (c.o.chips.launch_from_anchor) fit.launch = launch_before(w, t0, c.o.chips.detect.max_launch_gap_s);
     const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
     if (!decision.chip) continue;
-    take_off(c, slot, decision.ballistic, t0);
+    take_off(c, slot, decision.ballistic, t0, std::span(sightings.data(), m));
     w.clear();
     return;
   }
@@ -538,7 +548,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   k.active = false;
   if (!kicked || kicked->flight.active) return;  // gone, or another watch saw it first
   if (on_robot(c, *kicked)) return;
-  take_off(c, *kicked, decision.ballistic, k.watch.anchors[k.watch.n_anchors - 1]);
+  take_off(c, *kicked, decision.ballistic, k.watch.anchors[k.watch.n_anchors - 1], std::span(sightings.data(), m));
   kicked->seen_this_step = true;
 }
 
