@@ -216,8 +216,12 @@ struct ChipDetectOptions {
   double min_vz_m_s = 1.0;
   double min_vz_sigmas = 4.0;      // vz0 this many standard deviations above zero
   /// chi2(flat) - chi2(ballistic): the parabola must explain the sightings
-  /// this much better (both fits have six unknowns).
-  double min_chi2_gain = 25.0;
+  /// this much better (both fits have six unknowns). 15 (was 25): chips_proj
+  /// 25.78 -> 23.16 mm, the simulated chips over seeds 3 5 7 9 11 13 4 %
+  /// less squared error, no false chip in the tests' floor balls or the
+  /// match; 10 lets a burst of false balls fly and take over
+  /// (Tracker.FalseBallBurstsNeverTakeOverWhileTheBallIsSeen).
+  double min_chi2_gain = 15.0;
   /// ... and be consistent with the measurement noise itself.
   double max_chi2_per_dof = 4.0;
   /// No chip kick in the league goes higher (the fit of an ambiguous ray
