@@ -10,6 +10,7 @@ namespace {
 struct Run {
   int y = 0, x0 = 0, x1 = 0;
   int parent = 0;  // union-find over run indices
+  std::uint8_t peak = 0;  // its brightest pixel
 };
 
 int find_root(std::vector<Run>& runs, int i) {
@@ -48,7 +49,8 @@ PixelRect trimmed_off(PixelRect r, const PixelRect& keep) {
 }  // namespace
 
 std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect, std::uint8_t threshold,
-                                   std::span<const PixelRect> excised, int halo_px, long max_pixels) {
+                                   std::span<const PixelRect> excised, int halo_px, long max_pixels,
+                                   std::uint8_t min_peak, bool exact_beside) {
   std::vector<PixelRect> out;
   if (image.empty()) return out;
   const PixelRect c = rect.intersect(PixelRect{0, 0, image.width, image.height});
@@ -75,7 +77,7 @@ std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect
       Run r;
       r.y = y;
       r.x0 = x;
-      while (x < c.x1 && bright[static_cast<std::size_t>(x - c.x0)]) ++x;
+      while (x < c.x1 && bright[static_cast<std::size_t>(x - c.x0)]) r.peak = std::max(r.peak, row[x++]);
       r.x1 = x;
       r.parent = static_cast<int>(runs.size());
       runs.push_back(r);
@@ -93,6 +95,7 @@ std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect
   struct Component {
     PixelRect box;
     long pixels = 0;
+    std::uint8_t peak = 0;
   };
   std::vector<int> component_of(runs.size(), -1);
   std::vector<Component> comps;
@@ -105,6 +108,7 @@ std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect
     }
     Component& k = comps[static_cast<std::size_t>(id)];
     k.pixels += runs[i].x1 - runs[i].x0;
+    k.peak = std::max(k.peak, runs[i].peak);
     k.box.x0 = std::min(k.box.x0, runs[i].x0);
     k.box.x1 = std::max(k.box.x1, runs[i].x1);
     k.box.y1 = std::max(k.box.y1, runs[i].y + 1);
@@ -114,8 +118,27 @@ std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect
                                         [](const Component& a, const Component& b) { return a.pixels < b.pixels; });
   const PixelRect ball = grown(largest->box, halo_px);
   for (auto it = comps.begin(); it != comps.end(); ++it) {
-    if (it == largest) continue;
-    const PixelRect r = trimmed_off(grown(it->box, halo_px), ball);
+    if (it == largest || it->peak < min_peak) continue;
+    const PixelRect g = grown(it->box, halo_px);
+    if (exact_beside && !g.intersect(ball).empty()) {
+      // Beside the ball, within its box on one axis: a box cut back off the
+      // ball's leaves most of the neighbour (a speck off the ball's corner),
+      // and its ring then meets the ball, which reads as cut. The runs are
+      // apart from the ball's at this threshold.
+      const int id = static_cast<int>(it - comps.begin());
+      const std::size_t first = out.size();
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        if (component_of[static_cast<std::size_t>(find_root(runs, static_cast<int>(i)))] != id) continue;
+        const Run& r = runs[i];
+        const auto strip = std::find_if(out.begin() + static_cast<long>(first), out.end(), [&](const PixelRect& o) {
+          return o.x0 == r.x0 && o.x1 == r.x1 && o.y1 == r.y;
+        });
+        if (strip != out.end()) strip->y1 = r.y + 1;
+        else out.push_back(PixelRect{r.x0, r.y, r.x1, r.y + 1});
+      }
+      continue;
+    }
+    const PixelRect r = trimmed_off(g, ball);
     if (!r.empty()) out.push_back(r);
   }
   return out;

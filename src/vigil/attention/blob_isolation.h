@@ -13,9 +13,16 @@
 // window manager labels at the support threshold: a neighbour that touches
 // the ball there, if only through its dim rim, is one component with it and
 // is left to the ballness test, as in the paper. (Labelling at the bright
-// threshold separates such specks, but also cuts a ball's own dim,
+// threshold instead separates such specks, but also cuts a ball's own dim,
 // blurred ends from it: on the five-ball render the estimate's RMSE rose
-// from 0.58 to 1.06 mm.)
+// from 0.58 to 1.06 mm.) When the support level finds the ball alone, the
+// window manager labels once more at the bright threshold
+// (WindowOptions::bright_isolation) and excises only bright neighbours
+// (min_peak) as their own runs (exact_beside): a speck whose dim rim
+// touches the ball's is then apart from it, while the ball's own dim ends
+// are never bright and never excised, and a rectangle beside the ball that
+// holds none of the ball's pixels does not mark the ball as cut by an
+// excision (BlobMoments::touches_excised).
 
 #include <cstdint>
 #include <span>
@@ -34,8 +41,14 @@ namespace vigil {
 /// not reach into the largest's box grown by as much. A component within
 /// the largest's box on both axes is not returned. Empty when `rect` holds
 /// fewer than two components, or more than `max_pixels` pixels.
+/// Components whose brightest pixel is below `min_peak` are not returned.
+/// `exact_beside`: a component whose (grown) box overlaps the largest's is
+/// returned as its own runs instead (one rectangle per run of pixels >=
+/// threshold, vertical strips of equal runs merged; the halo is not
+/// added): all of it, and none of the largest's pixels.
 std::vector<PixelRect> other_blobs(const ImageView& image, const PixelRect& rect, std::uint8_t threshold,
                                    std::span<const PixelRect> excised = {}, int halo_px = 0,
-                                   long max_pixels = 1 << 16);
+                                   long max_pixels = 1 << 16, std::uint8_t min_peak = 0,
+                                   bool exact_beside = false);
 
 }  // namespace vigil

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "vigil/attention/test_scene.h"
@@ -78,6 +79,39 @@ TEST(OtherBlobs, ASpeckTouchingTheBallOnlyThroughItsDimRimIsApart) {
   EXPECT_EQ(bright[0].y1, 43);
   // At the dim level the two are one blob.
   EXPECT_TRUE(other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 50, {}, 1).empty());
+}
+
+TEST(OtherBlobs, ANeighbourOffTheBallsCornerIsReturnedAsItsOwnRunsAndDimOnesStay) {
+  // A speck off the ball's lower right, inside the ball's box on both axes'
+  // ranges in part: cut back, its box would lose most of it.
+  TestImage img(80, 80);
+  attention_testing::paint_disc(img, 40.0, 40.0, 10.0, 200);  // box x, y 30..50
+  attention_testing::paint_rect(img, PixelRect{49, 48, 53, 52}, 200);  // the speck, apart at any corner
+  attention_testing::paint_rect(img, PixelRect{20, 60, 23, 62}, 60);   // a dim one, off the ball's box
+  ASSERT_GE(img.view().at(47, 47), 100);  // the ball's last pixel on the diagonal
+  ASSERT_LT(img.view().at(48, 47), 100);
+  ASSERT_LT(img.view().at(48, 48), 100);
+  const std::vector<PixelRect> cut = other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 50);
+  ASSERT_EQ(cut.size(), 2u);
+  EXPECT_LT(cut[0].area(), 16);  // the speck's box, cut back off the ball's
+  const std::vector<PixelRect> runs = other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 50, {}, 0, 1 << 16, 0, true);
+  // The speck's four equal runs are one strip; the dim blob, off the ball's
+  // box, is its box as before.
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].x0, 49);
+  EXPECT_EQ(runs[0].x1, 53);
+  EXPECT_EQ(runs[0].y0, 48);
+  EXPECT_EQ(runs[0].y1, 52);
+  EXPECT_EQ(runs[1].x0, 20);
+  EXPECT_EQ(runs[1].y0, 60);
+  // The dim blob's brightest pixel (60) is below the peak asked for.
+  const std::vector<PixelRect> bright = other_blobs(img.view(), PixelRect{0, 0, 80, 80}, 50, {}, 0, 1 << 16, 100, true);
+  ASSERT_EQ(bright.size(), 1u);
+  EXPECT_EQ(bright[0].x0, 49);
+  // None of the ball's pixels is excised.
+  for (const PixelRect& r : runs)
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) EXPECT_GT(std::hypot(x - 40.0, y - 40.0), 10.0);
 }
 
 TEST(OtherBlobs, ClipsToTheImageSkipsExcisedPixelsAndRefusesLargeRectangles) {

@@ -212,6 +212,9 @@ void WindowManager::refocus(const ImageView& image, const Window& window, const 
                                      ? options_.support_threshold
                                      : options_.threshold;
       std::vector<PixelRect> others = other_blobs(image, focus, level, window.excised);
+      if (others.empty() && options_.bright_isolation && level < options_.threshold)
+        others = other_blobs(image, focus, options_.threshold, window.excised, 0, 1 << 16,
+                             options_.bright_isolation_min_peak, true);
       if (!others.empty()) {
         others.insert(others.end(), window.excised.begin(), window.excised.end());
         const long first_read = again.pixels_examined;

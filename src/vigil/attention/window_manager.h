@@ -120,6 +120,20 @@ struct WindowOptions {
   /// renders were off by up to 1.8 px).
   bool refocus = true;
   double refocus_margin_px = 3.0;
+  /// In a refocus at full resolution whose support-level labelling found
+  /// the ball alone, label once more at the threshold and excise the
+  /// neighbours there whose brightest pixel reaches
+  /// bright_isolation_min_peak, as their own runs (blob_isolation.h): a
+  /// speck off the ball's rim whose dim halo touches the ball's is one blob
+  /// with it at the support level, and pulled the centroid by up to 0.9 px
+  /// on the renders (cross: 4.5 mm in depth). Estimate / raw on the renders:
+  /// cross 0.545 -> 0.519, five 0.850 -> 0.760 (1 kHz worst 88 -> 39 mm),
+  /// high 0.522 -> 0.519, two 0.496 -> 0.495, mocap unchanged.
+  bool bright_isolation = true;
+  /// A ball's own dim, blurred ends that the threshold cuts off stay near
+  /// it; a speck or a glint is bright. (Any value from 1 to 120 gave the
+  /// same figures on the renders.)
+  std::uint8_t bright_isolation_min_peak = 80;
   BallnessLimits ballness;
   CentroidNoise centroid_noise;
 

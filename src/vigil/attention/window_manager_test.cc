@@ -372,6 +372,45 @@ TEST(WindowManager, RefocusExcisesASpeckBesideTheBall) {
   EXPECT_TRUE(m.verdict != WindowVerdict::kValid || (m.centroid_px - truth).norm() > 0.3);
 }
 
+TEST(WindowManager, RefocusExcisesASpeckWhoseDimHaloTouchesTheBall) {
+  // The tracker's levels: threshold 40, support 24 over a 14 DN background.
+  // A speck off the ball's lower right whose dim halo (30 DN) reaches the
+  // ball's rim: one blob with the ball at the support level, apart from it
+  // at the threshold (the cross render's specks, 0.8 px of pull).
+  std::mt19937 rng(5);
+  const Eigen::Vector2d truth(200.4, 199.7);
+  const double r = 16.0;
+  const double d = (r + 5.0) / std::sqrt(2.0);
+  TestImage img(400, 400);
+  attention_testing::fill_noise(img, 14.0, 2.0, rng);
+  attention_testing::paint_disc(img, truth.x() + d, truth.y() + d, 5.5, 30);
+  attention_testing::paint_disc(img, truth.x() + d, truth.y() + d, 2.0, 200);
+  attention_testing::render_ball(img, truth.x(), truth.y(), r);
+  // A far glint makes the read refocus.
+  attention_testing::paint_disc(img, truth.x() - 24.0, truth.y() - 24.0, 2.0, 200);
+  WindowOptions o;
+  o.threshold = 40;
+  o.support_threshold = 24;
+  const WindowRequest q = request(0, truth.x() + 1.0, truth.y() - 1.0, 4.0, r);
+  auto measured = [&](const WindowOptions& options) {
+    const WindowManager wm(options);
+    const std::vector<Window> w = wm.place(std::span(&q, 1), 400, 400);
+    EXPECT_EQ(w[0].step, 1);
+    return wm.measure(img.view(), w)[0];
+  };
+  const WindowMeasurement m = measured(o);
+  ASSERT_EQ(m.verdict, WindowVerdict::kValid) << to_string(m.verdict);
+  EXPECT_TRUE(m.refocused);
+  EXPECT_TRUE(m.isolated);
+  EXPECT_LT((m.centroid_px - truth).norm(), 0.15);
+  // Labelling at the support level only, the speck stays in the moments.
+  WindowOptions support_only = o;
+  support_only.bright_isolation = false;
+  const WindowMeasurement p = measured(support_only);
+  ASSERT_EQ(p.verdict, WindowVerdict::kValid) << to_string(p.verdict);
+  EXPECT_GT((p.centroid_px - truth).norm(), 0.3);
+}
+
 TEST(WindowManager, PlaceAndMeasureIntoReuseStorage) {
   std::mt19937 rng(9);
   TestImage img(640, 480);

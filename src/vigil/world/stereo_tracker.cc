@@ -455,10 +455,9 @@ void StereoTracker::second_look(const ImageView& image, std::span<const WindowRe
     const PixelRect& b = m.moments.bright_bbox;
     const bool cut_by_image = b.x0 <= frame.x0 || b.y0 <= frame.y0 || b.x1 >= frame.x1 || b.y1 >= frame.y1;
     if (cut_by_image ? !o_.edge_cut : !o_.second_look) continue;
-    if (cut_by_image) {
+    if (cut_by_image && !o_.edge_cut_leaving) {
       // Only a ball entering the view: one leaving it was measured whole up
-      // to the cut, and its cut images would only add the inference's error
-      // to the flight out of view.
+      // to the cut (for a young track, only a few fields).
       const Eigen::Vector2d inward(b.x0 <= frame.x0 ? 1.0 : b.x1 >= frame.x1 ? -1.0 : 0.0,
                                    b.y0 <= frame.y0 ? 1.0 : b.y1 >= frame.y1 ? -1.0 : 0.0);
       if (!(requests[i].blur_direction.dot(inward) > 0.0)) continue;

@@ -8,8 +8,8 @@
 //                of the prediction, sized by its covariance (window_manager)
 //   4. measure   moments and ballness inside the windows only; a window that
 //                cut its ball is placed again on the cut blob (second look),
-//                and a ball entering cut by the image border is measured
-//                from its visible part (edge_cut_ball)
+//                and a ball entering or leaving the view cut by the image
+//                border is measured from its visible part (edge_cut_ball)
 //   5. update    an extended Kalman update per camera with a valid centroid,
 //                behind a chi-squared gate; a flying ball whose every
 //                measurement fails the gate has been hit: an impact is
@@ -163,12 +163,19 @@ struct StereoTrackerOptions {
   /// (StereoTracker.AnOutlierInOneCameraDoesNotUndoTheFlightsVelocity fails:
   /// velocity 1.38 m/s off), though five went to 0.766.
   bool wide_look = true;
-  /// A ball cut by the image border (re-entering the view) is measured from
+  /// A ball cut by the image border (entering the view) is measured from
   /// its visible part and its predicted radius (edge_cut_ball), with the
   /// noise that inference has, instead of waiting a field until it is whole.
   /// The blob is first looked at again at full resolution around its visible
   /// part; it must pass the segment tests and then the gate like any centroid.
   bool edge_cut = true;
+  /// ...also a ball leaving the view: its last fields cut by the border
+  /// measure it too. A track started just below the border (high's first
+  /// flight: four stereo fields before it leaves) gets its velocity for
+  /// the flight above the view from a few more fields; on `high` the 1 kHz
+  /// output out of view 1.95 -> 1.77 mm RMSE (worst 12.1 -> 10.9 mm), the
+  /// other renders unchanged (no ball leaves their view).
+  bool edge_cut_leaving = true;
   EdgeCutLimits edge_cut_limits;
 
   bool IsValid(std::string* error) const;

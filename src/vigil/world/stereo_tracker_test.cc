@@ -427,6 +427,47 @@ TEST(StereoTracker, ABallCrossingTheImageBorderUnmeasuredStaysInFlight) {
   EXPECT_TRUE(came_back);
 }
 
+TEST(StereoTracker, ABallLeavingTheViewIsMeasuredFromItsCutImage) {
+  // The flight above leaves through the top of both images: the fields in
+  // which the border cuts the ball measure it from its visible part
+  // (edge_cut_ball) with edge_cut_leaving, and not without it.
+  const CameraRig rig({camera_at("left", {-0.8, -2.5, 1.3}), camera_at("right", {0.8, -2.5, 1.3})});
+  auto truth = [](double t) {
+    return Eigen::Vector3d(Eigen::Vector3d(-0.1, 0.0, 0.8) + Eigen::Vector3d(0.1, 0.0, 5.72) * t +
+                           0.5 * t * t * Eigen::Vector3d(0, 0, -9.81));
+  };
+  auto leaving_cuts = [&](bool leaving, double* worst_error_m) {
+    StereoTrackerOptions o;
+    o.expected_balls = 1;
+    o.edge_cut_leaving = leaving;
+    StereoTracker tracker(rig, o);
+    int cuts = 0;
+    *worst_error_m = 0.0;
+    for (int k = 0; k < 60; ++k) {
+      const double t = k / 60.0;
+      std::vector<std::vector<std::uint8_t>> images;
+      std::vector<ImageView> views;
+      for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
+      for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+      const FieldReport r = tracker.process(t, views);
+      const bool rising = 5.72 - 9.81 * t > 0.0;
+      if (!rising) break;
+      for (const WindowRecord& w : r.window_records) {
+        if (!w.edge_cut || !w.used) continue;
+        ++cuts;
+        const std::vector<StereoBallEstimate> balls = tracker.state_at(t);
+        if (balls.size() == 1)
+          *worst_error_m = std::max(*worst_error_m, (balls[0].position_m - truth(t)).norm());
+      }
+    }
+    return cuts;
+  };
+  double worst_m = 0.0, unused_m = 0.0;
+  EXPECT_GE(leaving_cuts(true, &worst_m), 2);
+  EXPECT_LT(worst_m, 0.003);
+  EXPECT_EQ(leaving_cuts(false, &unused_m), 0);
+}
+
 TEST(StereoTracker, RejectsBadOptionsAndRigs) {
   StereoTrackerOptions o;
   o.ball_radius_m = -1;
