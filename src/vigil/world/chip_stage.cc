@@ -491,11 +491,29 @@ bool really_kicked(const ChipContext& c, const KickWatch& k, std::span<const Gro
   return f.v0_m_s.norm() - v_before->norm() >= 0.5;
 }
 
+namespace {
+
+// Not yet a chip by the test's margin: the posterior probability that it
+// is one, from the two hypotheses' -2 log-likelihoods (their chi2, priors
+// included) and the share of kicks that were chips. 0 when the parabola
+// failed its own tests (no floor fit then).
+double soft_chip_probability(const ChipContext& c, const ChipDecision& d) {
+  if (!c.o.chips.soft_decision || !d.ballistic.ok || !d.flat.ok) return 0.0;
+  const double prior = c.d.kick_outcomes.chip_share();
+  const double log_odds =
+      std::log(prior / (1.0 - prior)) + 0.5 * (d.flat.chi2 - d.ballistic.chi2 - c.o.chips.soft_gain_offset);
+  return 1.0 / (1.0 + std::exp(-std::clamp(log_odds, -50.0, 50.0)));
+}
+
+}  // namespace
+
 void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   KickWatch& k = c.d.kick_watch;
   if (!k.active) return;
   if (!k.watch.watching(c.step.t_s, c.o.chips.watch_s)) {
     k.active = false;
+    k.p_chip = 0.0;
+    ++c.d.kick_outcomes.floor;
     learn_slide(c, k);
     return;
   }
@@ -540,7 +558,13 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
     detect.kicked_floor = false;
   }
   const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
-  if (!decision.chip) return;
+  if (!decision.chip) {
+    k.p_chip = soft_chip_probability(c, decision);
+    if (k.p_chip > 0.0) k.tentative = decision.ballistic;
+    return;
+  }
+  k.p_chip = 0.0;
+  ++c.d.kick_outcomes.chips;
   BallSlot* kicked = nullptr;
   for (BallSlot& slot : c.d.balls)
     if (slot.active && slot.track_id == k.track_id) kicked = &slot;

@@ -301,7 +301,7 @@ JoinedStep rolling_step(const TrackerOptions& o, const BallModelStraightTwoPhase
 // projection, the first sighting after the kick starts the kick watch from
 // where the ball was last seen, and watch_kick runs every step. Returns the
 // frames after the kick until the ball flies (0: never within 30).
-int kick_watch_frames(bool chipped, const ChipDetectOptions& detect) {
+int kick_watch_frames(bool chipped, const ChipDetectOptions& detect, double* max_p_chip = nullptr) {
   OneCameraWorld w;
   w.o.chips.detect = detect;
   const TrackerOptions& o = w.o;
@@ -334,6 +334,7 @@ int kick_watch_frames(bool chipped, const ChipDetectOptions& detect) {
     const std::array<bool, 1> claimed{false};
     watch_kick(c, claimed);
     if (slot.flight.active) return k - 5;
+    if (max_p_chip) *max_p_chip = std::max(*max_p_chip, d.kick_watch.p_chip);
     slot.p_last_seen_m = seen;
     slot.t_last_seen_s = t;
   }
@@ -353,6 +354,30 @@ TEST(ChipStage, AKickedChipSeenByOneCameraFliesWithinEightFrames) {
 
 TEST(ChipStage, AKickAlongTheFloorNeverFlies) {
   EXPECT_EQ(kick_watch_frames(/*chipped=*/false, ChipDetectOptions{}), 0);
+}
+
+// Before the chip test decides, the soft decision already finds the chip
+// likely (the output mixes in its parabola), while a kick along the floor
+// stays unlikely all along.
+TEST(ChipStage, TheSoftDecisionFindsAChipLikelyBeforeTheTestAndAFloorKickUnlikely) {
+  double p_chip = 0.0, p_floor = 0.0;
+  EXPECT_GT(kick_watch_frames(/*chipped=*/true, ChipDetectOptions{}, &p_chip), 0);
+  EXPECT_EQ(kick_watch_frames(/*chipped=*/false, ChipDetectOptions{}, &p_floor), 0);
+  std::printf("[soft decision] largest chip probability before the test: chip %.3f, floor kick %.3f\n", p_chip,
+              p_floor);
+  EXPECT_GT(p_chip, 0.5);
+  EXPECT_LT(p_floor, 0.05);
+}
+
+TEST(ChipStage, TheShareOfKicksThatWereChipsStaysAwayFromZeroAndOne) {
+  KickOutcomes k;
+  EXPECT_DOUBLE_EQ(k.chip_share(), 0.5);
+  k.chips = 3;
+  k.floor = 1;
+  EXPECT_DOUBLE_EQ(k.chip_share(), 4.0 / 6.0);
+  k.chips = 0;
+  k.floor = 1000;
+  EXPECT_DOUBLE_EQ(k.chip_share(), 0.02);
 }
 
 }  // namespace

@@ -344,6 +344,19 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
     b.p_F_m << x.head<2>(), options_.contact.ball_radius_m;
     b.v_F_m_s << x.tail<2>(), 0.0;
     b.covariance = s.filter.covariance();
+    const KickWatch& k = data_.kick_watch;
+    if (k.active && k.track_id == s.track_id && k.p_chip > 0.0 && !b.dribbled) {
+      // Not yet told a chip from a kick along the floor: the mixture of
+      // both (the mean that errs least on average), its spread added.
+      const double g = options_.chips.filter.gravity_m_s2;
+      Eigen::Vector3d p_air = k.tentative.position_at(t, g);
+      p_air.z() = std::max(p_air.z(), options_.contact.ball_radius_m);
+      const Eigen::Vector3d v_air = k.tentative.velocity_at(t, g);
+      const Eigen::Vector3d dp = p_air - b.p_F_m;
+      b.p_F_m += k.p_chip * dp;
+      b.v_F_m_s += k.p_chip * (v_air - b.v_F_m_s);
+      b.covariance.topLeftCorner<2, 2>() += k.p_chip * (1.0 - k.p_chip) * dp.head<2>() * dp.head<2>().transpose();
+    }
     // Visibility: the running share of expected frames that saw the ball,
     // fading once the estimate is carried by the predictor alone.
     const double unseen = t - s.t_last_seen_s;

@@ -71,6 +71,22 @@ struct KickWatch {
   Eigen::Vector2d p_kick_m = Eigen::Vector2d::Zero();
   TimeS t_kick_s = 0.0;  // last seen before the kick
   ChipWatch watch;
+  /// Before the chip test decides: how likely the kicked ball flies, from
+  /// the two hypotheses' fits at the latest step and how often kicks have
+  /// been chips (chip_stage.cc, watch_kick), and the parabola. The output
+  /// is their mixture (tracker.cc, state_at); 0: the ball rolls.
+  double p_chip = 0.0;
+  BallisticFit tentative;
+};
+
+/// How kick watches ended: how often a kick is a chip (the prior of the
+/// soft decision above).
+struct KickOutcomes {
+  int chips = 0;
+  int floor = 0;
+  /// Laplace's rule, capped so that a long run of one kind does not make
+  /// the other impossible.
+  double chip_share() const { return std::clamp((chips + 1.0) / (chips + floor + 2.0), 0.02, 0.98); }
 };
 
 /// The ground projections a flying ball was followed by in its current hop,
@@ -222,6 +238,7 @@ struct TrackerData {
   FieldWalls walls;  // where they stand: published, then what balls showed
   std::optional<KickEvent> kick;
   KickWatch kick_watch;
+  KickOutcomes kick_outcomes;
   TrackerCounters counters;
 };
 

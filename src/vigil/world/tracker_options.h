@@ -109,6 +109,15 @@ struct ChipOptions {
   /// helps chips_proj more, 26.47, but costs seed 7 1.3 mm.)
   double elevation_prior_deg = 45.0;
   double elevation_sigma_deg = 15.0;
+  /// Until the chip test decides, the kicked ball's output is the mixture
+  /// of the rolling estimate and the parabola, weighted by how likely a
+  /// chip is (tracker_data.h, KickWatch::p_chip). false: the rolling
+  /// estimate alone.
+  bool soft_decision = true;
+  /// The chi2 gain of the parabola over the floor that counts as even odds
+  /// (before the prior): the parabola has more freedom, and the fits' chi2
+  /// are not exact likelihoods.
+  double soft_gain_offset = 5.0;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
@@ -206,6 +215,8 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.landed_ball_rolls", o.chips.landed_ball_rolls);
   v("chips.elevation_prior_deg", o.chips.elevation_prior_deg);
   v("chips.elevation_sigma_deg", o.chips.elevation_sigma_deg);
+  v("chips.soft_decision", o.chips.soft_decision);
+  v("chips.soft_gain_offset", o.chips.soft_gain_offset);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
   v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);
