@@ -154,13 +154,30 @@ void add_elevation_prior(const Vec6& theta, const ChipFitOptions& o, Mat6& JtJ, 
 
 }  // namespace
 
+namespace {
+
+// fit_ballistic from a linear start already solved.
+BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o, Vec6 theta);
+
+}  // namespace
+
 BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
+  Vec6 theta;
+  if (s.size() < 3 || !linear_start(s, t0_s, o, theta)) {  // six unknowns, two equations each
+    BallisticFit fit;
+    fit.t0_s = t0_s;
+    fit.n = static_cast<int>(s.size());
+    return fit;
+  }
+  return fit_ballistic_from(s, t0_s, o, theta);
+}
+
+namespace {
+
+BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o, Vec6 theta) {
   BallisticFit fit;
   fit.t0_s = t0_s;
   fit.n = static_cast<int>(s.size());
-  if (s.size() < 3) return fit;  // six unknowns, two equations each
-  Vec6 theta;
-  if (!linear_start(s, t0_s, o, theta)) return fit;
 
   const double inv_var = 1.0 / (o.measurement_sigma_m * o.measurement_sigma_m);
   Mat6 JtJ = Mat6::Zero();
@@ -218,6 +235,8 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
   fit.ok = fit.covariance.allFinite();
   return fit;
 }
+
+}  // namespace
 
 HopFit::Result fit_projected_hop(std::span<const GroundSighting> s, const ChipFitOptions& o, int min_sightings,
                                  double min_span_s, double min_speed_m_s) {
@@ -550,8 +569,8 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
   // the rolling model, is then not needed. The linear start alone says so
   // for most: it is a consistent estimate, close to the final one.
   Vec6 start;
-  if (!linear_start(s, t_first, fit_options, start) || start(5) < 0.5 * o.min_vz_m_s) return d;
-  d.ballistic = fit_ballistic(s, t_first, fit_options);
+  if (s.size() < 3 || !linear_start(s, t_first, fit_options, start) || start(5) < 0.5 * o.min_vz_m_s) return d;
+  d.ballistic = fit_ballistic_from(s, t_first, fit_options, start);
   if (!d.ballistic.ok) return d;
   const double vz = d.ballistic.v0_m_s.z();
   const double vz_sigma = std::sqrt(std::max(d.ballistic.covariance(5, 5), 0.0));
