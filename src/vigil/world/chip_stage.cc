@@ -414,6 +414,7 @@ void start_kick_watch(const ChipContext& c, const BallSlot& kicked) {
   k.t_kick_s = kicked.t_last_seen_s;
   k.watch.clear();
   k.watch.anchor(c.step.t_s);
+  k.p_chip = 0.0;  // a new kick: nothing known of it yet
 }
 
 // A kick watch ended without a chip: its sightings are a kick on the floor.
