@@ -152,28 +152,7 @@ void add_elevation_prior(const Vec6& theta, const ChipFitOptions& o, Mat6& JtJ, 
   chi2 += w * r * r;
 }
 
-}  // namespace
-
-namespace {
-
 // fit_ballistic from a linear start already solved.
-BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o, Vec6 theta);
-
-}  // namespace
-
-BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
-  Vec6 theta;
-  if (s.size() < 3 || !linear_start(s, t0_s, o, theta)) {  // six unknowns, two equations each
-    BallisticFit fit;
-    fit.t0_s = t0_s;
-    fit.n = static_cast<int>(s.size());
-    return fit;
-  }
-  return fit_ballistic_from(s, t0_s, o, theta);
-}
-
-namespace {
-
 BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o, Vec6 theta) {
   BallisticFit fit;
   fit.t0_s = t0_s;
@@ -237,6 +216,18 @@ BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, c
 }
 
 }  // namespace
+
+BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
+  Vec6 theta;
+  if (s.size() < 3 || !linear_start(s, t0_s, o, theta)) {  // six unknowns, two equations each
+    BallisticFit fit;
+    fit.t0_s = t0_s;
+    fit.n = static_cast<int>(s.size());
+    return fit;
+  }
+  return fit_ballistic_from(s, t0_s, o, theta);
+}
+
 
 HopFit::Result fit_projected_hop(std::span<const GroundSighting> s, const ChipFitOptions& o, int min_sightings,
                                  double min_span_s, double min_speed_m_s) {
