@@ -84,10 +84,10 @@ struct ChipOptions {
   /// process noise, from what this many hops show, 0: never
   /// (filters/flight_deceleration.h): hops of measured flights (a source
   /// that reports heights), and hops followed by ground projections alone
-  /// (filters/chip_fit.h, fit_projected_hop: chips_proj learns 0.53 +- 0.13
-  /// m/s^2 from 22 hops, truth 0.45, and goes 36.36 -> 29.25 mm). Each hop
-  /// counts by how well it determines the value; the process noise becomes
-  /// what the hops leave unexplained, never more than
+  /// (filters/chip_fit.h, fit_projected_hop: chips_proj learns 0.49 +- 0.07
+  /// m/s^2 from 26 hops, truth 0.45; when first added, 36.36 -> 29.25 mm).
+  /// Each hop counts by how well it determines the value; the process noise
+  /// becomes what the hops leave unexplained, never more than
   /// chips.filter.accel_sigma_m_s2.
   int learn_flight_decel_after = 3;
   /// A chip that has hopped to rest on the floor rolls when the rolling
