@@ -308,7 +308,9 @@ TEST(WindowMoments, SupportMomentsMatchBruteForce) {
         EXPECT_NEAR(two.support_cx_px, t.cx, 1e-9);
         EXPECT_NEAR(two.support_cy_px, t.cy, 1e-9);
       }
-      if (t.background_samples > 0) EXPECT_NEAR(two.background_dn, t.background, 1e-9);
+      if (t.background_samples > 0) {
+        EXPECT_NEAR(two.background_dn, t.background, 1e-9);
+      }
       EXPECT_EQ(one.support_samples, 0);  // none asked for
     }
   }
@@ -375,7 +377,9 @@ TEST(SubpixelCentroid, LampLitBlurredBallIsNotPulledTowardsTheLamp) {
     bias_sub += (c.centre_px - Eigen::Vector2d(cx, cy)) / trials;
     sq_sub += (c.centre_px - Eigen::Vector2d(cx, cy)).squaredNorm() / (2.0 * trials);
     // Extrapolated: the binary centroid's noise (a fallback adds its lean).
-    if (c.extrapolated) EXPECT_NEAR(c.sigma_px, centroid_sigma_px(m), 1e-12);
+    if (c.extrapolated) {
+      EXPECT_NEAR(c.sigma_px, centroid_sigma_px(m), 1e-12);
+    }
   }
   SCOPED_TRACE(::testing::Message() << "binary bias (" << bias_binary.x() << ", " << bias_binary.y()
                                     << ") px, extrapolated (" << bias_sub.x() << ", " << bias_sub.y()

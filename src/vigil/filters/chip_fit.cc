@@ -20,6 +20,30 @@ Eigen::Vector2d heading_of(const Eigen::Vector3d& v0) {
   return s > 1e-9 ? Eigen::Vector2d(v0.head<2>() / s) : Eigen::Vector2d::Zero();
 }
 
+// A point of a braked parabola (BallisticFit, fit_projected_hop) tau after
+// t0, for theta = [p0, v0] and braking a along the launch direction, and
+// its derivative in [p0, v0, a]. The braking turns with v0's direction:
+// d(u)/d(v0_xy) = (I - u u^T) / |v0_xy|.
+struct ParabolaPoint {
+  Eigen::Vector3d p;
+  Eigen::Matrix<double, 3, 7> dp;
+};
+ParabolaPoint braked_parabola(const kalman::Vec<6>& theta, double a, double tau, double gravity_m_s2) {
+  const Eigen::Vector3d v0 = theta.tail<3>();
+  const double speed = v0.head<2>().norm();
+  const Eigen::Vector2d u = heading_of(v0);
+  ParabolaPoint q;
+  q.p = theta.head<3>() + v0 * tau;
+  q.p.head<2>() -= 0.5 * a * tau * tau * u;
+  q.p.z() -= 0.5 * gravity_m_s2 * tau * tau;
+  q.dp.setZero();
+  q.dp.leftCols<3>().setIdentity();
+  q.dp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() * tau;
+  if (speed > 1e-9) q.dp.block<2, 2>(0, 3) -= 0.5 * a * tau * tau * (Eigen::Matrix2d::Identity() - u * u.transpose()) / speed;
+  q.dp.block<2, 1>(0, 6) = -0.5 * tau * tau * u;
+  return q;
+}
+
 }  // namespace
 
 Eigen::Vector3d BallisticFit::position_at(TimeS t, double gravity_m_s2) const {
@@ -164,25 +188,12 @@ BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, c
     JtJ.setZero();
     Vec6 Jtr = Vec6::Zero();
     double chi2 = 0.0;
-    // The braking (if any) acts against the launch direction, which turns
-    // with v0: d(u)/d(v0_xy) = (I - u u^T) / |v0_xy|.
-    const double a = o.horizontal_decel_m_s2;
-    const double speed = theta.segment<2>(3).norm();
-    const Eigen::Vector2d u = heading_of(theta.tail<3>());
-    const Eigen::Matrix2d du =
-        speed > 1e-9 ? Eigen::Matrix2d((Eigen::Matrix2d::Identity() - u * u.transpose()) / speed) : Eigen::Matrix2d::Zero();
     for (const GroundSighting& g : s) {
-      const double tau = g.t_s - t0_s;
-      Eigen::Vector3d p = theta.head<3>() + theta.tail<3>() * tau;
-      p.head<2>() -= 0.5 * a * tau * tau * u;
-      p.z() -= 0.5 * o.gravity_m_s2 * tau * tau;
-      if (g.p_FC_m.z() - p.z() < 0.1) return fit;  // at or above a camera: nonsense
-      const Eigen::Vector2d r = g.g_F_m - ground_projection(p, g.p_FC_m, o.plane_z_m);
-      const Eigen::Matrix<double, 2, 3> Jp = ground_projection_jacobian(p, g.p_FC_m, o.plane_z_m);
-      Eigen::Matrix3d dv = Eigen::Matrix3d::Identity() * tau;
-      dv.topLeftCorner<2, 2>() -= 0.5 * a * tau * tau * du;
-      Eigen::Matrix<double, 2, 6> J;
-      J << Jp, Jp * dv;
+      const ParabolaPoint q = braked_parabola(theta, o.horizontal_decel_m_s2, g.t_s - t0_s, o.gravity_m_s2);
+      if (g.p_FC_m.z() - q.p.z() < 0.1) return fit;  // at or above a camera: nonsense
+      const Eigen::Vector2d r = g.g_F_m - ground_projection(q.p, g.p_FC_m, o.plane_z_m);
+      const Eigen::Matrix<double, 2, 6> J =
+          ground_projection_jacobian(q.p, g.p_FC_m, o.plane_z_m) * q.dp.leftCols<6>();
       JtJ.noalias() += inv_var * J.transpose() * J;
       Jtr.noalias() += inv_var * J.transpose() * r;
       chi2 += inv_var * r.squaredNorm();
@@ -258,27 +269,12 @@ HopFit::Result fit_projected_hop(std::span<const GroundSighting> s, const ChipFi
     JtJ.setZero();
     Vec7 Jtr = Vec7::Zero();
     chi2 = 0.0;
-    const Eigen::Vector2d v_xy = theta.segment<2>(3);
-    const double speed = v_xy.norm();
-    if (speed < 1e-6) return result;
-    const Eigen::Vector2d u = v_xy / speed;
-    const double a = theta(6);
-    // d(u)/d(v_xy): the braking turns with the velocity's direction.
-    const Eigen::Matrix2d du = (Eigen::Matrix2d::Identity() - u * u.transpose()) / speed;
+    if (theta.segment<2>(3).norm() < 1e-6) return result;
     for (const GroundSighting& g : s) {
-      const double tau = g.t_s - t0;
-      Eigen::Vector3d p = theta.head<3>() + theta.segment<3>(3) * tau;
-      p.head<2>() -= 0.5 * a * tau * tau * u;
-      p.z() -= 0.5 * o.gravity_m_s2 * tau * tau;
-      if (g.p_FC_m.z() - p.z() < 0.1) return result;
-      const Eigen::Vector2d r = g.g_F_m - ground_projection(p, g.p_FC_m, o.plane_z_m);
-      const Eigen::Matrix<double, 2, 3> Jp = ground_projection_jacobian(p, g.p_FC_m, o.plane_z_m);
-      Eigen::Matrix<double, 3, 7> dp = Eigen::Matrix<double, 3, 7>::Zero();
-      dp.block<3, 3>(0, 0).setIdentity();
-      dp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() * tau;
-      dp.block<2, 2>(0, 3) -= 0.5 * a * tau * tau * du;
-      dp.block<2, 1>(0, 6) = -0.5 * tau * tau * u;
-      const Eigen::Matrix<double, 2, 7> J = Jp * dp;
+      const ParabolaPoint q = braked_parabola(theta.head<6>(), theta(6), g.t_s - t0, o.gravity_m_s2);
+      if (g.p_FC_m.z() - q.p.z() < 0.1) return result;
+      const Eigen::Vector2d r = g.g_F_m - ground_projection(q.p, g.p_FC_m, o.plane_z_m);
+      const Eigen::Matrix<double, 2, 7> J = ground_projection_jacobian(q.p, g.p_FC_m, o.plane_z_m) * q.dp;
       JtJ.noalias() += inv_var * J.transpose() * J;
       Jtr.noalias() += inv_var * J.transpose() * r;
       chi2 += inv_var * r.squaredNorm();
