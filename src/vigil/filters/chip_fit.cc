@@ -348,7 +348,7 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
   };
   FlatFit fit = start;
   fit.a_m_s2.setZero();
-  constexpr std::array<double, 4> kStep{1e-4, 1e-4, 1e-3, 1e-3};
+  constexpr std::array<double, 4> kStep{0.0, 0.0, 1e-3, 1e-3};  // v0 only (below)
   for (int it = 0; it <= o.gauss_newton_iterations; ++it) {
     Mat4 JtJ = Mat4::Zero();
     Vec4 Jtr = Vec4::Zero();
@@ -358,8 +358,12 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
       const Eigen::Vector2d m = predict(theta, tau);
       const Eigen::Vector2d r = g.g_F_m - m;
       chi2 += inv_var * r.squaredNorm();
+      // The track is the start point plus a motion that depends on v0
+      // alone: identity in p0. In v0 the model has kinks (phase switch,
+      // stop): numeric.
       Eigen::Matrix<double, 2, 4> J;
-      for (int k = 0; k < 4; ++k) {  // the model has kinks (phase switch, stop): numeric
+      J.leftCols<2>().setIdentity();
+      for (int k = 2; k < 4; ++k) {
         Vec4 th = theta;
         th(k) += kStep[k];
         J.col(k) = (predict(th, tau) - m) / kStep[k];
