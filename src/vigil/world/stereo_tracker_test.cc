@@ -39,6 +39,16 @@ std::vector<std::uint8_t> draw(const PinholeCamera& c, const Eigen::Vector3d& ba
   return img;
 }
 
+// Draws the ball at p into every camera of the rig and runs one field.
+FieldReport process_drawn(StereoTracker& tracker, const CameraRig& rig, double t, const Eigen::Vector3d& p,
+                          double radius_m) {
+  std::vector<std::vector<std::uint8_t>> images;
+  std::vector<ImageView> views;
+  for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, p, radius_m));
+  for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
+  return tracker.process(t, views);
+}
+
 Eigen::Vector3d flight(double t) {
   const Eigen::Vector3d p0(-0.2, 0.05, 0.8), v0(0.4, 0.0, 4.5);
   return p0 + v0 * t + 0.5 * t * t * Eigen::Vector3d(0, 0, -9.81);
@@ -91,11 +101,7 @@ TEST(StereoTracker, ReportedImpactsChangeThePredictionFromTheirTime) {
   StereoTracker tracker(rig, o);
   for (int k = 0; k < 20; ++k) {
     const double t = k / 60.0;
-    std::vector<std::vector<std::uint8_t>> images;
-    std::vector<ImageView> views;
-    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, flight(t), o.ball_radius_m));
-    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
-    tracker.process(t, views);
+    process_drawn(tracker, rig, t, flight(t), o.ball_radius_m);
   }
   const double t_hit = 19 / 60.0 + 0.004;
   const auto before = tracker.state_at(t_hit + 0.01);
@@ -145,11 +151,7 @@ std::vector<int> ids_seen_juggling(const StereoTrackerOptions& o, double* worst_
   *unmeasured = 0;
   for (int k = 0; k < 140; ++k) {
     const double t = k / 60.0;
-    std::vector<std::vector<std::uint8_t>> images;
-    std::vector<ImageView> views;
-    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, hand_juggle(t), o.ball_radius_m));
-    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
-    tracker.process(t, views);
+    process_drawn(tracker, rig, t, hand_juggle(t), o.ball_radius_m);
     const auto balls = tracker.state_at(t);
     if (k >= 10 && balls.size() != 1) ids.push_back(-1);  // no output (or two) while the ball is in view
     for (const StereoBallEstimate& b : balls) {
@@ -220,11 +222,7 @@ TEST(StereoTracker, TheWideLookRunsOnlyAfterAFailedWindowAndKeepsACatch) {
     int wide_looks = 0, wide_looks_before_catch = 0, measured_again = -1;
     for (int k = 0; k <= first_after + 6; ++k) {
       const double t = k / kFieldHz;
-      std::vector<std::vector<std::uint8_t>> images;
-      std::vector<ImageView> views;
-      for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
-      for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
-      const FieldReport r = tracker.process(t, views);
+      const FieldReport r = process_drawn(tracker, rig, t, truth(t), o.ball_radius_m);
       wide_looks += r.wide_looks;
       if (t < t_catch) wide_looks_before_catch += r.wide_looks;
       if (k < 3) continue;  // acquisition
@@ -264,11 +262,7 @@ double kicked_flight_error_m(double manoeuvre_sigma_m_s, int* manoeuvres, int* u
   *undone = 0;
   for (int k = 0; k < 36; ++k) {
     const double t = k / 60.0;
-    std::vector<std::vector<std::uint8_t>> images;
-    std::vector<ImageView> views;
-    for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
-    for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
-    const FieldReport r = tracker.process(t, views);
+    const FieldReport r = process_drawn(tracker, rig, t, truth(t), o.ball_radius_m);
     *manoeuvres += r.manoeuvres;
     *undone += r.manoeuvres_undone;
     if (k > 22) {
@@ -445,11 +439,7 @@ TEST(StereoTracker, ABallLeavingTheViewIsMeasuredFromItsCutImage) {
     *worst_error_m = 0.0;
     for (int k = 0; k < 60; ++k) {
       const double t = k / 60.0;
-      std::vector<std::vector<std::uint8_t>> images;
-      std::vector<ImageView> views;
-      for (const PinholeCamera& c : rig.cameras()) images.push_back(draw(c, truth(t), o.ball_radius_m));
-      for (auto& img : images) views.push_back({img.data(), 640, 512, 640});
-      const FieldReport r = tracker.process(t, views);
+      const FieldReport r = process_drawn(tracker, rig, t, truth(t), o.ball_radius_m);
       const bool rising = 5.72 - 9.81 * t > 0.0;
       if (!rising) break;
       for (const WindowRecord& w : r.window_records) {
