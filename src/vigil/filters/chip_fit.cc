@@ -348,7 +348,7 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
   };
   FlatFit fit = start;
   fit.a_m_s2.setZero();
-  constexpr std::array<double, 4> kStep{0.0, 0.0, 1e-3, 1e-3};  // v0 only (below)
+  constexpr double kVelocityStep_m_s = 1e-3;
   for (int it = 0; it <= o.gauss_newton_iterations; ++it) {
     Mat4 JtJ = Mat4::Zero();
     Vec4 Jtr = Vec4::Zero();
@@ -365,8 +365,8 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
       J.leftCols<2>().setIdentity();
       for (int k = 2; k < 4; ++k) {
         Vec4 th = theta;
-        th(k) += kStep[k];
-        J.col(k) = (predict(th, tau) - m) / kStep[k];
+        th(k) += kVelocityStep_m_s;
+        J.col(k) = (predict(th, tau) - m) / kVelocityStep_m_s;
       }
       JtJ.noalias() += inv_var * J.transpose() * J;
       Jtr.noalias() += inv_var * J.transpose() * r;
