@@ -32,7 +32,14 @@ namespace vigil {
 
 struct ChipFilterOptions {
   double gravity_m_s2 = 9.81;
-  double measurement_sigma_m = 0.003;
+  /// A flying ball's ground projection, 1-sigma per axis. More than a
+  /// ball on the floor's 3 mm: the projection stretches the detection's
+  /// noise by H / (H - z), and the filter's linearisation along the
+  /// camera's ray is poor while the height is uncertain. (5 mm against 3:
+  /// chips_proj 19.52 -> 18.73 mm, the simulated chips at seeds 3 5 7 9
+  /// 11 13 9 % less squared error in total (seed 13 27.3 -> 29.5 mm);
+  /// 4 and 6 mm are close.)
+  double measurement_sigma_m = 0.005;
   /// Unmodelled acceleration in flight (spin, drag), 1-sigma over a second.
   /// (Measured on the grSim captures and the simulator's chips: 0.2 against
   /// 0.5 takes chips_noproj from 3.26 to 3.12 mm and the simulated chips

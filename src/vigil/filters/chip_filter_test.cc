@@ -330,7 +330,10 @@ struct FlightErrors {
 
 FlightErrors fly(unsigned seed) {
   const BallModelChipFixedLoss model;
-  const ChipFilterOptions o;
+  // The filter told the sightings' true noise: its covariance is checked
+  // for consistency (the default allows for a projection's extra noise).
+  ChipFilterOptions o;
+  o.measurement_sigma_m = kSigma;
   const ChipFitOptions fo;
   const TrueFlight truth{kP0, kV0, model, o.min_hop_height_m};
   std::mt19937 rng(seed);

@@ -548,10 +548,26 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
   // From the first kick: the later anchors are the same ball "kicked" again.
   const int m = collect(c, k.watch, k.watch.anchors[k.watch.n_anchors - 1], sightings);
-  if (m < std::min(c.o.chips.detect.min_sightings, c.o.chips.detect.min_sightings_launched)) return;
+  const int hard_min = std::min(c.o.chips.detect.min_sightings, c.o.chips.detect.min_sightings_launched);
+  const int soft_min = c.o.chips.soft_decision ? std::min(hard_min, c.o.chips.soft_min_sightings) : hard_min;
+  if (m < soft_min) return;
   ChipFitOptions fit = fit_options(c);
   fit.launch = LaunchPoint{k.t_kick_s, k.p_kick_m};
   ChipDetectOptions detect = c.o.chips.detect;
+  // Fewer sightings, or a shorter span, than the test needs: only the soft
+  // decision, from whatever the sightings already say. (Two cameras give
+  // the test its sightings in two frames, but not its span: a chip seen so
+  // had its parabola's output held back until the third frame.)
+  TimeS t_first = sightings[0].t_s, t_last = sightings[0].t_s;
+  for (int e = 1; e < m; ++e) {
+    t_first = std::min(t_first, sightings[e].t_s);
+    t_last = std::max(t_last, sightings[e].t_s);
+  }
+  const bool soft_only = m < hard_min || t_last - t_first < detect.min_span_s;
+  if (soft_only) {
+    detect.min_sightings = detect.min_sightings_launched = m;
+    detect.min_span_s = 0.0;
+  }
   if (!really_kicked(c, k, std::span<const GroundSighting>(sightings.data(), m), fit)) {
     // No energy put in (a bounce off a robot, a jolt of the association),
     // or not known: the ball may be rolling already, and the floor
@@ -559,7 +575,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
     detect.kicked_floor = false;
   }
   const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
-  if (!decision.chip) {
+  if (!decision.chip || soft_only) {
     k.p_chip = soft_chip_probability(c, decision);
     if (k.p_chip > 0.0) k.tentative = decision.ballistic;
     return;

@@ -301,9 +301,15 @@ JoinedStep rolling_step(const TrackerOptions& o, const BallModelStraightTwoPhase
 // projection, the first sighting after the kick starts the kick watch from
 // where the ball was last seen, and watch_kick runs every step. Returns the
 // frames after the kick until the ball flies (0: never within 30).
-int kick_watch_frames(bool chipped, const ChipDetectOptions& detect, double* max_p_chip = nullptr) {
+// first_mixed: the first frame after the kick at which the chip's parabola
+// had a share of at least 5 % in the output (0: never before it flew);
+// soft_min_sightings < 0: the option's default.
+int kick_watch_frames(bool chipped, const ChipDetectOptions& detect, double* max_p_chip = nullptr,
+                      int* first_mixed = nullptr, int soft_min_sightings = -1) {
   OneCameraWorld w;
   w.o.chips.detect = detect;
+  if (soft_min_sightings >= 0) w.o.chips.soft_min_sightings = soft_min_sightings;
+  if (first_mixed) *first_mixed = 0;
   const TrackerOptions& o = w.o;
   const CameraRegistry& cameras = w.cameras;
   TrackerData& d = w.d;
@@ -335,6 +341,7 @@ int kick_watch_frames(bool chipped, const ChipDetectOptions& detect, double* max
     watch_kick(c, claimed);
     if (slot.flight.active) return k - 5;
     if (max_p_chip) *max_p_chip = std::max(*max_p_chip, d.kick_watch.p_chip);
+    if (first_mixed && *first_mixed == 0 && d.kick_watch.p_chip >= 0.05) *first_mixed = k - 5;
     slot.p_last_seen_m = seen;
     slot.t_last_seen_s = t;
   }
@@ -366,6 +373,25 @@ TEST(ChipStage, TheSoftDecisionFindsAChipLikelyBeforeTheTestAndAFloorKickUnlikel
   std::printf("[soft decision] largest chip probability before the test: chip %.3f, floor kick %.3f\n", p_chip,
               p_floor);
   EXPECT_GT(p_chip, 0.5);
+  EXPECT_LT(p_floor, 0.05);
+}
+
+// The soft decision runs from the kick's third sighting, before the test
+// has the five it needs: the chip's parabola is mixed into the output two
+// frames earlier than when the soft decision waited for the test's count
+// (measured: from frame 3 with 9 %, 19 % at frame 4, against nothing before
+// frame 5; no share of the prior is known yet, so it starts at even odds).
+TEST(ChipStage, TheSoftDecisionStartsFromTheThirdSighting) {
+  int early = 0, late = 0;
+  EXPECT_GT(kick_watch_frames(/*chipped=*/true, ChipDetectOptions{}, nullptr, &early), 0);
+  EXPECT_GT(kick_watch_frames(/*chipped=*/true, ChipDetectOptions{}, nullptr, &late, /*soft_min_sightings=*/5), 0);
+  std::printf("[soft decision] the parabola is mixed in from frame %d after the kick (%d waiting for five)\n", early,
+              late);
+  EXPECT_GT(early, 0);
+  EXPECT_LE(early, 3);
+  EXPECT_LT(early, late);
+  double p_floor = 0.0;
+  EXPECT_EQ(kick_watch_frames(/*chipped=*/false, ChipDetectOptions{}, &p_floor), 0);
   EXPECT_LT(p_floor, 0.05);
 }
 

@@ -118,6 +118,14 @@ struct ChipOptions {
   /// (before the prior): the parabola has more freedom, and the fits' chi2
   /// are not exact likelihoods.
   double soft_gain_offset = 5.0;
+  /// The soft decision starts from this many sightings of the kick, before
+  /// the chip test may decide (chips.detect.min_sightings_launched): a
+  /// chip's first frames, where the rolling estimate is furthest off (its
+  /// ground projection runs ahead, the ball is in the air), get the
+  /// parabola in proportion to the share of kicks that were chips.
+  /// (3 against 5: chips_proj 20.17 -> 19.52 mm; fewer cannot fit the
+  /// parabola's three launch speeds.)
+  int soft_min_sightings = 3;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
@@ -217,6 +225,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.elevation_sigma_deg", o.chips.elevation_sigma_deg);
   v("chips.soft_decision", o.chips.soft_decision);
   v("chips.soft_gain_offset", o.chips.soft_gain_offset);
+  v("chips.soft_min_sightings", o.chips.soft_min_sightings);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
   v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);
@@ -229,6 +238,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.detect.min_chi2_gain", o.chips.detect.min_chi2_gain);
   v("chips.detect.max_chi2_per_dof", o.chips.detect.max_chi2_per_dof);
   v("chips.filter.accel_sigma_m_s2", o.chips.filter.accel_sigma_m_s2);
+  v("chips.filter.measurement_sigma_m", o.chips.filter.measurement_sigma_m);
   v("chips.filter.drag_per_m", o.chips.filter.drag_per_m);
   v("chips.filter.horizontal_decel_m_s2", o.chips.filter.horizontal_decel_m_s2);
   v("chips.filter.bounce_velocity_sigma_m_s", o.chips.filter.bounce_velocity_sigma_m_s);
