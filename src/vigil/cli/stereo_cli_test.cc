@@ -1,6 +1,8 @@
 // The juggling sensor end to end through the CLI on real image files:
 // `vigil sim juggle` renders a scenario (PGM sequences, rig, truth),
 // `vigil stereo` tracks it, `vigil stereo-eval` scores it against the truth.
+#include "vigil/sim/juggle_rig.h"
+#include "vigil/sources/images/rig_file.h"
 #include "vigil/testing/child_process.h"
 #include "vigil/testing/shared_data.h"
 
@@ -133,6 +135,92 @@ TEST(StereoCli, DamagedFilesAreCountedAndTheRestIsTracked) {
   ASSERT_TRUE(s.eval.is_object());
   EXPECT_EQ(s.eval["identity_swaps"], 0) << s.eval.dump();
   EXPECT_LT(s.eval["lost_share_in_view"].get<double>(), 0.02) << s.eval.dump();
+}
+
+// The oracle floor through the command: five balls caught and thrown,
+// rendered, tracked and scored with the scenario's events. The floor is
+// scored on the very fields of the raw triangulation's line, and adds lines
+// after the table without changing it.
+TEST(StereoCli, StereoEvalReportsTheOracleFloorOnARenderedJuggle) {
+  const Scored s = render_track_score("floor", "five", 2.0);
+  ASSERT_TRUE(s.eval.is_object());
+  const fs::path dir = testing::temp_dir("stereo_cli_floor"), d = dir / "data";
+  const std::vector<std::string> eval = {testing::vigil_binary(), "stereo-eval", "--rig", (d / "rig.yaml").string(),
+                                         "--truth", (d / "truth_1khz.csv").string(), "--tracks",
+                                         (dir / "tracks.csv").string(), "--points", (dir / "points.csv").string()};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = eval;
+    args.insert(args.end(), extra.begin(), extra.end());
+    testing::Child c(args);
+    EXPECT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
+    return c.output();
+  };
+  const nlohmann::json j =
+      nlohmann::json::parse(with({"--events", (d / "events.csv").string(), "--json"}), nullptr, false);
+  ASSERT_TRUE(j.is_object() && j.contains("oracle_floor")) << j.dump();
+  const auto& f = j["oracle_floor"];
+  EXPECT_EQ(f["all"]["raw"]["n"], s.eval["raw_in_view"]["n"]) << f.dump();
+  EXPECT_NEAR(f["all"]["raw"]["rmse_m"].get<double>(), s.eval["raw_in_view"]["rmse_m"].get<double>(), 1e-12);
+  EXPECT_EQ(f["in_flight"]["raw"]["n"].get<int>() + f["in_hand"]["raw"]["n"].get<int>(),
+            f["all"]["raw"]["n"].get<int>());
+  EXPECT_GT(f["in_hand"]["raw"]["n"].get<int>(), 20) << f.dump();
+  EXPECT_EQ(f["inconsistent_events"], 0) << f.dump();
+  EXPECT_EQ(f["histories"], 5) << f.dump();
+  EXPECT_EQ(f["impacts"], 0) << f.dump();
+  // Knowing the events averages the flights down; a hold's two extra
+  // parameters average less.
+  const double all = f["all"]["floor"]["rmse_m"].get<double>() / f["all"]["raw"]["rmse_m"].get<double>();
+  const double flight = f["in_flight"]["floor"]["rmse_m"].get<double>() / f["in_flight"]["raw"]["rmse_m"].get<double>();
+  const double hand = f["in_hand"]["floor"]["rmse_m"].get<double>() / f["in_hand"]["raw"]["rmse_m"].get<double>();
+  EXPECT_LT(all, 0.9) << f.dump();
+  EXPECT_LT(flight, hand) << f.dump();
+  EXPECT_GT(flight, 0.2) << f.dump();
+  // The table: the same lines as without --events, then the floor's.
+  const std::string plain = with({}), floored = with({"--events", (d / "events.csv").string()});
+  EXPECT_EQ(floored.rfind(plain, 0), 0u) << plain << "\n---\n" << floored;
+  EXPECT_NE(floored.find("oracle floor: causal least squares knowing the events (one cubic per hold"),
+            std::string::npos)
+      << floored;
+}
+
+TEST(StereoCli, StereoEvalExplainsAMissingOrMalformedEventsFile) {
+  const fs::path dir = testing::temp_dir("stereo_cli_events");
+  ASSERT_EQ(write_rig_file(dir / "rig.yaml", sim::make_juggle_rig()), "");
+  std::ofstream(dir / "truth.csv") << "t_s,ball_id,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,in_flight\n0,0,0,0,0.9,0,0,0,1\n";
+  std::ofstream(dir / "tracks.csv") << "t_s,ball_id,x_m,y_m,z_m\n0,1,0,0,0.9\n";
+  std::ofstream(dir / "points.csv") << "t_s,track_id,confirmed,cameras,pred_x_m,pred_y_m,pred_z_m,x_m,y_m,z_m,raw_x_m,"
+                                       "raw_y_m,raw_z_m\n0,1,1,2,0,0,0.9,0,0,0.9,0,0,0.9\n";
+  auto run = [&](const std::string& events, bool points = true) {
+    std::vector<std::string> args = {testing::vigil_binary(), "stereo-eval", "--rig", (dir / "rig.yaml").string(),
+                                     "--truth", (dir / "truth.csv").string(), "--tracks",
+                                     (dir / "tracks.csv").string(), "--events", events};
+    if (points) args.insert(args.end(), {"--points", (dir / "points.csv").string()});
+    testing::Child c(args);
+    const std::optional<int> rc = c.wait_exit(milliseconds(20000));
+    EXPECT_TRUE(rc.has_value()) << c.output();  // exited, not killed for overstaying
+    EXPECT_NE(rc, 0) << c.output();
+    EXPECT_EQ(c.output().find("oracle floor"), std::string::npos) << c.output();
+    return c.output();
+  };
+  auto file = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  };
+  const char* kHeader = "t_s,ball_id,kind,hand,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s\n";
+  EXPECT_NE(run((dir / "missing.csv").string()).find("--events"), std::string::npos);
+  const std::string bad_kind =
+      run(file("kind.csv", std::string(kHeader) + "0.1,0,throw,0,0,0,1,0,0,4\n0.5,0,juggle,0,0,0,1,0,0,4\n"));
+  EXPECT_NE(bad_kind.find("kind.csv: line 3: kind 'juggle' is not throw, catch or impact"), std::string::npos)
+      << bad_kind;
+  const std::string bad_time = run(file("time.csv", std::string(kHeader) + "soon,0,throw,0,0,0,1,0,0,4\n"));
+  EXPECT_NE(bad_time.find("time.csv: line 2: column 't_s' is not a finite number"), std::string::npos) << bad_time;
+  const std::string bad_ball = run(file("ball.csv", std::string(kHeader) + "0.1,0.5,throw,0,0,0,1,0,0,4\n"));
+  EXPECT_NE(bad_ball.find("column 'ball_id' is not an integer"), std::string::npos) << bad_ball;
+  const std::string no_kind = run(file("header.csv", "t_s,ball_id\n0.1,0\n"));
+  EXPECT_NE(no_kind.find("header.csv: line 1: no column 'kind'"), std::string::npos) << no_kind;
+  EXPECT_NE(run(file("empty.csv", "")).find("empty file"), std::string::npos);
+  // The floor is scored on the fields: without --points there are none.
+  EXPECT_NE(run(file("good.csv", kHeader), false).find("--points"), std::string::npos);
 }
 
 TEST(StereoCli, BadArgumentsAreExplained) {
