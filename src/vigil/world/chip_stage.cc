@@ -508,6 +508,98 @@ double soft_chip_probability(const ChipContext& c, const ChipDecision& d) {
 
 }  // namespace
 
+namespace {
+
+// A launch earlier than the detected kick, and the decision from it.
+struct EarlierLaunch {
+  ChipDecision decision;
+  TimeS t_launch_s = 0.0;
+  int m = 0;
+  std::array<GroundSighting, ChipWatch::kCapacity> sightings;
+};
+
+double chi2_gain(const ChipDecision& d) {
+  return d.ballistic.ok && d.flat.ok ? d.flat.chi2 - d.ballistic.chi2 : -std::numeric_limits<double>::infinity();
+}
+
+// A chip kicked towards a camera's nadir rises while its ground projection
+// there barely changes speed (the rise pushes the projection back): the
+// rolling filter sees the kick frames late (chips_proj's chip at 18.95 s:
+// 1.7 m/s before, the projection 2.0 m/s after, the kick seen 6 frames on),
+// and the kick watch's launch point is then on the projection of a ball in
+// the air, from which no parabola fits. Each frame of the kicked ball's
+// own sightings up to chips.kick_lookback_s before the detected kick is
+// tried as the launch, the parabola fitted to its sightings since then and
+// the watch's. Its rival is what the tracker already believed: the ball
+// rolled up to the detected kick (fit_rolling on the sightings before it)
+// and was kicked along the floor there (fit_rolling on the watch's: the
+// looser floor hypothesis, so that a parabola wins only by its own fit).
+// The best of the launches must also pay for having been chosen from
+// several: 2 ln(K) in chi2 for K launches tried.
+std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot& kicked, const KickWatch& k,
+                                            std::span<const GroundSighting> after, const ChipFitOptions& fit0,
+                                            ChipDetectOptions detect) {
+  const double lookback = c.o.chips.kick_lookback_s;
+  if (!(lookback > 0.0) || after.size() < 3) return std::nullopt;
+  TimeS t_after = after.front().t_s;
+  for (const GroundSighting& g : after) t_after = std::min(t_after, g.t_s);
+  ChipFitOptions free_fit = fit0;
+  free_fit.launch.reset();
+  const FlatFit floor_after = fit_rolling(after, t_after, c.d.ball_model, free_fit);
+  if (!floor_after.ok) return std::nullopt;
+  detect.kicked_floor = false;
+  const ChipWatch& w = kicked.chip_watch;
+  std::optional<EarlierLaunch> best;
+  int tried = 0;
+  EarlierLaunch trial;
+  std::array<GroundSighting, ChipWatch::kCapacity> before;
+  TimeS last_frame = std::numeric_limits<double>::quiet_NaN();
+  for (int e = w.n - 1; e >= 0; --e) {
+    const ChipWatch::Entry& cand = w.entries[e];
+    if (cand.t_s >= k.t_kick_s - 1e-6) continue;  // the detected launch is the watch's own decision
+    if (k.t_kick_s - cand.t_s > lookback) break;
+    if (cand.t_s == last_frame) continue;  // one launch per frame
+    last_frame = cand.t_s;
+    ++tried;
+    // The kicked ball's sightings after this launch up to the detected
+    // kick, then the watch's.
+    int n_before = 0;
+    for (int j = 0; j < w.n; ++j) {
+      const ChipWatch::Entry& g = w.entries[j];
+      if (g.t_s <= cand.t_s + 1e-6 || g.t_s > k.t_kick_s + 1e-6) continue;
+      before[n_before++] = GroundSighting{g.t_s, Eigen::Vector2d(g.x_m, g.y_m), c.cameras.centre(g.camera_slot)};
+    }
+    int m = 0;
+    for (int j = 0; j < n_before; ++j) trial.sightings[m++] = before[j];
+    for (const GroundSighting& g : after)
+      if (m < ChipWatch::kCapacity) trial.sightings[m++] = g;
+    ChipFitOptions fit = fit0;
+    fit.launch = LaunchPoint{cand.t_s, Eigen::Vector2d(cand.x_m, cand.y_m)};
+    trial.decision =
+        detect_chip(std::span<const GroundSighting>(trial.sightings.data(), m), fit, detect, &c.d.ball_model);
+    if (!trial.decision.ballistic.ok || !trial.decision.flat.ok) continue;  // the parabola failed its own tests
+    // Two sightings or fewer before the kick: any straight roll fits them.
+    double floor_before = 0.0;
+    if (n_before >= 3) {
+      const FlatFit f = fit_rolling(std::span<const GroundSighting>(before.data(), n_before), before[0].t_s,
+                                    c.d.ball_model, free_fit);
+      if (!f.ok) continue;
+      floor_before = f.chi2;
+    }
+    trial.decision.flat.chi2 = floor_before + floor_after.chi2;
+    if (best && !(chi2_gain(trial.decision) > chi2_gain(best->decision))) continue;
+    trial.t_launch_s = cand.t_s;
+    trial.m = m;
+    best = trial;
+  }
+  if (!best) return std::nullopt;
+  best->decision.flat.chi2 -= 2.0 * std::log(static_cast<double>(tried));
+  best->decision.chip = chi2_gain(best->decision) >= detect.min_chi2_gain;
+  return best;
+}
+
+}  // namespace
+
 void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   KickWatch& k = c.d.kick_watch;
   if (!k.active) return;
@@ -547,7 +639,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   }
   std::array<GroundSighting, ChipWatch::kCapacity> sightings;
   // From the first kick: the later anchors are the same ball "kicked" again.
-  const int m = collect(c, k.watch, k.watch.anchors[k.watch.n_anchors - 1], sightings);
+  int m = collect(c, k.watch, k.watch.anchors[k.watch.n_anchors - 1], sightings);
   const int hard_min = std::min(c.o.chips.detect.min_sightings, c.o.chips.detect.min_sightings_launched);
   const int soft_min = c.o.chips.soft_decision ? std::min(hard_min, c.o.chips.soft_min_sightings) : hard_min;
   if (m < soft_min) return;
@@ -563,7 +655,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
     t_first = std::min(t_first, sightings[e].t_s);
     t_last = std::max(t_last, sightings[e].t_s);
   }
-  const bool soft_only = m < hard_min || t_last - t_first < detect.min_span_s;
+  bool soft_only = m < hard_min || t_last - t_first < detect.min_span_s;
   if (soft_only) {
     detect.min_sightings = detect.min_sightings_launched = m;
     detect.min_span_s = 0.0;
@@ -574,7 +666,28 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
     // hypothesis must allow that.
     detect.kicked_floor = false;
   }
-  const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
+  ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
+  BallSlot* kicked = nullptr;
+  for (BallSlot& slot : c.d.balls)
+    if (slot.active && slot.track_id == k.track_id) kicked = &slot;
+  TimeS t_launch = k.watch.anchors[k.watch.n_anchors - 1];
+  if (!decision.chip && kicked) {
+    const std::optional<EarlierLaunch> e =
+        earlier_launch(c, *kicked, k, std::span<const GroundSighting>(sightings.data(), m), fit, detect);
+    if (e && chi2_gain(e->decision) > chi2_gain(decision)) {
+      decision = e->decision;
+      t_launch = e->t_launch_s;
+      std::copy_n(e->sightings.begin(), e->m, sightings.begin());
+      m = e->m;
+      // The sightings since the earlier launch may already be enough for
+      // the test.
+      for (int j = 0; j < m; ++j) {
+        t_first = std::min(t_first, sightings[j].t_s);
+        t_last = std::max(t_last, sightings[j].t_s);
+      }
+      soft_only = m < hard_min || t_last - t_first < c.o.chips.detect.min_span_s;
+    }
+  }
   if (!decision.chip || soft_only) {
     k.p_chip = soft_chip_probability(c, decision);
     if (k.p_chip > 0.0) k.tentative = decision.ballistic;
@@ -582,14 +695,11 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   }
   k.p_chip = 0.0;
   ++c.d.kick_outcomes.chips;
-  BallSlot* kicked = nullptr;
-  for (BallSlot& slot : c.d.balls)
-    if (slot.active && slot.track_id == k.track_id) kicked = &slot;
   if (!kicked && c.d.primary >= 0) kicked = &c.d.balls[c.d.primary];
   k.active = false;
   if (!kicked || kicked->flight.active) return;  // gone, or another watch saw it first
   if (on_robot(c, *kicked)) return;
-  take_off(c, *kicked, decision.ballistic, k.watch.anchors[k.watch.n_anchors - 1], std::span(sightings.data(), m));
+  take_off(c, *kicked, decision.ballistic, t_launch, std::span(sightings.data(), m));
   kicked->seen_this_step = true;
 }
 

@@ -376,6 +376,75 @@ TEST(ChipStage, TheSoftDecisionFindsAChipLikelyBeforeTheTestAndAFloorKickUnlikel
   EXPECT_LT(p_floor, 0.05);
 }
 
+// A kick the rolling filter sees late: a ball rolls at 1.7 m/s straight
+// towards the point below the camera and is kicked on at t = 10.5 frames,
+// either chipped at 2.9 m/s and 2.1 m/s up (36 degrees: its projection
+// there runs at about the speed it rolled with) or along the floor at 2.9
+// m/s. The kick watch starts only six frames later, from the last sighting
+// before then, as the ball stage does when the kick shows that late
+// (chips_proj's chip at 18.95 s). Returns the frames after the watch
+// started until the ball flies (0: never within 30).
+int kick_seen_late_frames(bool chipped, double kick_lookback_s) {
+  OneCameraWorld w;
+  w.o.chips.kick_lookback_s = kick_lookback_s;
+  const TrackerOptions& o = w.o;
+  TrackerData& d = w.d;
+  d.ball_model.acc_slide_m_s2 = -10.0;
+  d.ball_model.acc_roll_m_s2 = -0.7;
+  d.ball_model.k_switch = 0.7;
+  BallSlot& slot = d.balls[0];
+  slot.track_id = 1;
+  d.primary = 0;
+  const double r = o.contact.ball_radius_m, g = o.chips.filter.gravity_m_s2;
+  const Eigen::Vector3d centre = w.cameras.centre(0);
+  const Eigen::Vector2d start(-2.0, 2.0), dir(1.0, 0.0);  // the camera is above (1, 2)
+  const double t_kick = 10.5 / 60.0, rolled = 1.7;
+  const BallMotion at_kick = advance_ball(start, rolled * dir, t_kick, d.ball_model, rolled / d.ball_model.k_switch);
+  auto at = [&](double t) -> Eigen::Vector3d {
+    if (t < t_kick) {
+      const BallMotion m = advance_ball(start, rolled * dir, t, d.ball_model, rolled / d.ball_model.k_switch);
+      return {m.p_m.x(), m.p_m.y(), r};
+    }
+    const double tau = t - t_kick;
+    if (chipped) {
+      const Eigen::Vector2d p = at_kick.p_m + 2.9 * tau * dir;
+      return {p.x(), p.y(), r + 2.1 * tau - 0.5 * g * tau * tau};
+    }
+    const BallMotion m = advance_ball(at_kick.p_m, 2.9 * dir, tau, d.ball_model, 2.9);
+    return {m.p_m.x(), m.p_m.y(), r};
+  };
+  const int watch_from = 11 + 6;
+  for (int k = 0; k < watch_from + 30; ++k) {
+    const TimeS t = k / 60.0;
+    const Eigen::Vector2d seen = ground_projection(at(t), centre, r);
+    const JoinedStep step = rolling_step(o, d.ball_model, slot, seen, t, /*first=*/k == 0);
+    const ChipContext c{o, w.cameras, step, d, {}};
+    if (k == watch_from) start_kick_watch(c, slot);
+    watch_for_chip(c, slot, 0);  // keeps the ball's own sightings, before the kick too
+    const std::array<bool, 1> claimed{false};
+    watch_kick(c, claimed);
+    if (slot.flight.active) return std::max(k - watch_from, 1);
+    slot.p_last_seen_m = seen;
+    slot.t_last_seen_s = t;
+  }
+  return 0;
+}
+
+// The launch is looked for before the frame the kick was seen in: the chip
+// flies within a few frames of the late watch, and not at all without the
+// look back (its launch point is then in the air); a kick along the floor
+// seen as late never flies.
+TEST(ChipStage, AChipWhoseKickIsSeenLateFliesFromItsTrueLaunch) {
+  const int with = kick_seen_late_frames(/*chipped=*/true, TrackerOptions{}.chips.kick_lookback_s);
+  const int without = kick_seen_late_frames(/*chipped=*/true, 0.0);
+  std::printf("[late kick] the chip flies %d frames after the watch starts (without the look back: %d, 0 never)\n",
+              with, without);
+  EXPECT_GT(with, 0);
+  EXPECT_LE(with, 7);  // measured: 6 frames, against 12 without the look back
+  EXPECT_TRUE(without == 0 || without > with);
+  EXPECT_EQ(kick_seen_late_frames(/*chipped=*/false, TrackerOptions{}.chips.kick_lookback_s), 0);
+}
+
 // The soft decision runs from the kick's third sighting, before the test
 // has the five it needs: the chip's parabola is mixed into the output two
 // frames earlier than when the soft decision waited for the test's count

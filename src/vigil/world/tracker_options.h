@@ -126,6 +126,12 @@ struct ChipOptions {
   /// (3 against 5: chips_proj 20.17 -> 19.52 mm; fewer cannot fit the
   /// parabola's three launch speeds.)
   int soft_min_sightings = 3;
+  /// A kick seen late (a chip towards a camera: its projection barely
+  /// changes speed) may have left from up to this long (s) before the
+  /// frame the kick was detected in: each earlier frame of the kicked
+  /// ball's sightings is tried as the launch (chip_stage.cc,
+  /// earlier_launch). 0: only the detected launch.
+  double kick_lookback_s = 0.12;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
@@ -226,6 +232,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.soft_decision", o.chips.soft_decision);
   v("chips.soft_gain_offset", o.chips.soft_gain_offset);
   v("chips.soft_min_sightings", o.chips.soft_min_sightings);
+  v("chips.kick_lookback_s", o.chips.kick_lookback_s);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
   v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);
