@@ -224,7 +224,7 @@ const kalman::Mat<3, 6>& point_jacobian() {
 
 kalman::Innovation<3> ChipFilter::innovation_point(const Eigen::Vector3d& p_F_m, double weight,
                                                    const ChipFilterOptions& o) const {
-  const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
+  const double s2 = o.point_sigma_m * o.point_sigma_m / std::max(weight, 1e-3);
   return kalman::innovation<6, 3>(p_F_m - x_.head<3>(), P_, point_jacobian(), s2 * kalman::Mat<3>::Identity());
 }
 

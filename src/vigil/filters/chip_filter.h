@@ -40,6 +40,8 @@ struct ChipFilterOptions {
   /// 11 13 9 % less squared error in total (seed 13 27.3 -> 29.5 mm);
   /// 4 and 6 mm are close.)
   double measurement_sigma_m = 0.005;
+  /// A measured centre (a source that reports heights), 1-sigma per axis.
+  double point_sigma_m = 0.003;
   /// Unmodelled acceleration in flight (spin, drag), 1-sigma over a second.
   /// (Measured on the grSim captures and the simulator's chips: 0.2 against
   /// 0.5 takes chips_noproj from 3.26 to 3.12 mm and the simulated chips

@@ -203,7 +203,7 @@ bool restart_flight_at_measured_centre(const ChipContext& c, BallSlot& slot, std
   const BallSighting& s = c.step.ball_sightings[best];
   ChipFilter::Vec6 x = f.filter.state();
   x.head<3>() << s.p_F_m, std::max(s.z_m, c.o.contact.ball_radius_m);
-  const double sp = c.o.chips.filter.measurement_sigma_m, sv = c.o.ball_filter.init_velocity_sigma_m_s;
+  const double sp = c.o.chips.filter.point_sigma_m, sv = c.o.ball_filter.init_velocity_sigma_m_s;
   ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
   P.diagonal() << sp * sp, sp * sp, sp * sp, sv * sv, sv * sv, sv * sv;
   f.filter.init_state(x, P, c.step.t_s, c.o.contact.ball_radius_m);
@@ -329,7 +329,7 @@ void take_off_measured(const ChipContext& c, BallSlot& slot, double z_m) {
   const int planar[4] = {0, 1, 3, 4};
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) P(planar[i], planar[j]) = P4(i, j);
-  const double sz = c.o.chips.filter.measurement_sigma_m, sv = c.o.ball_filter.init_velocity_sigma_m_s;
+  const double sz = c.o.chips.filter.point_sigma_m, sv = c.o.ball_filter.init_velocity_sigma_m_s;
   P(2, 2) = sz * sz;
   for (int k = 3; k < 6; ++k) P(k, k) += sv * sv;
   slot.flight.active = true;
@@ -541,12 +541,9 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
                                             ChipDetectOptions detect) {
   const double lookback = c.o.chips.kick_lookback_s;
   if (!(lookback > 0.0) || after.size() < 3) return std::nullopt;
-  TimeS t_after = after.front().t_s;
-  for (const GroundSighting& g : after) t_after = std::min(t_after, g.t_s);
   ChipFitOptions free_fit = fit0;
   free_fit.launch.reset();
-  const FlatFit floor_after = fit_rolling(after, t_after, c.d.ball_model, free_fit);
-  if (!floor_after.ok) return std::nullopt;
+  std::optional<FlatFit> floor_after;  // fitted once a launch's parabola passes its own tests
   detect.kicked_floor = false;
   const ChipWatch& w = kicked.chip_watch;
   std::optional<EarlierLaunch> best;
@@ -569,6 +566,8 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
       if (g.t_s <= cand.t_s + 1e-6 || g.t_s > k.t_kick_s + 1e-6) continue;
       before[n_before++] = GroundSighting{g.t_s, Eigen::Vector2d(g.x_m, g.y_m), c.cameras.centre(g.camera_slot)};
     }
+    // (Beyond the array's capacity the watch's newest are left out: a
+    // launch that needs more frames than that to show is no late kick.)
     int m = 0;
     for (int j = 0; j < n_before; ++j) trial.sightings[m++] = before[j];
     for (const GroundSighting& g : after)
@@ -578,6 +577,12 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
     trial.decision =
         detect_chip(std::span<const GroundSighting>(trial.sightings.data(), m), fit, detect, &c.d.ball_model);
     if (!trial.decision.ballistic.ok || !trial.decision.flat.ok) continue;  // the parabola failed its own tests
+    if (!floor_after) {
+      TimeS t_after = after.front().t_s;
+      for (const GroundSighting& g : after) t_after = std::min(t_after, g.t_s);
+      floor_after = fit_rolling(after, t_after, c.d.ball_model, free_fit);
+    }
+    if (!floor_after->ok) return std::nullopt;
     // Two sightings or fewer before the kick: any straight roll fits them.
     double floor_before = 0.0;
     if (n_before >= 3) {
@@ -586,7 +591,7 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
       if (!f.ok) continue;
       floor_before = f.chi2;
     }
-    trial.decision.flat.chi2 = floor_before + floor_after.chi2;
+    trial.decision.flat.chi2 = floor_before + floor_after->chi2;
     if (best && !(chi2_gain(trial.decision) > chi2_gain(best->decision))) continue;
     trial.t_launch_s = cand.t_s;
     trial.m = m;

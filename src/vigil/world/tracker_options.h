@@ -246,6 +246,7 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.detect.max_chi2_per_dof", o.chips.detect.max_chi2_per_dof);
   v("chips.filter.accel_sigma_m_s2", o.chips.filter.accel_sigma_m_s2);
   v("chips.filter.measurement_sigma_m", o.chips.filter.measurement_sigma_m);
+  v("chips.filter.point_sigma_m", o.chips.filter.point_sigma_m);
   v("chips.filter.drag_per_m", o.chips.filter.drag_per_m);
   v("chips.filter.horizontal_decel_m_s2", o.chips.filter.horizontal_decel_m_s2);
   v("chips.filter.bounce_velocity_sigma_m_s", o.chips.filter.bounce_velocity_sigma_m_s);
