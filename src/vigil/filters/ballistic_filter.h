@@ -117,10 +117,18 @@ struct HeldModelOptions {
 struct QuietFlightOptions {
   bool enabled = false;
   /// Unmodelled acceleration of a ball that obeys the model, 1-sigma over
-  /// one second (m/s^2): 0.01 keeps a flight's velocity to 0.01 m/s over a
+  /// one second (m/s^2): 0.003 keeps a flight's velocity to 3 mm/s over a
   /// second, so that the flight's measurements and a well-known impact law
-  /// carry across the flight.
-  double accel_sigma_m_s2 = 0.01;
+  /// carry across the flight. The model must then be complete: a drag the
+  /// observer is not told of (BallisticFilterOptions::drag_per_m) is 0.27
+  /// m/s^2 on a 35 mm ball at 5 m/s, too little for the likelihoods to
+  /// leave this model in a field, enough to bias it over a flight. (0.003
+  /// against 0.01, estimate / raw: two 0.495 -> 0.461, cross 0.517 ->
+  /// 0.489, high 0.519 -> 0.494, five 0.760 -> 0.749, the real recording
+  /// 0.957 unchanged; two rendered with drag 0.011 / m, the observer told
+  /// of it 0.491 -> 0.452, not told 0.552 -> 0.583. 0.001 gains another
+  /// 0.005-0.008 on the renders and loses as much more without the drag.)
+  double accel_sigma_m_s2 = 0.003;
   /// Mean time a ball stays quiet before it is disturbed, and disturbed
   /// before it is quiet again (s). A flight lasts 0.3-1.3 s. The way back
   /// to quiet is slow on purpose: every field the chain moves
