@@ -415,6 +415,8 @@ void start_kick_watch(const ChipContext& c, const BallSlot& kicked) {
   k.watch.clear();
   k.watch.anchor(c.step.t_s);
   k.p_chip = 0.0;  // a new kick: nothing known of it yet
+  k.earlier_launch_s = std::numeric_limits<double>::quiet_NaN();
+  k.earlier_searched_at = 0;
 }
 
 // A kick watch ended without a chip: its sightings are a kick on the floor.
@@ -535,19 +537,28 @@ double chi2_gain(const ChipDecision& d) {
 // and was kicked along the floor there (fit_rolling on the watch's: the
 // looser floor hypothesis, so that a parabola wins only by its own fit).
 // The best of the launches must also pay for having been chosen from
-// several: 2 ln(K) in chi2 for K launches tried.
-std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot& kicked, const KickWatch& k,
+// several: 2 ln(K) in chi2 for K launches tried. Each try is a
+// Gauss-Newton fit: all of them are tried on the watch's first steps and
+// then after every kSearchEvery new sightings, and between those only the
+// best launch of the last search (a chip's launch does not move; its fit
+// only sharpens).
+constexpr int kSearchEvery = 3;
+
+std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot& kicked, KickWatch& k,
                                             std::span<const GroundSighting> after, const ChipFitOptions& fit0,
                                             ChipDetectOptions detect) {
   const double lookback = c.o.chips.kick_lookback_s;
   if (!(lookback > 0.0) || after.size() < 3) return std::nullopt;
+  const int m_watch = static_cast<int>(after.size());
+  const bool search = k.earlier_searched_at == 0 || m_watch >= k.earlier_searched_at + kSearchEvery;
+  if (!search && std::isnan(k.earlier_launch_s)) return std::nullopt;  // the last search found none
   ChipFitOptions free_fit = fit0;
   free_fit.launch.reset();
   std::optional<FlatFit> floor_after;  // fitted once a launch's parabola passes its own tests
   detect.kicked_floor = false;
   const ChipWatch& w = kicked.chip_watch;
   std::optional<EarlierLaunch> best;
-  int tried = 0;
+  int tried = 0, candidates = 0;
   EarlierLaunch trial;
   std::array<GroundSighting, ChipWatch::kCapacity> before;
   TimeS last_frame = std::numeric_limits<double>::quiet_NaN();
@@ -557,6 +568,8 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
     if (k.t_kick_s - cand.t_s > lookback) break;
     if (cand.t_s == last_frame) continue;  // one launch per frame
     last_frame = cand.t_s;
+    ++candidates;
+    if (!search && cand.t_s != k.earlier_launch_s) continue;
     ++tried;
     // The kicked ball's sightings after this launch up to the detected
     // kick, then the watch's.
@@ -597,8 +610,14 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
     trial.m = m;
     best = trial;
   }
+  if (search) {
+    k.earlier_searched_at = m_watch;
+    k.earlier_launch_s = best ? best->t_launch_s : std::numeric_limits<double>::quiet_NaN();
+  }
   if (!best) return std::nullopt;
-  best->decision.flat.chi2 -= 2.0 * std::log(static_cast<double>(tried));
+  // The price of the choice is that of the last search's, over all its
+  // candidates.
+  best->decision.flat.chi2 -= 2.0 * std::log(static_cast<double>(std::max(candidates, 1)));
   best->decision.chip = chi2_gain(best->decision) >= detect.min_chi2_gain;
   return best;
 }

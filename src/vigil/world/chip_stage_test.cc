@@ -435,14 +435,14 @@ int kick_seen_late_frames(bool chipped, double kick_lookback_s) {
 // look back (its launch point is then in the air); a kick along the floor
 // seen as late never flies.
 TEST(ChipStage, AChipWhoseKickIsSeenLateFliesFromItsTrueLaunch) {
-  const int with = kick_seen_late_frames(/*chipped=*/true, TrackerOptions{}.chips.kick_lookback_s);
+  const int with = kick_seen_late_frames(/*chipped=*/true, 0.12);
   const int without = kick_seen_late_frames(/*chipped=*/true, 0.0);
   std::printf("[late kick] the chip flies %d frames after the watch starts (without the look back: %d, 0 never)\n",
               with, without);
   EXPECT_GT(with, 0);
   EXPECT_LE(with, 7);  // measured: 6 frames, against 12 without the look back
   EXPECT_TRUE(without == 0 || without > with);
-  EXPECT_EQ(kick_seen_late_frames(/*chipped=*/false, TrackerOptions{}.chips.kick_lookback_s), 0);
+  EXPECT_EQ(kick_seen_late_frames(/*chipped=*/false, 0.12), 0);
 }
 
 // The soft decision runs from the kick's third sighting, before the test

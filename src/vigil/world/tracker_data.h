@@ -77,6 +77,11 @@ struct KickWatch {
   /// is their mixture (tracker.cc, state_at); 0: the ball rolls.
   double p_chip = 0.0;
   BallisticFit tentative;
+  /// The launch before the detected kick that fitted best at the last full
+  /// search (chip_stage.cc, earlier_launch; NaN: none yet), and the watch's
+  /// sightings then: between searches only it is fitted again.
+  TimeS earlier_launch_s = std::numeric_limits<double>::quiet_NaN();
+  int earlier_searched_at = 0;
 };
 
 /// How kick watches ended: how often a kick is a chip (the prior of the

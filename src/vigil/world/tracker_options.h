@@ -130,8 +130,14 @@ struct ChipOptions {
   /// changes speed) may have left from up to this long (s) before the
   /// frame the kick was detected in: each earlier frame of the kicked
   /// ball's sightings is tried as the launch (chip_stage.cc,
-  /// earlier_launch). 0: only the detected launch.
-  double kick_lookback_s = 0.12;
+  /// earlier_launch). 0: only the detected launch. Off by default for its
+  /// cost: at 0.12 chips_proj 18.73 -> 18.30 mm (one chip recognised 7
+  /// frames after its launch instead of never in 0.25 s), but the tracker's
+  /// work per camera packet +6-8 % on the match (vigil_bench
+  /// TrackerPerPacket, both builds alternately in one script: 3.48 / 3.55
+  /// against 3.22 / 3.29 us): a kick's watch fits a parabola from each
+  /// earlier frame every third sighting.
+  double kick_lookback_s = 0.0;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
