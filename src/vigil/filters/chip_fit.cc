@@ -498,7 +498,7 @@ SlideFit fit_slide_from_kick(std::span<const GroundSighting> s, const Eigen::Vec
 }
 
 KickedSlideFit fit_kicked_slide(std::span<const GroundSighting> s, TimeS t0_s, const BallModelStraightTwoPhase& model,
-                                const ChipFitOptions& o, double slide_sigma_m_s2) {
+                                const ChipFitOptions& o, double slide_sigma_m_s2, int search_iterations) {
   KickedSlideFit out;
   out.acc_slide_m_s2 = model.acc_slide_m_s2;
   const FlatFit start = fit_flat(s, t0_s, o);
@@ -520,7 +520,7 @@ KickedSlideFit fit_kicked_slide(std::span<const GroundSighting> s, TimeS t0_s, c
   // Slower than -0.5 m/s^2 it is no slide; beyond 3 sigma the prior rules.
   double lo = a0 - 3.0 * slide_sigma_m_s2, hi = std::min(a0 + 3.0 * slide_sigma_m_s2, -0.5);
   if (!(lo < hi)) lo = hi - 1.0;
-  out.acc_slide_m_s2 = golden_section_minimum(cost, lo, hi, 14);  // 18 m/s^2 wide to ~0.05 m/s^2
+  out.acc_slide_m_s2 = search_iterations > 0 ? golden_section_minimum(cost, lo, hi, search_iterations) : a0;
   out.fit = fit_at(out.acc_slide_m_s2);
   return out;
 }
@@ -574,7 +574,7 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
                          d.ballistic.p0_m.z() > fit_options.plane_z_m - 0.05 && apex <= o.max_apex_m;
   if (!plausible) return d;
   if (kicked)
-    d.flat = fit_kicked_slide(s, t_first, *rolling, fit_options, o.slide_sigma_m_s2).fit;
+    d.flat = fit_kicked_slide(s, t_first, *rolling, fit_options, o.slide_sigma_m_s2, o.slide_search_iterations).fit;
   else
     d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
   d.chip = d.flat.ok && d.flat.chi2 - d.ballistic.chi2 >= o.min_chi2_gain;

@@ -179,9 +179,11 @@ struct KickedSlideFit {
   double acc_slide_m_s2 = 0.0;
   FlatFit fit;  // chi2 with the prior's term
 };
+/// search_iterations: the golden-section steps (each one rolling fit; 14
+/// narrow 18 m/s^2 to about 0.05); 0: the prior's mean only, one fit.
 KickedSlideFit fit_kicked_slide(std::span<const GroundSighting> sightings, TimeS t0_s,
                                 const BallModelStraightTwoPhase& model, const ChipFitOptions& o,
-                                double slide_sigma_m_s2);
+                                double slide_sigma_m_s2, int search_iterations = 14);
 
 struct ChipDetectOptions {
   int min_sightings = 8;
@@ -200,6 +202,9 @@ struct ChipDetectOptions {
   /// slides otherwise, and the parabola then wins by default. 0: no kicked
   /// floor hypothesis (fit_rolling).
   double slide_sigma_m_s2 = 3.0;
+  /// The kicked floor hypothesis' search for its slide deceleration
+  /// (fit_kicked_slide's search_iterations).
+  int slide_search_iterations = 14;
   /// The kicked floor hypothesis only when the first sighting comes this
   /// soon after the launch (later: the ball may be rolling already).
   double max_launch_gap_s = 0.035;

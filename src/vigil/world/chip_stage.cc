@@ -624,6 +624,14 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
 
 }  // namespace
 
+// The soft decision's floor fit takes the slide deceleration in use
+// instead of searching it (one rolling fit instead of 15): it runs on every
+// frame of a kick's first few, which hardly tell the slide anyway. (The
+// search there cost 8-12 % of the tracker's work per camera packet on the
+// match; without it chips_proj 18.73 -> 18.71 mm, every other figure the
+// same.)
+constexpr int kSoftSlideSearch = 0;
+
 void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   KickWatch& k = c.d.kick_watch;
   if (!k.active) return;
@@ -683,6 +691,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   if (soft_only) {
     detect.min_sightings = detect.min_sightings_launched = m;
     detect.min_span_s = 0.0;
+    detect.slide_search_iterations = kSoftSlideSearch;
   }
   if (!really_kicked(c, k, std::span<const GroundSighting>(sightings.data(), m), fit)) {
     // No energy put in (a bounce off a robot, a jolt of the association),
