@@ -240,16 +240,22 @@ BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const 
 }
 
 
+SightingSpan sighting_span(std::span<const GroundSighting> s) {
+  SightingSpan span{s.front().t_s, s.front().t_s};
+  for (const GroundSighting& g : s) {
+    span.first_s = std::min(span.first_s, g.t_s);
+    span.last_s = std::max(span.last_s, g.t_s);
+  }
+  return span;
+}
+
 HopFit::Result fit_projected_hop(std::span<const GroundSighting> s, const ChipFitOptions& o, int min_sightings,
                                  double min_span_s, double min_speed_m_s) {
   HopFit::Result result;
   if (static_cast<int>(s.size()) < std::max(min_sightings, 5)) return result;
-  TimeS t0 = s.front().t_s, t1 = s.front().t_s;
-  for (const GroundSighting& g : s) {
-    t0 = std::min(t0, g.t_s);
-    t1 = std::max(t1, g.t_s);
-  }
-  if (t1 - t0 < min_span_s) return result;
+  const SightingSpan span = sighting_span(s);
+  const TimeS t0 = span.first_s;
+  if (span.length_s() < min_span_s) return result;
   ChipFitOptions free = o;
   free.launch.reset();
   free.z0_prior_sigma_m = 0.0;
@@ -544,11 +550,8 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
                          const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling) {
   ChipDecision d;
   if (s.empty()) return d;
-  TimeS t_first = s.front().t_s, t_last = s.front().t_s;
-  for (const GroundSighting& g : s) {
-    t_first = std::min(t_first, g.t_s);
-    t_last = std::max(t_last, g.t_s);
-  }
+  const SightingSpan span = sighting_span(s);
+  const TimeS t_first = span.first_s, t_last = span.last_s;
   // Kicked from a known point just before the first sighting: the stiffer
   // floor hypothesis, and fewer sightings needed.
   const bool kicked = rolling && fit_options.launch && o.kicked_floor && o.slide_sigma_m_s2 > 0.0 &&

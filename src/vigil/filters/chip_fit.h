@@ -44,6 +44,14 @@ struct GroundSighting {
   Eigen::Vector3d p_FC_m = Eigen::Vector3d::Zero();
 };
 
+/// The earliest and latest time of some sightings (not necessarily in
+/// time order: several cameras' are interleaved). Not empty.
+struct SightingSpan {
+  TimeS first_s = 0.0, last_s = 0.0;
+  double length_s() const { return last_s - first_s; }
+};
+SightingSpan sighting_span(std::span<const GroundSighting> sightings);
+
 /// Where and when the ball was last seen on the floor before the kick: the
 /// parabola passes there (at the floor contact height) shortly after. Much
 /// stronger than a height prior alone: with it one camera pins a chip down.

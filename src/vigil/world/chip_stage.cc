@@ -487,9 +487,7 @@ bool really_kicked(const ChipContext& c, const KickWatch& k, std::span<const Gro
     }
   }
   if (!v_before) return false;
-  TimeS t0 = after.front().t_s;
-  for (const GroundSighting& g : after) t0 = std::min(t0, g.t_s);
-  const FlatFit f = fit_flat(after, t0, fit);
+  const FlatFit f = fit_flat(after, sighting_span(after).first_s, fit);
   if (!f.ok) return false;
   return f.v0_m_s.norm() - v_before->norm() >= 0.5;
 }
@@ -590,11 +588,7 @@ std::optional<EarlierLaunch> earlier_launch(const ChipContext& c, const BallSlot
     trial.decision =
         detect_chip(std::span<const GroundSighting>(trial.sightings.data(), m), fit, detect, &c.d.ball_model);
     if (!trial.decision.ballistic.ok || !trial.decision.flat.ok) continue;  // the parabola failed its own tests
-    if (!floor_after) {
-      TimeS t_after = after.front().t_s;
-      for (const GroundSighting& g : after) t_after = std::min(t_after, g.t_s);
-      floor_after = fit_rolling(after, t_after, c.d.ball_model, free_fit);
-    }
+    if (!floor_after) floor_after = fit_rolling(after, sighting_span(after).first_s, c.d.ball_model, free_fit);
     if (!floor_after->ok) return std::nullopt;
     // Two sightings or fewer before the kick: any straight roll fits them.
     double floor_before = 0.0;
@@ -682,12 +676,11 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
   // decision, from whatever the sightings already say. (Two cameras give
   // the test its sightings in two frames, but not its span: a chip seen so
   // had its parabola's output held back until the third frame.)
-  TimeS t_first = sightings[0].t_s, t_last = sightings[0].t_s;
-  for (int e = 1; e < m; ++e) {
-    t_first = std::min(t_first, sightings[e].t_s);
-    t_last = std::max(t_last, sightings[e].t_s);
-  }
-  bool soft_only = m < hard_min || t_last - t_first < detect.min_span_s;
+  auto too_few = [&] {
+    return m < hard_min ||
+           sighting_span(std::span<const GroundSighting>(sightings.data(), m)).length_s() < c.o.chips.detect.min_span_s;
+  };
+  bool soft_only = too_few();
   if (soft_only) {
     detect.min_sightings = detect.min_sightings_launched = m;
     detect.min_span_s = 0.0;
@@ -712,13 +705,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
       t_launch = e->t_launch_s;
       std::copy_n(e->sightings.begin(), e->m, sightings.begin());
       m = e->m;
-      // The sightings since the earlier launch may already be enough for
-      // the test.
-      for (int j = 0; j < m; ++j) {
-        t_first = std::min(t_first, sightings[j].t_s);
-        t_last = std::max(t_last, sightings[j].t_s);
-      }
-      soft_only = m < hard_min || t_last - t_first < c.o.chips.detect.min_span_s;
+      soft_only = too_few();  // the sightings since the earlier launch may be enough for the test
     }
   }
   if (!decision.chip || soft_only) {

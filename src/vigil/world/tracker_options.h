@@ -131,7 +131,7 @@ struct ChipOptions {
   /// frame the kick was detected in: each earlier frame of the kicked
   /// ball's sightings is tried as the launch (chip_stage.cc,
   /// earlier_launch). 0: only the detected launch. Off by default for its
-  /// cost: at 0.12 chips_proj 18.73 -> 18.30 mm (one chip recognised 7
+  /// cost: at 0.12 chips_proj 18.71 -> 18.28 mm (one chip recognised 7
   /// frames after its launch instead of never in 0.25 s), but the tracker's
   /// work per camera packet +6-8 % on the match (vigil_bench
   /// TrackerPerPacket, both builds alternately in one script: 3.48 / 3.55
