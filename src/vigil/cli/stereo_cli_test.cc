@@ -96,6 +96,25 @@ TEST(StereoCli, ThePaddlesRestitutionIsLearnedFromTheFlights) {
   EXPECT_EQ(learned.eval["track_breaks"], 0) << learned.eval.dump();
 }
 
+TEST(StereoCli, TheQuietFlightModelAveragesADragFreeFlightDown) {
+  // The renders' flights obey gravity exactly: the quiet flight model's
+  // small unmodelled acceleration (default 0.003 m/s^2) lets a flight's
+  // fields average the raw triangulation further down than the 0.01 it had
+  // until the ninth session (measured here: estimate / raw 0.503 against
+  // 0.527; at full size and 10 s, 0.461 against 0.495).
+  const Scored now = render_track_score("quiet", "two", 4.0, {"--restitution", "0.7"});
+  const Scored before = render_track_score("quiet_001", "two", 4.0, {"--restitution", "0.7", "--quiet-accel-noise", "0.01"});
+  ASSERT_TRUE(now.eval.is_object() && before.eval.is_object());
+  auto ratio = [](const nlohmann::json& e) {
+    return e["estimate_in_view"]["rmse_m"].get<double>() / e["raw_in_view"]["rmse_m"].get<double>();
+  };
+  std::printf("estimate / raw: quiet model at 0.003 %.3f, at 0.01 %.3f\n", ratio(now.eval), ratio(before.eval));
+  EXPECT_LT(ratio(now.eval), 0.97 * ratio(before.eval));
+  EXPECT_LT(ratio(now.eval), 0.55);
+  EXPECT_EQ(now.eval["identity_swaps"], 0) << now.eval.dump();
+  EXPECT_EQ(now.eval["track_breaks"], 0) << now.eval.dump();
+}
+
 TEST(StereoCli, BallsLeavingTheViewAreFoundInTheFirstFieldBack) {
   // The paper's figure 3: every flight leaves both cameras' view at the top.
   const Scored s = render_track_score("high", "high", 5.0);
