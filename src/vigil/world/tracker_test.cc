@@ -51,14 +51,31 @@ TEST(Tracker, TracksTheBallOfACleanScenarioBetterThanRawVision) {
   EXPECT_EQ(r.report.takeovers, r.report.placements) << "only placements may move the ball far";
 }
 
-// Chip kicks seen, as by SSL-Vision, at their ground projections through
-// calibrated cameras (the simulator's chips scenario): the chip detector and
-// filter follow the ball in 3D, which the rolling filter alone cannot.
+// The simulator's chips scenario (seed 7, 20 s: chip kicks seen, as by
+// SSL-Vision, at their ground projections through calibrated cameras) and
+// the tracker's run on it with the default options, which the chip tests
+// compare an option against.
+struct ChipsScenarioRun {
+  sim::SimOutput sim;
+  TrackRun defaults;
+};
+const ChipsScenarioRun& chips_scenario_run() {
+  static const ChipsScenarioRun r = [] {
+    ChipsScenarioRun c;
+    c.sim = sim::run_scenario(sim::scenario("chips", 7, 20.0));
+    c.defaults = track(c.sim, c.sim.packets);
+    return c;
+  }();
+  return r;
+}
+
+// The chip detector and filter follow the ball in 3D, which the rolling
+// filter alone cannot.
 TEST(Tracker, ChipKicksAreFollowedInTheAirFromGroundProjections) {
-  const sim::SimOutput s = sim::run_scenario(sim::scenario("chips", 7, 20.0));
+  const sim::SimOutput& s = chips_scenario_run().sim;
   TrackerOptions off;
   off.chips.enabled = false;
-  const TrackRun with = track(s, s.packets);
+  const TrackRun& with = chips_scenario_run().defaults;
   const TrackRun without = track(s, s.packets, off);
   EXPECT_GT(with.counters.chips_detected, 2u);
   EXPECT_EQ(without.counters.chips_detected, 0u);
@@ -84,13 +101,13 @@ TEST(Tracker, ChipKicksAreFollowedInTheAirFromGroundProjections) {
 
 // Until the chip test decides, the kicked ball's output is the mixture of
 // the rolling estimate and the parabola (options chips.soft_decision): on
-// the simulated chips the error is smaller with it (measured: 13.8 against
-// 22.6 mm RMSE over these 20 s), and the same chips are recognised.
+// the simulated chips the error is smaller with it (measured: 11.6 against
+// 22.1 mm RMSE over these 20 s), and the same chips are recognised.
 TEST(Tracker, TheSoftChipDecisionLowersTheErrorBeforeAChipIsRecognised) {
-  const sim::SimOutput s = sim::run_scenario(sim::scenario("chips", 7, 20.0));
+  const sim::SimOutput& s = chips_scenario_run().sim;
   TrackerOptions hard;
   hard.chips.soft_decision = false;
-  const TrackRun soft = track(s, s.packets);
+  const TrackRun& soft = chips_scenario_run().defaults;
   const TrackRun without = track(s, s.packets, hard);
   std::printf("[soft chip decision] ball RMSE %.2f mm, without %.2f mm\n",
               soft.report.ball_position_physical_m.rmse * 1e3, without.report.ball_position_physical_m.rmse * 1e3);
