@@ -69,15 +69,13 @@ Eigen::Vector2d CameraRegistry::centre_xy(const CameraState& c) const {
   return c.seen_sum_m / static_cast<double>(std::max<std::uint64_t>(c.detections, 1));
 }
 
-// Distance from p to the Voronoi cell of `slot`: the cell is the
-// intersection of half-planes "closer to me than to camera j"; the largest
-// violation of any of them is the exact distance when one is violated and a
-// close lower bound near the cell's corners.
-double CameraRegistry::distance_outside_duty_zone(int slot, const Eigen::Vector2d& p, TimeS now_s) const {
+DutyZone CameraRegistry::duty_zone(int slot, TimeS now_s) const {
+  DutyZone zone;
+  zone.max_confidence = options_.max_confidence;
+  zone.alpha_per_m = options_.alpha_per_m;
   const CameraState& me = cameras_[slot];
-  if (!has_centre(me)) return 0.0;
+  if (!has_centre(me)) return zone;
   const Eigen::Vector2d ci = centre_xy(me);
-  double worst = 0.0;
   for (int j = 0; j < kMaxCameras; ++j) {
     const CameraState& other = cameras_[j];
     if (j == slot || !other.active(now_s, options_) || !has_centre(other)) continue;
@@ -85,15 +83,9 @@ double CameraRegistry::distance_outside_duty_zone(int slot, const Eigen::Vector2
     const Eigen::Vector2d n = cj - ci;
     const double len = n.norm();
     if (len < 1e-6) continue;
-    const double violation = (p - 0.5 * (ci + cj)).dot(n / len);
-    worst = std::max(worst, violation);
+    zone.planes[zone.n++] = DutyZone::HalfPlane{0.5 * (ci + cj), n / len};
   }
-  return worst;
-}
-
-double CameraRegistry::duty_confidence(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s) const {
-  const double d = distance_outside_duty_zone(slot, p_F_m, now_s);
-  return d <= 0.0 ? options_.max_confidence : std::exp(-options_.alpha_per_m * d);
+  return zone;
 }
 
 bool CameraRegistry::covers(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s) const {
@@ -103,7 +95,7 @@ bool CameraRegistry::covers(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s)
     return (p_F_m.array() >= (c.seen_min_m - m).array()).all() &&
            (p_F_m.array() <= (c.seen_max_m + m).array()).all();
   }
-  return distance_outside_duty_zone(slot, p_F_m, now_s) <= 0.0;
+  return duty_zone(slot, now_s).distance_outside(p_F_m) <= 0.0;
 }
 
 bool CameraRegistry::covered_by_any(const Eigen::Vector2d& p_F_m, TimeS now_s) const {

@@ -15,7 +15,9 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -60,6 +62,35 @@ struct CameraState {
   }
 };
 
+/// One camera's duty zone at one instant, as the half-planes "closer to me
+/// than to camera j" of its active neighbours: computed once per camera
+/// frame (CameraRegistry::duty_zone) and then asked for each of the frame's
+/// detections, instead of walking every camera slot per detection.
+struct DutyZone {
+  struct HalfPlane {
+    Eigen::Vector2d mid_m;  // halfway between the two centres
+    Eigen::Vector2d unit;   // from this camera's centre towards the other's
+  };
+  std::array<HalfPlane, kMaxCameras> planes{};
+  int n = 0;
+  double max_confidence = 1.0;
+  double alpha_per_m = 10.0;
+
+  /// Distance from p to the Voronoi cell: the largest violation of any
+  /// half-plane is the exact distance when one is violated and a close
+  /// lower bound near the cell's corners. 0 inside.
+  double distance_outside(const Eigen::Vector2d& p_F_m) const {
+    double worst = 0.0;
+    for (int k = 0; k < n; ++k) worst = std::max(worst, (p_F_m - planes[k].mid_m).dot(planes[k].unit));
+    return worst;
+  }
+  /// Paper 001 eq. (1): MC inside, exp(-alpha d) outside.
+  double confidence(const Eigen::Vector2d& p_F_m) const {
+    const double d = distance_outside(p_F_m);
+    return d <= 0.0 ? max_confidence : std::exp(-alpha_per_m * d);
+  }
+};
+
 class CameraRegistry {
  public:
   explicit CameraRegistry(CameraRegistryOptions options = {}) : options_(options) {}
@@ -75,8 +106,14 @@ class CameraRegistry {
   /// Learns coverage, frame rate and latency from one frame.
   void observe(int slot, const CameraFrame& frame);
 
+  /// Camera slot's duty zone among the cameras active at now_s (a camera
+  /// without a centre yet has no zone: everywhere is inside).
+  DutyZone duty_zone(int slot, TimeS now_s) const;
+
   /// Paper 001 eq. (1): MC inside camera slot's duty zone, exp(-alpha d) outside.
-  double duty_confidence(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s) const;
+  double duty_confidence(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s) const {
+    return duty_zone(slot, now_s).confidence(p_F_m);
+  }
 
   /// Whether camera slot should see an object at p (inside what it covers).
   bool covers(int slot, const Eigen::Vector2d& p_F_m, TimeS now_s) const;
@@ -104,7 +141,6 @@ class CameraRegistry {
  private:
   bool has_centre(const CameraState& c) const;
   Eigen::Vector2d centre_xy(const CameraState& c) const;
-  double distance_outside_duty_zone(int slot, const Eigen::Vector2d& p, TimeS now_s) const;
 
   CameraRegistryOptions options_;
   std::array<CameraState, kMaxCameras> cameras_{};

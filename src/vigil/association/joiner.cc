@@ -39,10 +39,11 @@ void join_frames(std::span<const SlottedFrame> frames, const CameraRegistry& cam
   for (const SlottedFrame& sf : frames) {
     const std::uint32_t bit = 1u << sf.slot;
     out.camera_mask |= bit;
+    const DutyZone zone = cameras.duty_zone(sf.slot, t_s);
     for (const BallDetection& b : sf.frame->balls) {
       JoinedBall c;
       c.p_F_m = b.p_F_m;
-      c.weight = cameras.duty_confidence(sf.slot, b.p_F_m, t_s);
+      c.weight = zone.confidence(b.p_F_m);
       c.z_m = b.z_m;
       c.camera_mask = bit;
       const std::size_t into = join_into(
@@ -67,7 +68,7 @@ void join_frames(std::span<const SlottedFrame> frames, const CameraRegistry& cam
       c.id = r.id;
       c.p_F_m = r.p_F_m;
       c.orientation_rad = r.orientation_rad;
-      c.weight = cameras.duty_confidence(sf.slot, r.p_F_m, t_s);
+      c.weight = zone.confidence(r.p_F_m);
       c.camera_mask = bit;
       join_into(
           out.robots, bit, c, options.robot_join_radius_m,

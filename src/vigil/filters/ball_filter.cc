@@ -50,10 +50,6 @@ BallFilter::Vec4 BallFilter::peek(TimeS t, const BallModelStraightTwoPhase& mode
 }
 
 namespace {
-const kalman::Mat<2, 4>& position_jacobian() {
-  static const kalman::Mat<2, 4> H = (kalman::Mat<2, 4>() << 1, 0, 0, 0, 0, 1, 0, 0).finished();
-  return H;
-}
 kalman::Mat<2> measurement_noise(double weight, const BallFilterOptions& o) {
   const double s2 = o.measurement_sigma_m * o.measurement_sigma_m / std::max(weight, 1e-3);
   return s2 * kalman::Mat<2>::Identity();
@@ -62,7 +58,7 @@ kalman::Mat<2> measurement_noise(double weight, const BallFilterOptions& o) {
 
 kalman::Innovation<2> BallFilter::innovation(const Eigen::Vector2d& z_m, double weight,
                                              const BallFilterOptions& o) const {
-  return kalman::innovation<4, 2>(z_m - x_.head<2>(), P_, position_jacobian(), measurement_noise(weight, o));
+  return kalman::innovation_of_head<4, 2>(z_m - x_.head<2>(), P_, measurement_noise(weight, o));
 }
 
 void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions& o) {
@@ -75,10 +71,10 @@ void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions
     // the velocity would take the whole position innovation as if it arose
     // in that frame.)
     const double q = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
-    kalman::apply_update_widened<4, 2>(x_, P_, position_jacobian(), in,
-                                       kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), since_update));
+    kalman::apply_update_of_head_widened<4, 2>(x_, P_, in,
+                                               kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), since_update));
   } else {
-    kalman::apply_update<4, 2>(x_, P_, position_jacobian(), in);
+    kalman::apply_update_of_head<4, 2>(x_, P_, in);
   }
   t_updated_ = t_;
   const double s = x_.tail<2>().norm();

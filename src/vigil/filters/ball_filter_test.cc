@@ -455,6 +455,42 @@ TEST(Kalman, AWidenedUpdateIsTheUpdateAgainstTheWidenedCovariance) {
   EXPECT_LT((Pa - Pb).norm(), 1e-15);
 }
 
+// The head forms (H = [I 0], what the robot and ball filters measure) skip
+// H's products: on random covariances they must give the very numbers of
+// the general forms, plain and widened.
+TEST(Kalman, TheHeadFormsGiveTheGeneralFormsNumbersExactly) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01;
+  kalman::Mat<3, 6> H = kalman::Mat<3, 6>::Zero();
+  H(0, 0) = H(1, 1) = H(2, 2) = 1.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    kalman::Mat<6> A;
+    for (int i = 0; i < 36; ++i) A(i) = n01(rng);
+    const kalman::Mat<6> P = A * A.transpose() * 1e-3 + kalman::Mat<6>::Identity() * 1e-6;
+    kalman::Vec<6> x;
+    for (int i = 0; i < 6; ++i) x(i) = n01(rng);
+    const kalman::Vec<3> y(n01(rng) * 0.01, n01(rng) * 0.01, n01(rng) * 0.01);
+    const kalman::Mat<3> R = kalman::Mat<3>::Identity() * (1e-5 * (1 + trial % 7));
+    const auto general = kalman::innovation<6, 3>(y, P, H, R);
+    const auto head = kalman::innovation_of_head<6, 3>(y, P, R);
+    ASSERT_EQ(general.S, head.S);
+    ASSERT_EQ(general.nis, head.nis);
+    kalman::Vec<6> xa = x, xb = x;
+    kalman::Mat<6> Pa = P, Pb = P;
+    kalman::apply_update<6, 3>(xa, Pa, H, general);
+    kalman::apply_update_of_head<6, 3>(xb, Pb, head);
+    ASSERT_EQ(xa, xb);
+    ASSERT_EQ(Pa, Pb);
+    const kalman::Mat<6> Q = kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(4.0, 4.0, 9.0), 0.05);
+    xa = xb = x;
+    Pa = Pb = P;
+    kalman::apply_update_widened<6, 3>(xa, Pa, H, general, Q);
+    kalman::apply_update_of_head_widened<6, 3>(xb, Pb, head, Q);
+    ASSERT_EQ(xa, xb);
+    ASSERT_EQ(Pa, Pb);
+  }
+}
+
 // A ball rolls at constant velocity along x, seen without noise every frame,
 // and is pushed sideways (0.5 m/s) at t = 1 s. Returns the sum of squared
 // position errors over the 15 frames after the push.

@@ -86,6 +86,38 @@ inline void apply_update_widened(Vec<N>& x, Mat<N>& P, const Mat<M, N>& H, const
   apply_update<N, M>(x, P, H, innovation<N, M>(in.y, P, H, R));
 }
 
+/// The same two steps for a measurement of the state's first M components,
+/// H = [I 0] (a position out of [position, velocity]): H P H^T is P's
+/// top-left block and H P its top rows, so the products with H's zeros and
+/// ones are skipped. The results are the same numbers (adding zeros and
+/// multiplying by one are exact); the robot and ball filters' updates run
+/// on every camera packet, and these products were a tenth of its work.
+template <int N, int M>
+inline Innovation<M> innovation_of_head(const Vec<M>& y, const Mat<N>& P, const Mat<M>& R) {
+  Innovation<M> in;
+  in.y = y;
+  in.S = P.template topLeftCorner<M, M>() + R;
+  in.S_inv = in.S.inverse();
+  in.nis = y.dot(in.S_inv * y);
+  return in;
+}
+
+template <int N, int M>
+inline void apply_update_of_head(Vec<N>& x, Mat<N>& P, const Innovation<M>& in) {
+  const Mat<M, N> HP = P.template topRows<M>();
+  const Mat<N, M> K = HP.transpose() * in.S_inv;
+  x += K * in.y;
+  P.noalias() -= K * HP;
+  P = 0.5 * (P + P.transpose());
+}
+
+template <int N, int M>
+inline void apply_update_of_head_widened(Vec<N>& x, Mat<N>& P, const Innovation<M>& in, const Mat<N>& Q_extra) {
+  const Mat<M> R = in.S - P.template topLeftCorner<M, M>();
+  P += Q_extra;
+  apply_update_of_head<N, M>(x, P, innovation_of_head<N, M>(in.y, P, R));
+}
+
 /// Continuous white-acceleration noise of spectral density q (m^2/s^3)
 /// integrated over dt for one axis of a [position, velocity] pair.
 inline Mat<2> white_acceleration_q(double q, double dt) {

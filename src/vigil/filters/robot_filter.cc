@@ -50,14 +50,6 @@ kalman::Mat<3> RobotFilter::pose_covariance_at(TimeS t, const RobotFilterOptions
 }
 
 namespace {
-const kalman::Mat<3, 6>& pose_jacobian() {
-  static const kalman::Mat<3, 6> H = [] {
-    kalman::Mat<3, 6> h = kalman::Mat<3, 6>::Zero();
-    h(0, 0) = h(1, 1) = h(2, 2) = 1.0;
-    return h;
-  }();
-  return H;
-}
 kalman::Mat<3> pose_noise(double weight, const RobotFilterOptions& o) {
   const double w = std::max(weight, 1e-3);
   kalman::Mat<3> R = kalman::Mat<3>::Zero();
@@ -71,7 +63,7 @@ kalman::Innovation<3> RobotFilter::innovation_pose(const Eigen::Vector2d& p_m, d
                                                    double weight, const RobotFilterOptions& o) const {
   kalman::Vec<3> y;
   y << p_m - x_.head<2>(), wrap_angle(theta_rad - x_(2));
-  return kalman::innovation<6, 3>(y, P_, pose_jacobian(), pose_noise(weight, o));
+  return kalman::innovation_of_head<6, 3>(y, P_, pose_noise(weight, o));
 }
 
 void RobotFilter::update_pose(const kalman::Innovation<3>& in, const RobotFilterOptions& o) {
@@ -83,20 +75,19 @@ void RobotFilter::update_pose(const kalman::Innovation<3>& in, const RobotFilter
     // somewhere since the last update (ball_filter.cc says why).
     const double qa = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
     const double qw = o.manoeuvre_angular_accel_sigma_rad_s2 * o.manoeuvre_angular_accel_sigma_rad_s2;
-    kalman::apply_update_widened<6, 3>(x_, P_, pose_jacobian(), in,
-                                       kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(qa, qa, qw), since_update));
+    kalman::apply_update_of_head_widened<6, 3>(
+        x_, P_, in, kalman::white_acceleration_q_cv<3>(kalman::Vec<3>(qa, qa, qw), since_update));
   } else {
-    kalman::apply_update<6, 3>(x_, P_, pose_jacobian(), in);
+    kalman::apply_update_of_head<6, 3>(x_, P_, in);
   }
   finish_update(o);
 }
 
 void RobotFilter::update_position(const Eigen::Vector2d& p_m, double weight, const RobotFilterOptions& o) {
-  const kalman::Mat<2, 6> H = pose_jacobian().topRows<2>();
   const kalman::Mat<2> R = pose_noise(weight, o).topLeftCorner<2, 2>();
-  const auto in = kalman::innovation<6, 2>(p_m - x_.head<2>(), P_, H, R);
+  const auto in = kalman::innovation_of_head<6, 2>(p_m - x_.head<2>(), P_, R);
   nis_.add(in.nis * 1.5);  // scaled to the 3-dof expectation
-  kalman::apply_update<6, 2>(x_, P_, H, in);
+  kalman::apply_update_of_head<6, 2>(x_, P_, in);
   finish_update(o);
 }
 

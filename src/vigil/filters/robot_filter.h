@@ -55,6 +55,11 @@ class RobotFilter {
   void init(const Eigen::Vector2d& p_m, double theta_rad, TimeS t, const RobotFilterOptions& o);
   void predict(TimeS t, const RobotFilterOptions& o);
   Vec6 peek(TimeS t) const;
+  /// peek's position only (no angle to wrap): association's question.
+  Eigen::Vector2d position_at(TimeS t) const {
+    const double dt = t - t_;
+    return dt > 0.0 ? Eigen::Vector2d(x_.head<2>() + dt * x_.segment<2>(3)) : Eigen::Vector2d(x_.head<2>());
+  }
   /// Covariance of [p_x p_y theta] predicted to t, without committing (the
   /// pose block of F P F^T + Q only: cheap enough for every output).
   kalman::Mat<3> pose_covariance_at(TimeS t, const RobotFilterOptions& o) const;

@@ -20,7 +20,7 @@ void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const 
     const JoinedRobot& jr = step.robots[i];
     const int k = robot_index(jr.team, jr.id);
     const RobotTrack& t = d.robots[k];
-    const double d2 = t.active ? (jr.p_F_m - t.filter.peek(step.t_s).head<2>()).squaredNorm() : 0.0;
+    const double d2 = t.active ? (jr.p_F_m - t.filter.position_at(step.t_s)).squaredNorm() : 0.0;
     if (best[k] >= 0) {
       ++d.counters.duplicate_robot_detections;
       if (d2 >= best_d2[k]) continue;
@@ -56,7 +56,7 @@ void track_robots(const TrackerOptions& o, const CameraRegistry& cameras, const 
     if (!t.active) continue;
     bool expected = t.seen_this_step;
     if (!expected) {
-      const Eigen::Vector2d p = t.filter.peek(step.t_s).head<2>();
+      const Eigen::Vector2d p = t.filter.position_at(step.t_s);
       for (int s = 0; s < kMaxCameras && !expected; ++s)
         expected = (step.camera_mask >> s & 1u) && cameras.covers(s, p, step.t_s);
     }
