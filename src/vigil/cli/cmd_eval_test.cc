@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -55,6 +57,35 @@ TEST(EvalCli, ThePassesCaptureMeetsTheAccuracyTargets) {
   EXPECT_LE(j.at("robot_position_m").at("rmse").get<double>(), 0.003);
   EXPECT_GE(j.at("primary_within_100mm_share").get<double>(), 0.99);
   EXPECT_EQ(j.at("takeovers").get<int>(), j.at("placements").get<int>()) << "only placements may move the ball far";
+}
+
+// Issue 3's 3 mm target does not hold on chips_proj (chips seen at their
+// ground projections, as SSL-Vision reports them), and cannot:
+// `vigil experiment chip-floor` puts an oracle that knows when, where and
+// how steeply each flight began in place of the tracker in flight, and the
+// capture's RMSE is still far above 3 mm (measured 16.86 mm; vigil 18.71).
+TEST(EvalCli, OnChipsProjEvenTheOracleFloorIsFarAboveTheThreeMillimetreTarget) {
+  VIGIL_REQUIRE_SHARED(log, "grsim/chips_proj.log");
+  const auto dir = testing::temp_dir("chip_floor_cli");
+  const std::string prefix = log.string().substr(0, log.string().size() - 4);
+  testing::Child c({testing::vigil_binary(), "experiment", "chip-floor", "--capture", prefix, "--csv",
+                    (dir / "floor.csv").string()});
+  ASSERT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
+  const std::string out = c.output();
+  const auto at = out.find("capture (");
+  ASSERT_NE(at, std::string::npos) << out;
+  double tracker_mm = 0.0, floor_mm = 0.0;
+  ASSERT_EQ(std::sscanf(out.c_str() + out.find("tracker RMSE", at), "tracker RMSE %lf", &tracker_mm), 1) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + out.find("determined ", out.find("with the floor", at)), "determined %lf",
+                        &floor_mm),
+            1)
+      << out;
+  EXPECT_GT(floor_mm, 10.0) << out;
+  EXPECT_LT(floor_mm, tracker_mm) << out;
+  EXPECT_LT(tracker_mm, 25.0) << out;
+  const std::string csv = read_all(dir / "floor.csv");
+  EXPECT_EQ(csv.rfind("t_s,flight,frames_since_launch,sightings,determined,floor_error_m,tracker_error_m\n", 0), 0u);
+  EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 500);
 }
 
 TEST(EvalCli, UnknownScenarioIsNamed) {

@@ -4,8 +4,12 @@
 //         [--shares 0:0.95:0.05] [--csv OUT.csv] [--json OUT.json] [--config FILE]
 //         [--threads N] [--skip-after-placement S] [--series RUN.csv --series-share P]
 //   vigil experiment lost-frames LOG --truth-ball CSV ...
+// vigil experiment chip-floor: the oracle floor of flying balls seen at
+// their ground projections (eval/chip_floor.h) beside the tracker.
+//   vigil experiment chip-floor --capture DIR/NAME [--config FILE] [--csv OUT.csv]
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/tracker_cli.h"
+#include "vigil/eval/chip_floor.h"
 #include "vigil/eval/lost_frames.h"
 #include "vigil/eval/progress.h"
 #include "vigil/pipeline/log_replay.h"
@@ -145,6 +149,44 @@ int run_lost_frames(LostFramesArgs a) {
   return 0;
 }
 
+struct ChipFloorArgs {
+  std::string capture, log, truth_ball, config, csv;
+  ChipFloorOptions options;
+};
+
+int run_chip_floor(ChipFloorArgs a) {
+  if (!a.capture.empty()) {
+    a.log = a.capture + ".log";
+    if (a.truth_ball.empty()) a.truth_ball = a.capture + ".sim_ball.csv";
+  }
+  if (a.log.empty() || a.truth_ball.empty()) {
+    std::cerr << "vigil experiment chip-floor: give --capture DIR/NAME, or a LOG with --truth-ball CSV\n";
+    return 1;
+  }
+  const GroundTruth truth = read_ground_truth(a.truth_ball, "");
+  const VisionInputs inputs = load_vision_inputs(a.log);
+  if (inputs.read.problem)
+    std::cerr << "vigil experiment chip-floor: " << a.log << ": byte " << inputs.read.problem->offset << ": "
+              << inputs.read.problem->message << " (using the part before it)\n";
+  const ChipFloorResult r = chip_floor(inputs, truth, tracker_options_from(a.config), a.options);
+  std::cout << "chip floor on " << a.log << "\n" << format_chip_floor(r, a.options);
+  if (r.flights.empty()) std::cout << "(no flight in the truth: nothing to bound)\n";
+  if (!a.csv.empty()) {
+    std::ofstream out(a.csv);
+    if (!out) {
+      std::cerr << "vigil experiment chip-floor: cannot create " << a.csv << "\n";
+      return 1;
+    }
+    out << "t_s,flight,frames_since_launch,sightings,determined,floor_error_m,tracker_error_m\n";
+    for (const ChipFloorInstant& in : r.instants)
+      out << fmt::format("{:.6f},{},{},{},{},{},{}\n", in.t_s, in.flight, in.frames_since_launch, in.sightings,
+                         in.determined ? 1 : 0,
+                         in.determined ? fmt::format("{:.6f}", in.floor_error_m) : std::string(),
+                         std::isnan(in.tracker_error_m) ? std::string() : fmt::format("{:.6f}", in.tracker_error_m));
+  }
+  return 0;
+}
+
 void setup_experiment(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("experiment", "Reproducible experiments on captures with ground truth");
   cmd->require_subcommand(1);
@@ -173,6 +215,30 @@ void setup_experiment(CLI::App& app) {
               "no progress (otherwise a bar on a terminal, a line per tenth of the runs elsewhere)");
   lf->callback([args] {
     if (const int rc = run_lost_frames(*args); rc != 0) throw CLI::RuntimeError(rc);
+  });
+  auto cf = std::make_shared<ChipFloorArgs>();
+  CLI::App* fl = cmd->add_subcommand(
+      "chip-floor", "How well flights seen at their ground projections can be known at all (an oracle), beside vigil");
+  fl->add_option("log", cf->log, "SSL log")->check(CLI::ExistingFile);
+  fl->add_option("--capture", cf->capture, "capture prefix: PREFIX.log and PREFIX.sim_ball.csv");
+  fl->add_option("--truth-ball", cf->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
+  fl->add_option("--config", cf->config, "tracker options, YAML")->check(CLI::ExistingFile);
+  fl->add_option("--csv", cf->csv, "write one row per instant in flight here");
+  fl->add_option("--flight-braking", cf->options.flight_braking_m_s2,
+                 "horizontal braking in the air, m/s^2 (default 0.45, grSim's)")
+      ->check(CLI::Range(0.0, 10.0));
+  fl->add_option("--launch-sigma", cf->options.launch_sigma_m, "how well the oracle knows the launch point, m (0.001)")
+      ->check(CLI::Range(1e-6, 1.0));
+  fl->add_option("--elevation-prior", cf->options.elevation_prior_deg,
+                 "launch elevation prior's mean, deg (used with --elevation-sigma > 0)")
+      ->check(CLI::Range(0.0, 90.0));
+  fl->add_option("--elevation-sigma", cf->options.elevation_sigma_deg,
+                 "launch elevation prior's 1-sigma, deg; 0: none; default: the flights' own mean and spread")
+      ->check(CLI::Range(0.0, 90.0));
+  fl->add_option("--min-launch-vz", cf->options.min_launch_vz_m_s, "slower hops are not flights, m/s (default 0.8)")
+      ->check(CLI::Range(0.0, 20.0));
+  fl->callback([cf] {
+    if (const int rc = run_chip_floor(*cf); rc != 0) throw CLI::RuntimeError(rc);
   });
 }
 

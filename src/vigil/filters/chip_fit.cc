@@ -228,6 +228,13 @@ BallisticFit fit_ballistic_from(std::span<const GroundSighting> s, TimeS t0_s, c
 
 }  // namespace
 
+BallisticFit fit_ballistic_from_start(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o,
+                                      const Eigen::Vector3d& p0_m, const Eigen::Vector3d& v0_m_s) {
+  Vec6 theta;
+  theta << p0_m, v0_m_s;
+  return fit_ballistic_from(s, t0_s, o, theta);
+}
+
 BallisticFit fit_ballistic(std::span<const GroundSighting> s, TimeS t0_s, const ChipFitOptions& o) {
   Vec6 theta;
   if (s.size() < 3 || !linear_start(s, t0_s, o, theta)) {  // six unknowns, two equations each

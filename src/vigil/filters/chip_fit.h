@@ -116,6 +116,13 @@ struct FlatFit {
 };
 
 BallisticFit fit_ballistic(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o);
+/// fit_ballistic's Gauss-Newton from a given start instead of the linear
+/// solve: with few sightings of one camera the likelihood has a long valley
+/// along the ray, and the linear start can lie metres out in it, where the
+/// priors' pull is too nonlinear for a few iterations. Callers that need the
+/// best fit (the chip floor, eval/chip_floor.h) start from several points.
+BallisticFit fit_ballistic_from_start(std::span<const GroundSighting> sightings, TimeS t0_s, const ChipFitOptions& o,
+                                      const Eigen::Vector3d& p0_m, const Eigen::Vector3d& v0_m_s);
 
 /// One hop's ground projections (a flight between two floor contacts, seen
 /// by cameras that report no heights) fitted by a parabola that also brakes
