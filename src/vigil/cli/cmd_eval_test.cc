@@ -61,31 +61,46 @@ TEST(EvalCli, ThePassesCaptureMeetsTheAccuracyTargets) {
 
 // Issue 3's 3 mm target does not hold on chips_proj (chips seen at their
 // ground projections, as SSL-Vision reports them), and cannot:
-// `vigil experiment chip-floor` puts an oracle that knows when, where and
-// how steeply each flight began in place of the tracker in flight, and the
-// capture's RMSE is still far above 3 mm (measured 16.86 mm; vigil 18.71).
-TEST(EvalCli, OnChipsProjEvenTheOracleFloorIsFarAboveTheThreeMillimetreTarget) {
+// `vigil experiment chip-floor` puts an oracle that knows when and where
+// each flight began in place of the tracker in flight. Knowing the launch
+// angles' spread (41 +- 8 deg) the capture's RMSE is 16.86 mm (vigil
+// 18.71); knowing every kick's own angle to a degree it is still 6.31 mm.
+struct FloorFigures {
+  double tracker_mm = 0.0, floor_mm = 0.0;
+  std::string output;
+};
+FloorFigures chip_floor_on(const std::string& prefix, const std::vector<std::string>& extra,
+                           const std::filesystem::path& csv) {
+  std::vector<std::string> args{testing::vigil_binary(), "experiment", "chip-floor", "--capture", prefix, "--csv",
+                                csv.string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  testing::Child c(args);
+  FloorFigures f;
+  EXPECT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
+  f.output = c.output();
+  const auto at = f.output.find("capture (");
+  if (at == std::string::npos) return f;
+  std::sscanf(f.output.c_str() + f.output.find("tracker RMSE", at), "tracker RMSE %lf", &f.tracker_mm);
+  std::sscanf(f.output.c_str() + f.output.find("determined ", f.output.find("with the floor", at)), "determined %lf",
+              &f.floor_mm);
+  return f;
+}
+
+TEST(EvalCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget) {
   VIGIL_REQUIRE_SHARED(log, "grsim/chips_proj.log");
   const auto dir = testing::temp_dir("chip_floor_cli");
   const std::string prefix = log.string().substr(0, log.string().size() - 4);
-  testing::Child c({testing::vigil_binary(), "experiment", "chip-floor", "--capture", prefix, "--csv",
-                    (dir / "floor.csv").string()});
-  ASSERT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
-  const std::string out = c.output();
-  const auto at = out.find("capture (");
-  ASSERT_NE(at, std::string::npos) << out;
-  double tracker_mm = 0.0, floor_mm = 0.0;
-  ASSERT_EQ(std::sscanf(out.c_str() + out.find("tracker RMSE", at), "tracker RMSE %lf", &tracker_mm), 1) << out;
-  ASSERT_EQ(std::sscanf(out.c_str() + out.find("determined ", out.find("with the floor", at)), "determined %lf",
-                        &floor_mm),
-            1)
-      << out;
-  EXPECT_GT(floor_mm, 10.0) << out;
-  EXPECT_LT(floor_mm, tracker_mm) << out;
-  EXPECT_LT(tracker_mm, 25.0) << out;
+  const FloorFigures spread = chip_floor_on(prefix, {}, dir / "floor.csv");
+  EXPECT_GT(spread.floor_mm, 10.0) << spread.output;
+  EXPECT_LT(spread.floor_mm, spread.tracker_mm) << spread.output;
+  EXPECT_LT(spread.tracker_mm, 25.0) << spread.output;
   const std::string csv = read_all(dir / "floor.csv");
   EXPECT_EQ(csv.rfind("t_s,flight,frames_since_launch,sightings,determined,floor_error_m,tracker_error_m\n", 0), 0u);
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 500);
+  const FloorFigures each = chip_floor_on(prefix, {"--elevation-per-flight"}, dir / "each.csv");
+  EXPECT_NE(each.output.find("each flight's own true angle +- 1.0 deg"), std::string::npos) << each.output;
+  EXPECT_GT(each.floor_mm, 3.0) << each.output;
+  EXPECT_LT(each.floor_mm, spread.floor_mm) << each.output;
 }
 
 TEST(EvalCli, UnknownScenarioIsNamed) {

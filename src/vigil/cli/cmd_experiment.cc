@@ -235,6 +235,8 @@ void setup_experiment(CLI::App& app) {
   fl->add_option("--elevation-sigma", cf->options.elevation_sigma_deg,
                  "launch elevation prior's 1-sigma, deg; 0: none; default: the flights' own mean and spread")
       ->check(CLI::Range(0.0, 90.0));
+  fl->add_flag("--elevation-per-flight", cf->options.elevation_per_flight,
+              "the prior's mean is each flight's own true launch angle (sigma 1 deg unless --elevation-sigma)");
   fl->add_option("--min-launch-vz", cf->options.min_launch_vz_m_s, "slower hops are not flights, m/s (default 0.8)")
       ->check(CLI::Range(0.0, 20.0));
   fl->callback([cf] {

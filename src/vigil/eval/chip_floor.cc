@@ -149,6 +149,7 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
   // The launch angle prior: the flights' own spread unless given.
   r.elevation_prior_deg = o.elevation_prior_deg;
   r.elevation_sigma_deg = o.elevation_sigma_deg;
+  if (o.elevation_per_flight && r.elevation_sigma_deg < 0.0) r.elevation_sigma_deg = 1.0;
   if (r.elevation_sigma_deg < 0.0 && !r.flights.empty()) {
     double sum = 0.0, sq = 0.0;
     for (const ChipFlight& f : r.flights) sum += f.launch_elevation_deg;
@@ -174,6 +175,7 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
   for (std::size_t fi = 0; fi < r.flights.size(); ++fi) {
     const ChipFlight& f = r.flights[fi];
     fit.launch = LaunchPoint{f.t_launch_s, f.p_launch_m.head<2>(), o.launch_sigma_m, o.launch_sigma_m};
+    if (o.elevation_per_flight) fit.elevation_prior_deg = f.launch_elevation_deg;
     sightings.clear();
     // The flight's rows: from the first after the launch while airborne.
     auto k = static_cast<long>(std::lower_bound(rows.begin(), rows.end(), f.t_launch_s,
@@ -202,7 +204,7 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
       const auto te = tracker_error.find(k);
       in.tracker_error_m = te == tracker_error.end() ? std::numeric_limits<double>::quiet_NaN() : te->second;
       if (sightings.size() >= 3) {
-        const BallisticFit b = best_fit(sightings, f, fit, r.elevation_prior_deg);
+        const BallisticFit b = best_fit(sightings, f, fit, fit.elevation_prior_deg);
         if (b.ok) {
           in.determined = true;
           in.floor_error_m = (b.position_at(bt.t_s, o.gravity_m_s2) - bt.p_m).head<2>().norm();
@@ -245,9 +247,10 @@ std::string format_chip_floor(const ChipFloorResult& r, const ChipFloorOptions& 
       "errors in the field plane, as vigil eval scores them; floor: the flight's parabola fitted to its sightings "
       "so far from the true launch, {}\n",
       r.flights.size(), o.min_launch_vz_m_s, r.instants.size(), r.sightings, r.unmatched_frames,
-      r.elevation_sigma_deg > 0.0
-          ? fmt::format("launch elevation prior {:.1f} +- {:.1f} deg", r.elevation_prior_deg, r.elevation_sigma_deg)
-          : std::string("no launch elevation prior"));
+      r.elevation_sigma_deg <= 0.0 ? std::string("no launch elevation prior")
+      : o.elevation_per_flight
+          ? fmt::format("launch elevation prior each flight's own true angle +- {:.1f} deg", r.elevation_sigma_deg)
+          : fmt::format("launch elevation prior {:.1f} +- {:.1f} deg", r.elevation_prior_deg, r.elevation_sigma_deg));
   s += fmt::format("{:>8} {:>9} {:>11} {:>11} {:>13} {:>11}\n", "frame", "instants", "determined", "floor_mm",
                    "tracker_mm", "tracker_all");
   for (int k = 1; k <= later; ++k) {

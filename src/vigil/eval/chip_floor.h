@@ -72,6 +72,9 @@ struct ChipFloorOptions {
   /// ray in a flight's first frames.
   double elevation_prior_deg = 45.0;
   double elevation_sigma_deg = -1.0;
+  /// The prior's mean is each flight's own true launch angle (sigma: as
+  /// given, 1 degree when negative): an oracle that knows every kick.
+  bool elevation_per_flight = false;
 };
 
 /// One instant in a flight.

@@ -132,7 +132,7 @@ TEST(ChipFloor, NoiseFreeProjectionsPinEveryFlightDown) {
 
 // With the simulator's noise (3 mm) the oracle, which knows each launch,
 // stays well below the tracker on the flights: seed 7, 30 s, measured
-// 19.0 against 45.3 mm in flight, and 9.3 against 20.6 mm over the capture
+// 19.0 (with the flights' angle spread as its prior) against 45.3 mm in flight, and 9.3 against 20.6 mm over the capture
 // with the floor in place of the tracker in flight.
 TEST(ChipFloor, OnSimulatedChipsTheOracleIsBelowTheTracker) {
   const sim::SimOutput s = sim::run_scenario(sim::scenario("chips", 7, 30.0));
@@ -150,6 +150,14 @@ TEST(ChipFloor, OnSimulatedChipsTheOracleIsBelowTheTracker) {
   EXPECT_GT(r.capture_instants, 1500u);
   const std::string table = format_chip_floor(r, o);
   EXPECT_NE(table.find("capture ("), std::string::npos) << table;
+
+  // Knowing each kick's own angle the oracle knows far more (measured 4.74
+  // mm in flight).
+  o.elevation_per_flight = true;
+  const ChipFloorResult each = chip_floor(inputs_of(s), s.truth, TrackerOptions{}, o);
+  EXPECT_DOUBLE_EQ(each.elevation_sigma_deg, 1.0);
+  const BinRms each_all = rms_from_frame(each, 1);
+  EXPECT_LT(each_all.floor_mm, 0.5 * all.floor_mm) << each_all.floor_mm << " vs " << all.floor_mm;
 }
 
 }  // namespace
