@@ -129,8 +129,16 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
     }
   }
 
-  // Camera frames by truth row, with the centre the geometry gave last.
+  // Camera frames by truth row, with the centre the geometry gave last
+  // (before the first geometry packet: the first one's, as a tracker that
+  // waited for it would have).
   std::map<int, Eigen::Vector3d> centres;
+  for (const VisionInput& in : inputs.inputs)
+    if (in.geometry) {
+      for (const CameraCalibration& c : in.geometry->cameras)
+        if (c.p_FC_m) centres[c.camera_id] = *c.p_FC_m;
+      break;
+    }
   std::unordered_map<long, std::vector<RowFrame>> frames_at;
   for (const VisionInput& in : inputs.inputs) {
     if (in.geometry)
