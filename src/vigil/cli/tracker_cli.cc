@@ -21,10 +21,10 @@ std::string tracker_summary(const Tracker& t) {
   const BallModelChipFixedLoss& cm = t.data().chip_model;
   const ChipDampingEstimate& ce = t.data().chip_damping;
   s += fmt::format("chips: {} detected, {} flights from reported heights ({} restarted in the air); flights "
-                   "(chips and hops off walls): {} landed, {} lost in the air; bounce damping in use z {:.2f}, xy first {:.2f}, xy other {:.2f} ({} / {} / {} bounces "
+                   "(chips and hops off walls): {} landed, {} lost in the air, {} set right from a hop's own sightings; bounce damping in use z {:.2f}, xy first {:.2f}, xy other {:.2f} ({} / {} / {} bounces "
                    "measured)\n",
                    c.chips_detected, c.flights_from_heights, c.flights_restarted, c.chip_landings,
-                   c.chip_flights_aborted, cm.damping_z,
+                   c.chip_flights_aborted, c.flights_refitted, cm.damping_z,
                    cm.damping_xy_first_hop,
                    cm.damping_xy_other_hops, ce.z_n, ce.xy_first_n, ce.xy_other_n);
   const FlightDecelerationEstimate& fd = t.data().flight_decel;

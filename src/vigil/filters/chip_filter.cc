@@ -85,6 +85,16 @@ void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, cons
   predict(t, model, o);
 }
 
+void ChipFilter::refit(const BallisticFit& fit, TimeS t, const BallModelChipFixedLoss& model,
+                       const ChipFilterOptions& o) {
+  t_ = fit.t0_s;
+  landed_ = false;
+  x_ << fit.p0_m, fit.v0_m_s;
+  P_ = fit.covariance;
+  x_(2) = std::max(x_(2), contact_z_m_);
+  predict(t, model, o);
+}
+
 ChipFilter::Motion ChipFilter::advance(const Motion& m0, TimeS t0, double dt, const BallModelChipFixedLoss& model,
                                        const ChipFilterOptions& o, bool with_covariance) const {
   Motion m = m0;

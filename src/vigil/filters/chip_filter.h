@@ -76,6 +76,11 @@ class ChipFilter {
   void init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
             const ChipFilterOptions& o);
 
+  /// From a batch fit of the current hop's sightings, moved to t, keeping
+  /// what the flight has done so far (its hops and last bounce): the flight
+  /// drifted off the ball and is set right, not begun again.
+  void refit(const BallisticFit& fit, TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o);
+
   /// From a state of the ball measured in flight (a source that reports
   /// heights): mean and covariance as given, at t.
   void init_state(const Vec6& x, const Mat6& P, TimeS t, double contact_z_m);

@@ -141,12 +141,17 @@ TEST(ChipFilter, InitLiftsAFitStartingBelowTheFloor) {
   EXPECT_DOUBLE_EQ(f.position().z(), kRadius);
 }
 
-TEST(ChipFilter, BounceDampsTheVelocityAsTheModelSays) {
-  // A model that is not the default one, so that the numbers come from it.
+// A model that is not the default one, so that the numbers come from it.
+BallModelChipFixedLoss bounce_test_model() {
   BallModelChipFixedLoss model;
   model.damping_xy_first_hop = 0.7;
   model.damping_xy_other_hops = 0.9;
   model.damping_z = 0.55;
+  return model;
+}
+
+TEST(ChipFilter, BounceDampsTheVelocityAsTheModelSays) {
+  const BallModelChipFixedLoss model = bounce_test_model();
   const ChipFilterOptions o;
   ChipFilter f;
   f.init(exact_fit(kP0, kV0, 0.0), 0.1, kRadius, model, o);
@@ -175,6 +180,38 @@ TEST(ChipFilter, BounceDampsTheVelocityAsTheModelSays) {
   EXPECT_LT((f.position() - parabola_p(p_b2, v2, dt2)).norm(), 1e-9) << f.position().transpose();
   EXPECT_GE(f.last_bounce_time(), t_b2);
   EXPECT_LE(f.last_bounce_time(), t_b2 + dt2);
+}
+
+// refit sets a flight right from a fit of its current hop: the state is
+// the fit's, moved on to t, and what the flight did before (its hops, its
+// last bounce) stays, so that the next bounce damps as a later hop's.
+TEST(ChipFilter, RefitTakesTheFitsStateAndKeepsTheFlightsHops) {
+  const BallModelChipFixedLoss model = bounce_test_model();
+  const ChipFilterOptions o;
+  ChipFilter f;
+  f.init(exact_fit(kP0, kV0, 0.0), 0.1, kRadius, model, o);
+  const double t_b1 = 2.0 * kV0.z() / kG;
+  f.predict(t_b1 + 0.05, model, o);
+  ASSERT_EQ(f.hops(), 1);
+  const TimeS bounce = f.last_bounce_time();
+  // The hop really left faster than the damping said: 2.2 m/s up, not 1.65.
+  const Eigen::Vector3d p_b1 = parabola_p(kP0, kV0, t_b1);
+  const Eigen::Vector3d v_true(1.4, 0.7, 2.2);
+  const double t_fit0 = t_b1 + 0.02, t_now = t_b1 + 0.15;
+  f.predict(t_now, model, o);
+  EXPECT_GT((f.position() - parabola_p(p_b1, v_true, t_now - t_b1)).norm(), 0.05);  // drifted
+  f.refit(exact_fit(parabola_p(p_b1, v_true, t_fit0 - t_b1), parabola_v(v_true, t_fit0 - t_b1), t_fit0), t_now,
+          model, o);
+  EXPECT_EQ(f.hops(), 1);
+  EXPECT_EQ(f.last_bounce_time(), bounce);
+  EXPECT_DOUBLE_EQ(f.time(), t_now);
+  EXPECT_LT((f.position() - parabola_p(p_b1, v_true, t_now - t_b1)).norm(), 1e-9) << f.position().transpose();
+  EXPECT_LT((f.velocity() - parabola_v(v_true, t_now - t_b1)).norm(), 1e-9);
+  // The next bounce is the second: the other hops' xy damping.
+  const double t_b2 = t_b1 + 2.0 * v_true.z() / kG;
+  f.predict(t_b2 + 0.01, model, o);
+  EXPECT_EQ(f.hops(), 2);
+  EXPECT_NEAR(f.velocity().x(), 0.9 * v_true.x(), 1e-9);
 }
 
 TEST(ChipFilter, BounceWithDefaultModelMatchesTheClosedForm) {

@@ -217,6 +217,102 @@ bool restart_flight_at_measured_centre(const ChipContext& c, BallSlot& slot, std
   return true;
 }
 
+// A flight whose ball is still seen beside it but no longer inside its
+// gate has drifted off the ball: a hop that left its bounce faster than the
+// damping in use says, a one-camera flight whose height the first frames
+// got wrong. The gate then turns away the very sightings that would set it
+// right, and after max_missed_frames the flight would be given up while the
+// ball is still in the air (the rolling filter then takes it at its ground
+// projection). Before that: fit the current hop's own sightings and this
+// frame's near the flight with a parabola (from the hop's first sighting,
+// on the floor then) and go on from the fit when it explains them within
+// the noise. A ball hit in the air fails that test and is given up as
+// before.
+bool refit_drifted_flight(const ChipContext& c, BallSlot& slot, std::span<bool> used, std::span<bool> claimed) {
+  FlightState& f = slot.flight;
+  const RefitOptions& ro = c.o.chips.refit;
+  if (!ro.enabled || f.filter.hops() != f.hop_fit_hops || f.hop_sightings.n < ro.min_hop_sightings) return false;
+  std::array<GroundSighting, HopSightings::kCapacity + kMaxCameras> s;
+  int n = 0;
+  for (int k = 0; k < f.hop_sightings.n; ++k) {
+    const ChipWatch::Entry& e = f.hop_sightings.entries[static_cast<std::size_t>(k)];
+    s[static_cast<std::size_t>(n++)] = GroundSighting{e.t_s, Eigen::Vector2d(e.x_m, e.y_m), c.cameras.centre(e.camera_slot)};
+  }
+  // This frame's sightings near the flight, one per camera (the nearest).
+  std::array<int, kMaxCameras> near_of_camera;
+  near_of_camera.fill(-1);
+  std::array<double, kMaxCameras> near_d;
+  near_d.fill(ro.radius_m);
+  for (int i = 0; i < static_cast<int>(used.size()); ++i) {
+    const BallSighting& b = c.step.ball_sightings[static_cast<std::size_t>(i)];
+    if (used[static_cast<std::size_t>(i)] || !std::isnan(b.z_m)) continue;
+    const Eigen::Vector3d centre = c.cameras.centre(b.camera_slot);
+    if (centre.z() <= f.filter.position().z() + 0.1) continue;
+    const double d = (ground_projection(f.filter.position(), centre, c.o.contact.ball_radius_m) - b.p_F_m).norm();
+    if (d < near_d[static_cast<std::size_t>(b.camera_slot)]) {
+      near_d[static_cast<std::size_t>(b.camera_slot)] = d;
+      near_of_camera[static_cast<std::size_t>(b.camera_slot)] = i;
+    }
+  }
+  const int before = n;
+  for (int i : near_of_camera) {
+    if (i < 0) continue;
+    const BallSighting& b = c.step.ball_sightings[static_cast<std::size_t>(i)];
+    s[static_cast<std::size_t>(n++)] = GroundSighting{c.step.t_s, b.p_F_m, c.cameras.centre(b.camera_slot)};
+  }
+  if (n == before) return false;  // nothing seen near it: a miss, not a drift
+  // Two cameras at least, twice each: one camera alone leaves the height
+  // to the priors, no better than the flight it would replace.
+  std::array<int, kMaxCameras> per_camera{};
+  for (int k = 0; k < n; ++k)
+    for (int cam = 0; cam < kMaxCameras; ++cam)
+      if (c.cameras.centre(cam) == s[static_cast<std::size_t>(k)].p_FC_m) {
+        ++per_camera[static_cast<std::size_t>(cam)];
+        break;
+      }
+  if (std::count_if(per_camera.begin(), per_camera.end(), [](int m) { return m >= 2; }) < 2) return false;
+  const ChipFilterOptions flight = flight_filter_options(c.o, c.d);
+  ChipFitOptions fo;
+  fo.gravity_m_s2 = flight.gravity_m_s2;
+  fo.plane_z_m = c.o.contact.ball_radius_m;
+  fo.measurement_sigma_m = flight.measurement_sigma_m;
+  fo.horizontal_decel_m_s2 = flight.horizontal_decel_m_s2;
+  // The hop's first frame may still be before its bounce (the filter
+  // bounced where it believed the floor was reached): without it, and
+  // without the first two, if the whole hop does not fit. The height prior
+  // at the first sighting (on the floor) only holds for the first.
+  BallisticFit fit;
+  for (int skip_frames = 0; skip_frames <= 2 && !fit.ok; ++skip_frames) {
+    int first = 0;
+    for (int dropped = 0; dropped < skip_frames && first < before; ++dropped) {
+      const TimeS t_first = s[static_cast<std::size_t>(first)].t_s;
+      while (first < before && s[static_cast<std::size_t>(first)].t_s == t_first) ++first;
+    }
+    const std::span<const GroundSighting> all(s.data() + first, static_cast<std::size_t>(n - first));
+    if (static_cast<int>(all.size()) < ro.min_hop_sightings) break;
+    const SightingSpan span = sighting_span(all);
+    if (span.length_s() < c.o.chips.detect.min_span_s) break;
+    fo.z0_prior_sigma_m = skip_frames == 0 ? ChipFitOptions{}.z0_prior_sigma_m : 0.0;
+    const BallisticFit candidate = fit_ballistic(all, span.first_s, fo);
+    if (!candidate.ok) continue;
+    const int dof = std::max(2 * static_cast<int>(all.size()) - 6 + (fo.z0_prior_sigma_m > 0.0 ? 1 : 0), 1);
+    if (candidate.chi2 / dof > c.o.chips.detect.max_chi2_per_dof) continue;
+    if (candidate.position_at(c.step.t_s, fo.gravity_m_s2).z() < c.o.contact.ball_radius_m) continue;  // landed already
+    fit = candidate;
+  }
+  if (!fit.ok) return false;
+  f.filter.refit(fit, c.step.t_s, c.d.chip_model, flight);
+  for (int i : near_of_camera) {
+    if (i < 0) continue;
+    const BallSighting& b = c.step.ball_sightings[static_cast<std::size_t>(i)];
+    used[static_cast<std::size_t>(i)] = true;
+    if (b.joined >= 0 && b.joined < static_cast<int>(claimed.size())) claimed[b.joined] = true;
+    fit_projected(c, f, b);
+  }
+  ++c.d.counters.flights_refitted;
+  return true;
+}
+
 }  // namespace
 
 ChipFilterOptions flight_filter_options(const TrackerOptions& o, const TrackerData& d) {
@@ -300,6 +396,7 @@ void associate_flights(const ChipContext& c, std::span<bool> claimed) {
       seen = true;
     }
     if (!seen) seen = restart_flight_at_measured_centre(c, slot, std::span(used.data(), n), claimed);
+    if (!seen && expected) seen = refit_drifted_flight(c, slot, std::span(used.data(), n), claimed);
     if (seen) {
       f.missed_frames = 0;
       f.seen_this_step = true;

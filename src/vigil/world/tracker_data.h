@@ -219,6 +219,7 @@ struct TrackerCounters {
   std::uint64_t chips_detected = 0;
   std::uint64_t flights_from_heights = 0;  // flights started from a reported height
   std::uint64_t flights_restarted = 0;     // hit in the air, seen at a reported height off the flight
+  std::uint64_t flights_refitted = 0;      // drifted off the ball, set right from the hop's own sightings
   std::uint64_t chip_landings = 0;        // flights handed back to the rolling filter
   std::uint64_t chip_flights_aborted = 0; // lost in the air (caught, hit, misdetected)
   std::uint64_t primary_switches = 0;

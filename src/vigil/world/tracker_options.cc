@@ -26,6 +26,9 @@ bool TrackerOptions::IsValid(std::string* error) const {
   if (!(chips.filter.measurement_sigma_m > 0)) return fail("chips.filter.measurement_sigma_m", chips.filter.measurement_sigma_m, "must be > 0 m");
   if (!(chips.filter.point_sigma_m > 0)) return fail("chips.filter.point_sigma_m", chips.filter.point_sigma_m, "must be > 0 m");
   if (!(chips.kick_lookback_s >= 0 && chips.kick_lookback_s <= 0.5)) return fail("chips.kick_lookback_s", chips.kick_lookback_s, "must be in [0, 0.5] s");
+  if (!(chips.refit.radius_m > 0 && chips.refit.radius_m <= 2.0)) return fail("chips.refit.radius_m", chips.refit.radius_m, "must be in (0, 2] m");
+  if (chips.refit.min_hop_sightings < 3 || chips.refit.min_hop_sightings > 64)
+    return fail("chips.refit.min_hop_sightings", chips.refit.min_hop_sightings, "must be in [3, 64]");
   if (!(chips.filter.horizontal_decel_m_s2 >= 0)) return fail("chips.filter.horizontal_decel_m_s2", chips.filter.horizontal_decel_m_s2, "must be >= 0 m/s^2");
   if (!(walls.restitution >= 0 && walls.restitution <= 1)) return fail("walls.restitution", walls.restitution, "must be in [0, 1]");
   if (!(walls.tangential_keep >= 0 && walls.tangential_keep <= 1)) return fail("walls.tangential_keep", walls.tangential_keep, "must be in [0, 1]");

@@ -48,6 +48,17 @@ struct BallHypothesesOptions {
   double single_ball_window_s = 2.0;
 };
 
+/// A flight that drifted off its ball is set right from its current hop's
+/// own sightings (chip_stage.cc, refit_drifted_flight).
+struct RefitOptions {
+  bool enabled = true;
+  /// This frame's sightings within this distance of the flight's projection
+  /// (per camera) count as the ball's, gate or not.
+  double radius_m = 0.3;
+  /// The hop must have been seen this often (sightings, all cameras).
+  int min_hop_sightings = 6;
+};
+
 /// Chip kicks: a flying ball, seen at its ground projections, is detected
 /// by a batch fit of its sightings after a kick and then followed in 3D.
 struct ChipOptions {
@@ -138,6 +149,7 @@ struct ChipOptions {
   /// against 3.22 / 3.29 us): a kick's watch fits a parabola from each
   /// earlier frame every third sighting.
   double kick_lookback_s = 0.0;
+  RefitOptions refit;
   /// A source that reports heights: a sighting this far above the floor
   /// contact height starts a flight at once (no chip test: the height is
   /// measured), followed in 3D by the chip filter until it rolls again.
@@ -239,6 +251,9 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("chips.soft_gain_offset", o.chips.soft_gain_offset);
   v("chips.soft_min_sightings", o.chips.soft_min_sightings);
   v("chips.kick_lookback_s", o.chips.kick_lookback_s);
+  v("chips.refit.enabled", o.chips.refit.enabled);
+  v("chips.refit.radius_m", o.chips.refit.radius_m);
+  v("chips.refit.min_hop_sightings", o.chips.refit.min_hop_sightings);
   v("chips.detect.min_sightings", o.chips.detect.min_sightings);
   v("chips.detect.min_sightings_launched", o.chips.detect.min_sightings_launched);
   v("chips.detect.kicked_floor", o.chips.detect.kicked_floor);

@@ -115,6 +115,37 @@ TEST(Tracker, TheSoftChipDecisionLowersTheErrorBeforeAChipIsRecognised) {
   EXPECT_EQ(soft.counters.chips_detected, without.counters.chips_detected);
 }
 
+// A flight whose ball is still seen beside it but no longer inside its
+// gate is set right from its hop's own sightings (chips.refit) instead of
+// being given up in the air. In the simulated chips at seed 7 the hop after
+// the chip at 25.08 s leaves its bounce at 1.8 m/s up where the damping in
+// use says 1.5: the flight had drifted 70 mm low by 25.88 s and was lost
+// there, 0.2 s before the ball came down (`vigil eval --scenario chips
+// --seed 7 --duration 30`: 20.48 mm RMSE without, 17.18 with; this test's
+// run prints 19.91 and 16.33). At seed 13 the two flights lost are balls hit in the air:
+// their hops' sightings fit no parabola, and they are still given up.
+TEST(Tracker, AFlightThatDriftsOffItsBallIsSetRightNotLost) {
+  const sim::SimOutput s7 = sim::run_scenario(sim::scenario("chips", 7, 30.0));
+  TrackerOptions no_refit;
+  no_refit.chips.refit.enabled = false;
+  const TrackRun with = track(s7, s7.packets), without = track(s7, s7.packets, no_refit);
+  std::printf("[refit] seed 7: %.2f mm, without %.2f mm; refitted %llu, lost in the air %llu (without: %llu)\n",
+              with.report.ball_position_physical_m.rmse * 1e3, without.report.ball_position_physical_m.rmse * 1e3,
+              static_cast<unsigned long long>(with.counters.flights_refitted),
+              static_cast<unsigned long long>(with.counters.chip_flights_aborted),
+              static_cast<unsigned long long>(without.counters.chip_flights_aborted));
+  EXPECT_GE(with.counters.flights_refitted, 1u);
+  EXPECT_EQ(without.counters.flights_refitted, 0u);
+  EXPECT_LT(with.counters.chip_flights_aborted, without.counters.chip_flights_aborted);
+  EXPECT_LT(with.report.ball_position_physical_m.rmse, 0.9 * without.report.ball_position_physical_m.rmse);
+
+  const sim::SimOutput s13 = sim::run_scenario(sim::scenario("chips", 13, 30.0));
+  const TrackRun hit = track(s13, s13.packets), hit_without = track(s13, s13.packets, no_refit);
+  EXPECT_EQ(hit.counters.flights_refitted, 0u);
+  EXPECT_EQ(hit.counters.chip_flights_aborted, hit_without.counters.chip_flights_aborted);
+  EXPECT_GE(hit.counters.chip_flights_aborted, 1u);
+}
+
 TEST(Tracker, ReportedHeightsAreFollowedInTheAir) {
   // A source that reports heights (grSim without projection): each flight
   // starts from its first sighting off the floor and the chip filter
