@@ -2,10 +2,14 @@
 """Plot the lost-frame experiment (vigil experiment lost-frames --csv ...).
 
 Two panels against the share of lost frames, vigil beside the naive
-"hold the last position" baseline: the mean error of the primary ball on
-the deleted frames (mm, log scale) and the share of all frames with the
-ball within 100 mm. Error bars are the across-run standard deviation
-(the columns mean_deleted_std_m and within_100mm_std when present).
+"hold the last position" baseline and, when the CSV has its rows, the
+causal oracle floor (method "floor", grey and dashed: the truth continued
+from the last event seen, a tracker that only uses the past and foresees
+all but the kicks and touches it has not seen; src/vigil/eval/lost_frames.h):
+the mean error of the primary ball on the deleted frames (mm, log scale)
+and the share of all frames with the ball within 100 mm. Error bars are the across-run standard
+deviation (the columns mean_deleted_std_m and within_100mm_std when
+present).
 
     /usr/bin/python3 scripts/plot_lost_frames.py lost_frames.csv \
         --out docs/images/lost_frames_passes.png [--capture passes]
@@ -23,8 +27,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-LABELS = {"vigil": "vigil (tracker)", "hold_last": "hold last position"}
-STYLES = {"vigil": dict(color="tab:blue", marker="o"), "hold_last": dict(color="tab:orange", marker="s")}
+LABELS = {"vigil": "vigil (tracker)", "hold_last": "hold last position", "floor": "causal floor (oracle)"}
+STYLES = {
+    "vigil": dict(color="tab:blue", marker="o"),
+    "hold_last": dict(color="tab:orange", marker="s"),
+    "floor": dict(color="0.45", marker="^", linestyle="--"),
+}
+KNOWN = ("vigil", "hold_last", "floor")
 
 
 def number(row, key):
@@ -60,8 +69,8 @@ def main():
     runs = sorted({r["runs"] for rows in data.values() for r in rows})
 
     fig, (ax_e, ax_w) = plt.subplots(1, 2, figsize=(12, 4.8))
-    order = [m for m in ("vigil", "hold_last") if m in data] + [m for m in data if m not in ("vigil", "hold_last")]
-    width = 0.006  # shift the two methods apart a little so the bars do not overlap
+    order = [m for m in KNOWN if m in data] + [m for m in data if m not in KNOWN]
+    width = 0.006  # shift the methods apart a little so the bars do not overlap
     for k, m in enumerate(order):
         rows = data[m]
         dx = (k - (len(order) - 1) / 2) * width

@@ -3,6 +3,7 @@
 //   vigil experiment lost-frames --capture DIR/NAME [--runs N] [--seed S]
 //         [--shares 0:0.95:0.05] [--csv OUT.csv] [--json OUT.json] [--config FILE]
 //         [--threads N] [--skip-after-placement S] [--series RUN.csv --series-share P]
+//         [--floor-event-dv V] [--floor-wall-margin M]
 //   vigil experiment lost-frames LOG --truth-ball CSV ...
 // vigil experiment chip-floor: the oracle floor of flying balls seen at
 // their ground projections (eval/chip_floor.h) beside the tracker.
@@ -31,6 +32,8 @@ struct LostFramesArgs {
   std::string capture, log, truth_ball, csv, json, config, series;
   double series_share = 0.5;
   double skip_after_placement_s = 0.0;
+  double floor_event_dv_m_s = LostFramesOptions{}.floor_event_dv_m_s;
+  double floor_wall_margin_m = LostFramesOptions{}.floor_wall_margin_m;
   std::string shares = "0:0.95:0.05";
   int runs = 100;
   std::uint64_t seed = 1;
@@ -94,6 +97,8 @@ int run_lost_frames(LostFramesArgs a) {
   o.base_seed = a.seed;
   o.threads = a.threads;
   o.skip_after_placement_s = a.skip_after_placement_s;
+  o.floor_event_dv_m_s = a.floor_event_dv_m_s;
+  o.floor_wall_margin_m = a.floor_wall_margin_m;
 
   const GroundTruth truth = read_ground_truth(a.truth_ball, "");
   const VisionInputs inputs = load_vision_inputs(a.log);
@@ -115,8 +120,13 @@ int run_lost_frames(LostFramesArgs a) {
                                   : fmt::format(" ({} frames after them not scored)", r.frames - r.scored_frames),
       r.runs, a.seed,
       a.seed + static_cast<std::uint64_t>(a.runs) - 1, r.wall_s);
+  std::cout << fmt::format(
+      "floor: {} events in the truth (velocity change > {} m/s, or a placement); {} wall bounces not counted{}\n",
+      r.floor_events, o.floor_event_dv_m_s, r.floor_wall_bounces,
+      r.floor_geometry ? std::string() : std::string(" (no geometry in the log: the default field's walls)"));
   std::cout << "rmse_del: RMSE of the primary ball on the deleted frames (mean over runs); <100mm: share of all "
-               "frames within 100 mm;\ngain: hold-last rmse_del / vigil rmse_del\n";
+               "frames within 100 mm;\nfloor: the causal oracle floor, the truth continued from the last event "
+               "seen (a tracker that foresaw all but the kicks and touches it has not seen);\ngain: hold-last rmse_del / vigil rmse_del\n";
   std::cout << format_lost_frames_table(r);
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);
@@ -193,7 +203,9 @@ void setup_experiment(CLI::App& app) {
 
   auto args = std::make_shared<LostFramesArgs>();
   CLI::App* lf = cmd->add_subcommand(
-      "lost-frames", "Delete a share of the frames' ball detections; vigil vs holding the last position (TDP Fig. 8)");
+      "lost-frames",
+      "Delete a share of the frames' ball detections; vigil vs holding the last position and the causal oracle floor "
+      "(TDP Fig. 8)");
   lf->add_option("log", args->log, "SSL log to track")->check(CLI::ExistingFile);
   lf->add_option("--capture", args->capture, "capture prefix: PREFIX.log and PREFIX.sim_ball.csv");
   lf->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
@@ -207,6 +219,14 @@ void setup_experiment(CLI::App& app) {
   lf->add_option("--skip-after-placement", args->skip_after_placement_s,
                  "do not score the frames this many seconds after each placement (truth jump > 0.3 m); default 0")
       ->check(CLI::Range(0.0, 60.0));
+  lf->add_option("--floor-event-dv", args->floor_event_dv_m_s,
+                 "floor: a truth velocity change above this between frames is an unforeseeable event, m/s "
+                 "(default 0.5)")
+      ->check(CLI::Range(1e-6, 1000.0));
+  lf->add_option("--floor-wall-margin", args->floor_wall_margin_m,
+                 "floor: a velocity change this close to a boundary wall (or beyond it) is a predictable bounce, m "
+                 "(default 0.25)")
+      ->check(CLI::Range(0.0, 10.0));
   lf->add_option("--series", args->series, "also write one run's per-frame estimates and errors (CSV) here");
   lf->add_option("--series-share", args->series_share, "the share of that run (default 0.5; its seed is --seed)")
       ->check(CLI::Range(0.0, 1.0));

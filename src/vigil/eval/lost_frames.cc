@@ -53,7 +53,14 @@ std::vector<double> LostFramesOptions::default_shares() {
   return s;
 }
 
-const char* method_name(LostFramesMethod m) { return m == LostFramesMethod::kVigil ? "vigil" : "hold_last"; }
+const char* method_name(LostFramesMethod m) {
+  switch (m) {
+    case LostFramesMethod::kVigil: return "vigil";
+    case LostFramesMethod::kHoldLast: return "hold_last";
+    case LostFramesMethod::kFloor: return "floor";
+  }
+  return "?";
+}
 
 struct LostFramesExperiment::Workspace {
   std::vector<VisionInput> inputs;  // a copy whose deleted frames lose their balls
@@ -73,6 +80,12 @@ LostFramesExperiment::LostFramesExperiment(const VisionInputs& inputs, const Gro
     throw std::invalid_argument("lost frames: skip_after_placement_s must be >= 0");
   if (!(options_.within_m > 0.0)) throw std::invalid_argument("lost frames: within distance must be > 0");
   if (options_.threads < 0) throw std::invalid_argument("lost frames: threads must be >= 0");
+  if (!(options_.floor_event_dv_m_s > 0.0 && std::isfinite(options_.floor_event_dv_m_s)))
+    throw std::invalid_argument(
+        fmt::format("lost frames: floor_event_dv_m_s must be > 0 and finite, not {}", options_.floor_event_dv_m_s));
+  if (!(options_.floor_wall_margin_m >= 0.0 && std::isfinite(options_.floor_wall_margin_m)))
+    throw std::invalid_argument(
+        fmt::format("lost frames: floor_wall_margin_m must be >= 0 and finite, not {}", options_.floor_wall_margin_m));
 
   // Each detection packet belongs to the truth row nearest its t_capture.
   std::vector<long> frame_of_truth(truth_.balls.size(), -1);
@@ -129,7 +142,61 @@ LostFramesExperiment::LostFramesExperiment(const VisionInputs& inputs, const Gro
         if (f.t_s >= tj - 1e-9 && f.t_s - tj <= options_.skip_after_placement_s) f.scored = false;
     scored_frames_ += f.scored ? 1 : 0;
   }
+  // The floor's walls: where the inputs' first geometry says they stand.
+  FieldGeometry geometry;
+  for (const VisionInput& in : inputs_)
+    if (in.geometry) {
+      geometry = *in.geometry;
+      floor_geometry_ = true;
+      break;
+    }
+  find_floor_events(geometry);
   Tracker check(tracker_options_);  // throws on bad options now, not in a worker thread
+}
+
+void LostFramesExperiment::find_floor_events(const FieldGeometry& g) {
+  const double wall_x_m = g.field_length_m / 2 + g.boundary_width_m;
+  const double wall_y_m = g.field_width_m / 2 + g.boundary_width_m;
+  // Distance to the nearest wall, negative beyond it (grSim's real wall
+  // stands further out than the published one).
+  auto to_wall = [&](const Eigen::Vector3d& p) {
+    return std::min(wall_x_m - std::abs(p.x()), wall_y_m - std::abs(p.y()));
+  };
+  for (std::size_t k = 1; k < frames_.size(); ++k) {
+    const BallTruth& a = truth_.balls[frames_[k - 1].truth_index];
+    const BallTruth& b = truth_.balls[frames_[k].truth_index];
+    if ((b.p_m - a.p_m).head<2>().norm() > options_.placement_jump_m) {
+      frames_[k].floor_event = true;
+    } else if ((b.v_m_s - a.v_m_s).head<2>().norm() > options_.floor_event_dv_m_s) {
+      // The bounce happened between the two rows: either may be the one
+      // at the wall.
+      if (std::min(to_wall(a.p_m), to_wall(b.p_m)) <= options_.floor_wall_margin_m) ++floor_wall_bounces_;
+      else frames_[k].floor_event = true;
+    }
+    floor_events_ += frames_[k].floor_event ? 1 : 0;
+  }
+}
+
+Eigen::Vector2d LostFramesExperiment::floor_continuation(std::size_t e, std::size_t i) const {
+  const BallTruth& a = truth_.balls[frames_[e - 1].truth_index];
+  const Eigen::Vector2d v = a.v_m_s.head<2>();
+  const double speed_m_s = v.norm();
+  const double dt = frames_[i].t_s - a.t_s;
+  if (!(speed_m_s > 0.0) || !(dt > 0.0)) return a.p_m.head<2>();
+  // The braking the truth showed just before: unknown (none) when the last
+  // speed change was itself an event's.
+  double braking_m_s2 = 0.0;
+  if (e >= 2 && !frames_[e - 1].floor_event) {
+    const BallTruth& b = truth_.balls[frames_[e - 2].truth_index];
+    const double h = a.t_s - b.t_s;
+    if (h > 0.0) braking_m_s2 = std::max(0.0, (b.v_m_s.head<2>().norm() - speed_m_s) / h);
+  }
+  double travel_m = speed_m_s * dt;
+  if (braking_m_s2 > 0.0) {
+    const double moving_s = std::min(dt, speed_m_s / braking_m_s2);  // it stops at speed 0
+    travel_m = speed_m_s * moving_s - 0.5 * braking_m_s2 * moving_s * moving_s;
+  }
+  return a.p_m.head<2>() + v / speed_m_s * travel_m;
 }
 
 std::vector<std::size_t> LostFramesExperiment::choose_deleted(double share, std::uint64_t seed) const {
@@ -182,12 +249,13 @@ LostFramesRunScore LostFramesExperiment::score(const std::vector<Eigen::Vector2d
 }
 
 LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::uint64_t seed,
+                                             std::vector<std::size_t> deleted,
                                              std::vector<LostFramesSeriesRow>* series) const {
   const std::size_t n = frames_.size();
   LostFramesRun run;
   run.share = share;
   run.seed = seed;
-  run.deleted = choose_deleted(share, seed);
+  run.deleted = std::move(deleted);
   ws.is_deleted.assign(n, 0);
   for (std::size_t i : run.deleted) ws.is_deleted[i] = 1;
   ws.est.assign(n, Eigen::Vector2d::Zero());
@@ -253,6 +321,29 @@ LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::u
       (*series)[i].baseline_has = ws.has[i] != 0;
       (*series)[i].baseline_m = ws.est[i];
     }
+
+  // (c) the causal oracle floor: the truth, except after an event it has
+  // not seen yet.
+  long seen = -1;          // j: the latest kept frame with a ball detection
+  long first_unseen = -1;  // e: the first event after it, if any
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!ws.is_deleted[i] && !frames_[i].inputs.empty()) {
+      seen = static_cast<long>(i);
+      first_unseen = -1;
+    } else if (frames_[i].floor_event && first_unseen < 0) {
+      first_unseen = static_cast<long>(i);
+    }
+    ws.has[i] = seen >= 0 ? 1 : 0;
+    if (seen < 0) ws.est[i] = Eigen::Vector2d::Zero();
+    else if (first_unseen < 0) ws.est[i] = truth_.balls[frames_[i].truth_index].p_m.head<2>();
+    else ws.est[i] = floor_continuation(static_cast<std::size_t>(first_unseen), i);
+  }
+  run.floor = score(ws.est, ws.has, ws.is_deleted);
+  if (series)
+    for (std::size_t i = 0; i < n; ++i) {
+      (*series)[i].floor_has = ws.has[i] != 0;
+      (*series)[i].floor_m = ws.est[i];
+    }
   return run;
 }
 
@@ -260,7 +351,21 @@ LostFramesRun LostFramesExperiment::run_once(double share, std::uint64_t seed,
                                              std::vector<LostFramesSeriesRow>* series) const {
   Workspace ws;
   ws.inputs = inputs_;
-  return run_with(ws, share, seed, series);
+  return run_with(ws, share, seed, choose_deleted(share, seed), series);
+}
+
+LostFramesRun LostFramesExperiment::run_deleted(std::vector<std::size_t> deleted,
+                                                std::vector<LostFramesSeriesRow>* series) const {
+  for (std::size_t i : deleted)
+    if (i >= frames_.size())
+      throw std::invalid_argument(
+          fmt::format("lost frames: frame {} cannot be deleted: there are {} frames", i, frames_.size()));
+  std::sort(deleted.begin(), deleted.end());
+  deleted.erase(std::unique(deleted.begin(), deleted.end()), deleted.end());
+  const double share = static_cast<double>(deleted.size()) / static_cast<double>(frames_.size());
+  Workspace ws;
+  ws.inputs = inputs_;
+  return run_with(ws, share, 0, std::move(deleted), series);
 }
 
 LostFramesSummary summarize_runs(const std::vector<const LostFramesRunScore*>& runs) {
@@ -305,6 +410,9 @@ LostFramesResult LostFramesExperiment::run(const LostFramesProgress& progress) c
   result.placements = placements_;
   result.camera_frames = camera_frames_;
   result.unmatched_camera_frames = unmatched_;
+  result.floor_events = floor_events_;
+  result.floor_wall_bounces = floor_wall_bounces_;
+  result.floor_geometry = floor_geometry_;
   result.runs = options_.runs;
   result.all_runs.resize(total);
 
@@ -317,7 +425,7 @@ LostFramesResult LostFramesExperiment::run(const LostFramesProgress& progress) c
     for (std::size_t job = next++; job < total; job = next++) {
       const double share = options_.shares[job / runs];
       const std::uint64_t seed = options_.base_seed + job % runs;
-      result.all_runs[job] = run_with(ws, share, seed);
+      result.all_runs[job] = run_with(ws, share, seed, choose_deleted(share, seed));
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         progress(++done, total);
@@ -338,15 +446,17 @@ LostFramesResult LostFramesExperiment::run(const LostFramesProgress& progress) c
   for (std::size_t si = 0; si < options_.shares.size(); ++si) {
     LostFramesShareResult sr;
     sr.share = options_.shares[si];
-    std::vector<const LostFramesRunScore*> v, b;
+    std::vector<const LostFramesRunScore*> v, b, f;
     for (std::size_t r = 0; r < runs; ++r) {
       const LostFramesRun& run = result.all_runs[si * runs + r];
       sr.deleted_frames = run.deleted.size();
       v.push_back(&run.vigil);
       b.push_back(&run.baseline);
+      f.push_back(&run.floor);
     }
     sr.vigil = summarize_runs(v);
     sr.baseline = summarize_runs(b);
+    sr.floor = summarize_runs(f);
     result.shares.push_back(sr);
   }
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -359,7 +469,7 @@ std::string lost_frames_csv(const LostFramesResult& r) {
       "mean_deleted_std_m,rmse_deleted_std_m,within_100mm_std,within_100mm_deleted,missing_share,deleted_frames,"
       "frames\n";
   for (const LostFramesShareResult& sr : r.shares) {
-    for (LostFramesMethod m : {LostFramesMethod::kVigil, LostFramesMethod::kHoldLast}) {
+    for (LostFramesMethod m : kLostFramesMethods) {
       const LostFramesSummary& x = sr.summary(m);
       s += fmt::format("{:.4f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", sr.share, method_name(m), x.runs,
                        num(x.rmse_deleted_m), num(x.mean_deleted_m), num(x.rmse_all_m), num(x.median_all_m),
@@ -389,11 +499,11 @@ std::string lost_frames_json(const LostFramesResult& r, const std::string& captu
                           {"missing_share", v(x.missing_share)}};
   };
   nlohmann::json shares = nlohmann::json::array();
-  for (const LostFramesShareResult& sr : r.shares)
-    shares.push_back({{"share", sr.share},
-                      {"deleted_frames", sr.deleted_frames},
-                      {"vigil", summary(sr.vigil)},
-                      {"hold_last", summary(sr.baseline)}});
+  for (const LostFramesShareResult& sr : r.shares) {
+    nlohmann::json row{{"share", sr.share}, {"deleted_frames", sr.deleted_frames}};
+    for (LostFramesMethod m : kLostFramesMethods) row[method_name(m)] = summary(sr.summary(m));
+    shares.push_back(std::move(row));
+  }
   nlohmann::json j{{"experiment", "lost-frames"},
                    {"capture", capture},
                    {"frames", r.frames},
@@ -402,6 +512,9 @@ std::string lost_frames_json(const LostFramesResult& r, const std::string& captu
                    {"placements", r.placements},
                    {"camera_frames", r.camera_frames},
                    {"unmatched_camera_frames", r.unmatched_camera_frames},
+                   {"floor_events", r.floor_events},
+                   {"floor_wall_bounces", r.floor_wall_bounces},
+                   {"floor_geometry", r.floor_geometry},
                    {"runs", r.runs},
                    {"wall_s", r.wall_s},
                    {"shares", shares}};
@@ -411,27 +524,31 @@ std::string lost_frames_json(const LostFramesResult& r, const std::string& captu
 std::string format_lost_frames_table(const LostFramesResult& r) {
   auto mm = [](double m) { return std::isfinite(m) ? fmt::format("{:.1f}", 1e3 * m) : std::string("-"); };
   auto pct = [](double x) { return std::isfinite(x) ? fmt::format("{:.1f} %", 100 * x) : std::string("-"); };
-  std::string s = fmt::format("{:>6} {:>8} | {:>14} {:>14} | {:>13} {:>13} | {:>6}\n", "share", "deleted",
-                              "vigil rmse_del", "hold rmse_del", "vigil <100mm", "hold <100mm", "gain");
-  s += fmt::format("{:>6} {:>8} | {:>14} {:>14} | {:>13} {:>13} | {:>6}\n", "", "frames", "mm", "mm", "all frames",
-                   "all frames", "x");
+  std::string s = fmt::format("{:>6} {:>8} | {:^23} | {:^23} | {:>6}\n", "share", "deleted", "rmse_del, mm",
+                              "<100mm, all frames", "gain");
+  s += fmt::format("{:>6} {:>8} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} | {:>6}\n", "", "frames", "vigil", "hold",
+                   "floor", "vigil", "hold", "floor", "x");
   for (const LostFramesShareResult& sr : r.shares) {
     const double g = sr.baseline.rmse_deleted_m / sr.vigil.rmse_deleted_m;
-    s += fmt::format("{:>6.2f} {:>8} | {:>14} {:>14} | {:>13} {:>13} | {:>6}\n", sr.share, sr.deleted_frames,
-                     mm(sr.vigil.rmse_deleted_m), mm(sr.baseline.rmse_deleted_m), pct(sr.vigil.within_share),
-                     pct(sr.baseline.within_share), std::isfinite(g) ? fmt::format("{:.2f}", g) : std::string("-"));
+    s += fmt::format("{:>6.2f} {:>8} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} | {:>6}\n", sr.share, sr.deleted_frames,
+                     mm(sr.vigil.rmse_deleted_m), mm(sr.baseline.rmse_deleted_m), mm(sr.floor.rmse_deleted_m),
+                     pct(sr.vigil.within_share), pct(sr.baseline.within_share), pct(sr.floor.within_share),
+                     std::isfinite(g) ? fmt::format("{:.2f}", g) : std::string("-"));
   }
   return s;
 }
 
 std::string lost_frames_series_csv(const std::vector<LostFramesSeriesRow>& series) {
-  std::string s = "t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m\n";
+  std::string s =
+      "t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m,"
+      "floor_x_m,floor_y_m,floor_error_m\n";
   auto est = [](bool has, const Eigen::Vector2d& p, const Eigen::Vector2d& truth) {
     return has ? fmt::format("{:.5f},{:.5f},{:.5f}", p.x(), p.y(), (p - truth).norm()) : std::string(",,");
   };
   for (const LostFramesSeriesRow& r : series)
-    s += fmt::format("{:.6f},{},{},{:.5f},{:.5f},{},{}\n", r.t_s, r.deleted ? 1 : 0, r.scored ? 1 : 0, r.truth_m.x(), r.truth_m.y(),
-                     est(r.vigil_has, r.vigil_m, r.truth_m), est(r.baseline_has, r.baseline_m, r.truth_m));
+    s += fmt::format("{:.6f},{},{},{:.5f},{:.5f},{},{},{}\n", r.t_s, r.deleted ? 1 : 0, r.scored ? 1 : 0, r.truth_m.x(),
+                     r.truth_m.y(), est(r.vigil_has, r.vigil_m, r.truth_m),
+                     est(r.baseline_has, r.baseline_m, r.truth_m), est(r.floor_has, r.floor_m, r.truth_m));
   return s;
 }
 

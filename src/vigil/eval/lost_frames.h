@@ -9,10 +9,50 @@
 //   (a) vigil's tracker (a fresh Tracker per run, run_inputs) and
 //   (b) the naive baseline "hold the last position" (the mean of the
 //       instant's ball detections if any, else the last such mean; nothing
-//       before the first detection)
+//       before the first detection) and
+//   (c) the causal oracle floor "floor" (below): how well a tracker that
+//       only uses the past, and foresees all but the kicks and touches it
+//       has not seen, could do with the same mask
 // are scored at every frame: the 2D distance of the primary ball (the last
 // output of the instant counts) to the truth. A frame without any ball
 // estimate is "missing": it has no error and is not within 100 mm.
+//
+// The floor. Most of a tracker's error on lost frames is not its filter's
+// fault: a ball kicked (or touched by a robot) while its detections are
+// lost cannot be known of until it is seen again. The floor is an oracle
+// that knows everything except what it has not seen: at frame i, with j the
+// latest frame <= i that was kept and had a ball detection in the inputs
+// (none: no estimate, as for the others),
+//   - without an event in (j, i], it is the truth at i (error 0): an oracle
+//     that knows the ball's motion model exactly, the walls, and every robot
+//     touch too small to be an event, is at least as good as any tracker;
+//   - otherwise, with e the first event in (j, i], it is the truth at e - 1
+//     continued to t_i by its own motion: straight on along its velocity,
+//     braking at the truth's own deceleration there (from the speeds at
+//     e - 2 and e - 1; none when there is no e - 2 or e - 1 is itself an
+//     event, as then the speed change is the event's, not the motion's;
+//     never a negative one), stopping when the speed reaches 0.
+// An event at frame k is a change of the truth's 2D velocity between frames
+// k - 1 and k by more than floor_event_dv_m_s (a kick, a touch: grSim's
+// slide braking changes the speed by at most ~0.27 m/s per 60 Hz frame), or
+// a jump of its position by more than placement_jump_m (a placement). A
+// velocity change within floor_wall_margin_m of a boundary wall, or beyond
+// it, is a wall bounce and no event: a tracker can predict it from the
+// published geometry (walls at x = +-(field_length / 2 + boundary_width), y
+// = +-(field_width / 2 + boundary_width), from the first geometry in the
+// inputs, FieldGeometry's defaults without one). "Beyond" because grSim's
+// wall stands further out than the published boundary (its referee margin:
+// the passes capture's ball bounces at |x| = 6.58 m, 0.28 m past it), and
+// vigil learns where a wall stands from its first bounce. The goals' walls
+// are ignored: a bounce off them is an event unless within the margin. The
+// floor is a bound only in this sense: it is not a tracker (it reads the
+// truth), and a tracker could beat it right after an event that it can
+// foresee after all: a guessed kick, or a moving ball bouncing off a robot
+// it sees (robots are never deleted). vigil models such bounces; the
+// simulator's robots bounce the ball by that very law
+// (world/ball_robot_contact.h), and on `vigil sim passes` vigil beats the
+// floor there (lost_frames_test.cc). On grSim's passes it stays below vigil
+// at every share.
 //
 // Runs are independent and deterministic: the same inputs, options and seed
 // give the same numbers, whatever the thread count.
@@ -20,6 +60,7 @@
 
 #include "vigil/eval/error_stats.h"
 #include "vigil/eval/ground_truth.h"
+#include "vigil/measurements/field_geometry.h"
 #include "vigil/pipeline/log_replay.h"
 #include "vigil/world/tracker_options.h"
 
@@ -47,6 +88,14 @@ struct LostFramesOptions {
   /// scored, by either method (0: score every frame, as the paper does).
   double skip_after_placement_s = 0.0;
   double placement_jump_m = 0.3;
+  /// The floor's events: a truth velocity change larger than this between
+  /// two frames is a kick or a touch no tracker can foresee. 0.5 m/s lies
+  /// well above grSim's slide braking (~0.27 m/s per frame at 60 Hz).
+  double floor_event_dv_m_s = 0.5;
+  /// A velocity change this close to a boundary wall (or beyond it) is a
+  /// wall bounce, predictable from the geometry: not an event. It covers the
+  /// ball's radius and a frame of a fast ball's travel.
+  double floor_wall_margin_m = 0.25;
   /// Worker threads for the runs (1: all in the calling thread; 0: one per
   /// hardware thread). The results do not depend on it.
   int threads = 1;
@@ -55,8 +104,11 @@ struct LostFramesOptions {
   static std::vector<double> default_shares();
 };
 
-enum class LostFramesMethod { kVigil = 0, kHoldLast = 1 };
-const char* method_name(LostFramesMethod m);  // "vigil", "hold_last"
+enum class LostFramesMethod { kVigil = 0, kHoldLast = 1, kFloor = 2 };
+const char* method_name(LostFramesMethod m);  // "vigil", "hold_last", "floor"
+/// Every method, in the order of the CSV's rows.
+inline constexpr LostFramesMethod kLostFramesMethods[] = {LostFramesMethod::kVigil, LostFramesMethod::kHoldLast,
+                                                         LostFramesMethod::kFloor};
 
 /// One method in one run.
 struct LostFramesRunScore {
@@ -74,13 +126,15 @@ struct LostFramesRunScore {
   }
 };
 
-/// Both methods in one run.
+/// Every method in one run.
 struct LostFramesRun {
   double share = 0.0;
   std::uint64_t seed = 0;
   std::vector<std::size_t> deleted;  // frame indices, ascending
-  LostFramesRunScore vigil, baseline;
-  const LostFramesRunScore& score(LostFramesMethod m) const { return m == LostFramesMethod::kVigil ? vigil : baseline; }
+  LostFramesRunScore vigil, baseline, floor;
+  const LostFramesRunScore& score(LostFramesMethod m) const {
+    return m == LostFramesMethod::kVigil ? vigil : m == LostFramesMethod::kHoldLast ? baseline : floor;
+  }
 };
 
 /// One frame of one run, for plots and diagnosis.
@@ -89,8 +143,9 @@ struct LostFramesSeriesRow {
   bool deleted = false;
   bool scored = true;  // false: skipped after a placement
   Eigen::Vector2d truth_m = Eigen::Vector2d::Zero();
-  bool vigil_has = false, baseline_has = false;  // false: no ball estimate
-  Eigen::Vector2d vigil_m = Eigen::Vector2d::Zero(), baseline_m = Eigen::Vector2d::Zero();
+  bool vigil_has = false, baseline_has = false, floor_has = false;  // false: no ball estimate
+  Eigen::Vector2d vigil_m = Eigen::Vector2d::Zero(), baseline_m = Eigen::Vector2d::Zero(),
+                  floor_m = Eigen::Vector2d::Zero();
 };
 
 /// One method at one share, over the runs. Means over runs; a statistic
@@ -108,9 +163,9 @@ struct LostFramesSummary {
 struct LostFramesShareResult {
   double share = 0.0;
   std::size_t deleted_frames = 0;  // round(share * frames)
-  LostFramesSummary vigil, baseline;
+  LostFramesSummary vigil, baseline, floor;
   const LostFramesSummary& summary(LostFramesMethod m) const {
-    return m == LostFramesMethod::kVigil ? vigil : baseline;
+    return m == LostFramesMethod::kVigil ? vigil : m == LostFramesMethod::kHoldLast ? baseline : floor;
   }
 };
 
@@ -121,13 +176,16 @@ struct LostFramesResult {
   std::size_t frames_with_ball = 0;    // frames with at least one ball detection before masking
   std::size_t camera_frames = 0;       // detection packets in the inputs
   std::size_t unmatched_camera_frames = 0;  // packets that belong to no frame
+  std::size_t floor_events = 0;        // frames with an event (kicks, touches, placements)
+  std::size_t floor_wall_bounces = 0;  // velocity changes at a wall, not counted as events
+  bool floor_geometry = false;         // the walls are from the inputs' geometry (else the defaults)
   int runs = 0;
   std::vector<LostFramesShareResult> shares;
   std::vector<LostFramesRun> all_runs;  // share-major, then run
   double wall_s = 0.0;
 };
 
-/// progress(done, total): runs finished so far (each run: both methods).
+/// progress(done, total): runs finished so far (each run: every method).
 using LostFramesProgress = std::function<void(std::size_t done, std::size_t total)>;
 
 class LostFramesExperiment {
@@ -150,24 +208,42 @@ class LostFramesExperiment {
   /// on every standard library).
   std::vector<std::size_t> choose_deleted(double share, std::uint64_t seed) const;
 
-  /// One run of both methods; fills series (one row per frame) if given.
+  /// One run of every method; fills series (one row per frame) if given.
   LostFramesRun run_once(double share, std::uint64_t seed, std::vector<LostFramesSeriesRow>* series = nullptr) const;
+  /// One run with these frames deleted instead of a random draw (for tests
+  /// and diagnosis): share is their count / frames(), seed 0. Throws
+  /// std::invalid_argument for an index >= frames(); repeats are ignored.
+  LostFramesRun run_deleted(std::vector<std::size_t> deleted,
+                            std::vector<LostFramesSeriesRow>* series = nullptr) const;
 
   /// The whole experiment: every share times options.runs.
   LostFramesResult run(const LostFramesProgress& progress = {}) const;
 
   const LostFramesOptions& options() const { return options_; }
+  /// The floor's events in the truth (see above), and the velocity changes
+  /// at a wall that are not.
+  std::size_t floor_events() const { return floor_events_; }
+  std::size_t floor_wall_bounces() const { return floor_wall_bounces_; }
+  /// Whether there is an event between frames i - 1 and i.
+  bool floor_event(std::size_t i) const { return frames_[i].floor_event; }
+  /// Whether the floor's walls are from a geometry in the inputs.
+  bool floor_geometry() const { return floor_geometry_; }
 
  private:
   struct Frame {
     TimeS t_s = 0;
     std::size_t truth_index = 0;
     bool scored = true;
+    bool floor_event = false;         // an event between the previous frame and this one
     std::vector<std::size_t> inputs;  // indices into inputs_ of its camera frames with balls
   };
   struct Workspace;
-  LostFramesRun run_with(Workspace& ws, double share, std::uint64_t seed,
+  LostFramesRun run_with(Workspace& ws, double share, std::uint64_t seed, std::vector<std::size_t> deleted,
                          std::vector<LostFramesSeriesRow>* series = nullptr) const;
+  /// The floor's estimate at frame i when e (<= i) is the first event it has
+  /// not seen: the truth at e - 1 continued to t_i.
+  Eigen::Vector2d floor_continuation(std::size_t e, std::size_t i) const;
+  void find_floor_events(const FieldGeometry& geometry);
   /// has[i]: frame i has an estimate est[i].
   LostFramesRunScore score(const std::vector<Eigen::Vector2d>& est, const std::vector<char>& has,
                            const std::vector<char>& is_deleted) const;
@@ -179,25 +255,29 @@ class LostFramesExperiment {
   std::vector<Frame> frames_;              // by t
   std::vector<long> frame_of_packet_;      // per detection packet in input order: frame index or -1
   std::size_t camera_frames_ = 0, unmatched_ = 0, frames_with_ball_ = 0, scored_frames_ = 0, placements_ = 0;
+  std::size_t floor_events_ = 0, floor_wall_bounces_ = 0;
+  bool floor_geometry_ = false;
 };
 
 /// Per-share aggregation of runs (exposed for tests).
 LostFramesSummary summarize_runs(const std::vector<const LostFramesRunScore*>& runs);
 
-/// CSV: share,method,runs,rmse_deleted_m,mean_deleted_m,rmse_all_m,
+/// CSV: one row per share and method (vigil, hold_last, floor, in that
+/// order): share,method,runs,rmse_deleted_m,mean_deleted_m,rmse_all_m,
 /// median_all_m,p95_all_m,within_100mm,rmse_all_std_m, then the extra
 /// columns mean_deleted_std_m,rmse_deleted_std_m,within_100mm_std,
 /// within_100mm_deleted,missing_share,deleted_frames,frames. Undefined
 /// values are written as "nan".
 std::string lost_frames_csv(const LostFramesResult& r);
-/// The result (summaries and the capture's counts) as JSON.
+/// The result (summaries per method name and the capture's counts) as JSON.
 std::string lost_frames_json(const LostFramesResult& r, const std::string& capture, int indent = 2);
-/// The table the CLI prints: share, vigil/baseline rmse on deleted frames,
-/// vigil/baseline within 100 mm, gain (baseline rmse / vigil rmse).
+/// The table the CLI prints: share, vigil/baseline/floor rmse on deleted
+/// frames, vigil/baseline/floor within 100 mm, gain (baseline rmse / vigil
+/// rmse).
 std::string format_lost_frames_table(const LostFramesResult& r);
 /// A run's series as CSV: t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,
-/// vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m (empty cells:
-/// no estimate).
+/// vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m,floor_x_m,
+/// floor_y_m,floor_error_m (empty cells: no estimate).
 std::string lost_frames_series_csv(const std::vector<LostFramesSeriesRow>& series);
 
 }  // namespace vigil

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -64,6 +67,83 @@ void expect_same(const LostFramesRunScore& a, const LostFramesRunScore& b) {
   EXPECT_EQ(a.within_deleted, b.within_deleted);
 }
 
+// A hand-made capture whose floor is known: one camera at 60 Hz that sees
+// the ball exactly where the truth has it, on a 12 x 9 m field with 0.3 m
+// of boundary (walls at x = +-6.3 m, y = +-4.8 m).
+constexpr double kDt = 1.0 / 60.0;
+constexpr double kBraking = 2.5;  // m/s^2, always
+constexpr double kWallY = 4.8, kBallRadius = 0.0215;
+
+struct Ball2 {
+  Eigen::Vector2d p = Eigen::Vector2d::Zero(), v = Eigen::Vector2d::Zero();
+};
+
+// Constant braking until the ball rests: the motion the floor continues.
+void roll(Ball2& b, double dt) {
+  const double speed = b.v.norm();
+  if (speed == 0.0) return;
+  const double moving = std::min(dt, speed / kBraking);
+  b.p += b.v / speed * (speed * moving - 0.5 * kBraking * moving * moving);
+  b.v *= std::max(0.0, speed - kBraking * moving) / speed;
+}
+
+struct KnownCapture {
+  VisionInputs inputs;
+  GroundTruth truth;
+  std::vector<Ball2> untouched;  // from frame 33 on: the ball as if the touch before frame 34 had not happened
+  std::size_t bounce = 0;        // the first frame after the wall bounce
+};
+
+// At rest at (0, 3.9) up to frame 19; kicked along +x before frame 20 (1
+// m/s: it would stop 0.2 m further on, at frame 43); touched towards the
+// +y wall before frame 34 (2.5 m/s); bounces off the wall (velocity
+// reversed and halved) about frame 61; rests again.
+KnownCapture known_capture() {
+  KnownCapture c;
+  VisionInput g;
+  g.receive_time_ns = 0;
+  g.geometry = FieldGeometry{};
+  g.geometry->field_length_m = 12.0;
+  g.geometry->field_width_m = 9.0;
+  g.geometry->boundary_width_m = 0.3;
+  c.inputs.inputs.push_back(g);
+  Ball2 ball, ghost;
+  ball.p = Eigen::Vector2d(0.0, 3.9);
+  for (std::size_t k = 0; k < 120; ++k) {
+    const double t = 10.0 + static_cast<double>(k) * kDt;
+    BallTruth bt;
+    bt.frame_number = static_cast<std::uint32_t>(k);
+    bt.t_s = t;
+    bt.p_m << ball.p, kBallRadius;
+    bt.v_m_s << ball.v, 0.0;
+    c.truth.balls.push_back(bt);
+    VisionInput in;
+    in.receive_time_ns = static_cast<TimeNs>(std::llround((t + 0.005) * 1e9));
+    CameraFrame f;
+    f.frame_number = bt.frame_number;
+    f.t_capture_s = t;
+    f.t_sent_s = t + 0.001;
+    BallDetection d;
+    d.p_F_m = ball.p;
+    f.balls.push_back(d);
+    in.frame = f;
+    c.inputs.inputs.push_back(std::move(in));
+    if (k == 33) ghost = ball;
+    if (k >= 33) c.untouched.push_back(ghost);
+    // On to the next frame.
+    if (k == 19) ball.v = Eigen::Vector2d(1.0, 0.0);
+    if (k == 33) ball.v = Eigen::Vector2d(0.0, 2.5);
+    roll(ball, kDt);
+    roll(ghost, kDt);
+    if (ball.p.y() > kWallY - kBallRadius) {
+      ball.p.y() = 2 * (kWallY - kBallRadius) - ball.p.y();
+      ball.v.y() *= -0.5;
+      c.bounce = k + 1;
+    }
+  }
+  return c;
+}
+
 TEST(LostFrames, FramesAreTheTruthInstantsOfTheCapture) {
   const LostFramesExperiment e = experiment();
   // The passes scenario's cameras are synchronised: one truth row per frame,
@@ -72,10 +152,10 @@ TEST(LostFrames, FramesAreTheTruthInstantsOfTheCapture) {
   for (std::size_t i = 1; i < e.frames(); ++i) EXPECT_LT(e.frame_time(i - 1), e.frame_time(i));
 }
 
-TEST(LostFrames, BothMethodsScoreWithoutLoss) {
+TEST(LostFrames, EveryMethodScoresWithoutLoss) {
   const LostFramesRun r = experiment().run_once(0.0, 1);
   EXPECT_TRUE(r.deleted.empty());
-  for (const LostFramesRunScore* s : {&r.vigil, &r.baseline}) {
+  for (const LostFramesRunScore* s : {&r.vigil, &r.baseline, &r.floor}) {
     EXPECT_EQ(s->deleted_frames, 0u);
     EXPECT_EQ(s->deleted.n, 0u);
     EXPECT_GT(s->all.n, s->frames * 9 / 10);
@@ -106,7 +186,9 @@ TEST(LostFrames, DeletesExactlyTheRoundedShare) {
   EXPECT_EQ(r.deleted.size(), half);
   EXPECT_EQ(r.vigil.deleted_frames, half);
   EXPECT_EQ(r.baseline.deleted_frames, half);
+  EXPECT_EQ(r.floor.deleted_frames, half);
   EXPECT_EQ(r.vigil.frames, n);
+  EXPECT_EQ(r.floor.frames, n);
 }
 
 TEST(LostFrames, VigilBeatsHoldingTheLastPositionOnDeletedFrames) {
@@ -142,6 +224,7 @@ TEST(LostFrames, SameSeedSameResult) {
   EXPECT_EQ(a.deleted, b.deleted);
   expect_same(a.vigil, b.vigil);
   expect_same(a.baseline, b.baseline);
+  expect_same(a.floor, b.floor);
   EXPECT_NE(a.deleted, c.deleted);
 
   // The whole experiment does not depend on the thread count either.
@@ -159,8 +242,14 @@ TEST(LostFrames, SameSeedSameResult) {
     EXPECT_EQ(r1.all_runs[k].deleted, r2.all_runs[k].deleted);
     expect_same(r1.all_runs[k].vigil, r2.all_runs[k].vigil);
     expect_same(r1.all_runs[k].baseline, r2.all_runs[k].baseline);
+    expect_same(r1.all_runs[k].floor, r2.all_runs[k].floor);
   }
   EXPECT_EQ(lost_frames_csv(r1), lost_frames_csv(r2));
+  nlohmann::json j1 = nlohmann::json::parse(lost_frames_json(r1, "x")),
+                 j2 = nlohmann::json::parse(lost_frames_json(r2, "x"));
+  j1.erase("wall_s");
+  j2.erase("wall_s");
+  EXPECT_EQ(j1, j2);
   // Run r of a share has seed base_seed + r.
   EXPECT_EQ(r1.all_runs[4].seed, 6u);
 }
@@ -191,6 +280,191 @@ TEST(LostFrames, CsvHasTheDocumentedColumns) {
             0u);
   EXPECT_NE(csv.find("\n0.0000,vigil,2,nan,nan,"), std::string::npos);
   EXPECT_NE(csv.find("\n0.5000,hold_last,2,"), std::string::npos);
+  // The floor's rows come third, so that readers of the first two keep working.
+  EXPECT_NE(csv.find("\n0.0000,floor,2,nan,nan,"), std::string::npos);
+  EXPECT_LT(csv.find("\n0.5000,hold_last,"), csv.find("\n0.5000,floor,"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * 3);
+}
+
+TEST(LostFrames, JsonAndSeriesHaveTheFloor) {
+  LostFramesOptions o;
+  o.shares = {0.5};
+  o.runs = 2;
+  const LostFramesExperiment e = experiment(o);
+  const nlohmann::json j = nlohmann::json::parse(lost_frames_json(e.run(), "sim"));
+  ASSERT_EQ(j["shares"].size(), 1u);
+  for (const char* m : {"vigil", "hold_last", "floor"})
+    EXPECT_TRUE(j["shares"][0][m]["rmse_deleted_m"].is_number()) << m;
+  EXPECT_EQ(j["floor_events"].get<std::size_t>(), e.floor_events());
+  EXPECT_TRUE(j["floor_geometry"].get<bool>());
+
+  std::vector<LostFramesSeriesRow> series;
+  e.run_once(0.5, 1, &series);
+  const std::string csv = lost_frames_series_csv(series);
+  // The old columns first, in their order; the floor's appended.
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,"
+            "hold_error_m,floor_x_m,floor_y_m,floor_error_m");
+  const std::string row = csv.substr(csv.find('\n') + 1, csv.find('\n', csv.find('\n') + 1) - csv.find('\n') - 1);
+  EXPECT_EQ(std::count(row.begin(), row.end(), ','), 13) << row;
+}
+
+TEST(LostFrames, FloorOfAKnownCapture) {
+  const KnownCapture c = known_capture();
+  ASSERT_GT(c.bounce, 50u);
+  ASSERT_LT(c.bounce, 110u);
+  const LostFramesExperiment e(c.inputs, c.truth, TrackerOptions{});
+  ASSERT_EQ(e.frames(), 120u);
+  // The kick and the touch; the bounce at the wall is no event.
+  EXPECT_TRUE(e.floor_geometry());
+  EXPECT_EQ(e.floor_events(), 2u);
+  EXPECT_EQ(e.floor_wall_bounces(), 1u);
+  // Without the wall margin, the bounce is a third event.
+  LostFramesOptions no_margin;
+  no_margin.floor_wall_margin_m = 0.0;
+  EXPECT_EQ(LostFramesExperiment(c.inputs, c.truth, TrackerOptions{}, no_margin).floor_events(), 3u);
+
+  std::vector<std::size_t> deleted = {0};
+  for (std::size_t k = 20; k <= 24; ++k) deleted.push_back(k);  // the kick unseen
+  for (std::size_t k = 31; k <= 47; ++k) deleted.push_back(k);  // the touch unseen, and where the ball would stop
+  for (std::size_t k = c.bounce - 3; k <= c.bounce + 3; ++k) deleted.push_back(k);  // the bounce unseen
+  std::vector<LostFramesSeriesRow> series;
+  const LostFramesRun run = e.run_deleted(deleted, &series);
+  ASSERT_EQ(series.size(), 120u);
+  EXPECT_EQ(run.deleted.size(), deleted.size());
+
+  // Nothing seen before frame 0: no estimate, as for the others.
+  EXPECT_FALSE(series[0].floor_has);
+  EXPECT_FALSE(series[0].baseline_has);
+  EXPECT_EQ(run.floor.missing, 1u);
+  EXPECT_EQ(run.floor.missing_deleted, 1u);
+  for (std::size_t k = 1; k < 120; ++k) {
+    const LostFramesSeriesRow& r = series[k];
+    ASSERT_TRUE(r.floor_has) << k;
+    const double error = (r.floor_m - r.truth_m).norm();
+    if (k >= 20 && k <= 24) {
+      // The ball kicked at a deleted frame: the floor keeps it at rest
+      // where it was, so its error is the kick's displacement.
+      EXPECT_NEAR(r.floor_m.x(), 0.0, 1e-12) << k;
+      EXPECT_NEAR(r.floor_m.y(), 3.9, 1e-12) << k;
+      EXPECT_GT(error, 0.001) << k;
+      EXPECT_NEAR(error, (r.truth_m - Eigen::Vector2d(0.0, 3.9)).norm(), 1e-12) << k;
+    } else if (k >= 34 && k <= 47) {
+      // Touched at a deleted frame: the kick's rolling continued, braking as
+      // it did, and stopped 0.2 m from the kick spot.
+      const Eigen::Vector2d want = c.untouched[k - 33].p;
+      EXPECT_NEAR(r.floor_m.x(), want.x(), 1e-9) << k;
+      EXPECT_NEAR(r.floor_m.y(), want.y(), 1e-9) << k;
+      EXPECT_GT(error, 0.01) << k;
+      if (k >= 44) {
+        EXPECT_NEAR(r.floor_m.x(), 0.2, 1e-9) << k;
+      }
+    } else {
+      // No event unseen (and the bounce is none): the truth itself.
+      EXPECT_EQ(error, 0.0) << k;
+    }
+  }
+  EXPECT_EQ(run.floor.deleted.n, deleted.size() - 1);
+  // Without the wall margin the bounce is an event, which the floor does
+  // not foresee: it goes on through the wall until the ball is seen again.
+  std::vector<LostFramesSeriesRow> strict;
+  LostFramesExperiment(c.inputs, c.truth, TrackerOptions{}, no_margin).run_deleted(deleted, &strict);
+  for (std::size_t k = c.bounce - 3; k < c.bounce; ++k) EXPECT_EQ((strict[k].floor_m - strict[k].truth_m).norm(), 0.0);
+  for (std::size_t k = c.bounce; k <= c.bounce + 3; ++k) {
+    EXPECT_GT((strict[k].floor_m - strict[k].truth_m).norm(), 0.001) << k;
+    EXPECT_GT(strict[k].floor_m.y(), strict[k].truth_m.y()) << k;
+  }
+  EXPECT_EQ((strict[c.bounce + 4].floor_m - strict[c.bounce + 4].truth_m).norm(), 0.0);
+}
+
+// Events of the floor that are a moving ball bouncing off a robot (not a
+// kick: the simulator kicks only balls slower than 0.3 m/s).
+std::vector<std::size_t> robot_bounces(const LostFramesExperiment& e) {
+  const GroundTruth& truth = capture().truth;
+  std::vector<std::size_t> out;
+  for (std::size_t k = 1; k < e.frames(); ++k) {
+    if (!e.floor_event(k)) continue;
+    const long a = truth.ball_at(e.frame_time(k - 1)), b = truth.ball_at(e.frame_time(k));
+    if (a < 0 || b < 0) continue;
+    const BallTruth& before = truth.balls[static_cast<std::size_t>(a)];
+    if (before.v_m_s.head<2>().norm() < 0.5) continue;
+    const Eigen::Vector2d ball = truth.balls[static_cast<std::size_t>(b)].p_m.head<2>();
+    const auto [first, last] = truth.robots_at(e.frame_time(k));
+    for (std::size_t r = first; r < last; ++r)
+      if ((truth.robots[r].p_m - ball).norm() < 0.09 + 0.0215 + 0.05) {  // robot and ball radius, and a margin
+        out.push_back(k);
+        break;
+      }
+  }
+  return out;
+}
+
+TEST(LostFrames, FloorIsNeverWorseThanVigilWhereItCannotForesee) {
+  // The floor knows the truth except the events it has not seen; a tracker
+  // cannot know them either, with one exception: a ball that bounces off a
+  // robot that the tracker sees (robots are never deleted). vigil models
+  // such bounces, with the very law the simulator uses
+  // (world/ball_robot_contact.h), and so foresees them better than the
+  // floor, which counts every velocity change as an event. Over this
+  // capture's 5 runs at 70 %, placements not scored, the floor's RMSE on
+  // the deleted frames is 22.5 mm against vigil's 18.9 mm, all of the
+  // difference in the frames after the bounce at 4.2 s; without them the
+  // floor is below vigil, as it must be (15.9 mm against 18.9 mm, 99.40 %
+  // against 99.31 % within 100 mm).
+  LostFramesOptions o;
+  o.shares = {0.7};
+  o.runs = 5;
+  o.skip_after_placement_s = 1.0;
+  const LostFramesExperiment e = experiment(o);
+  const std::vector<std::size_t> bounces = robot_bounces(e);
+  ASSERT_FALSE(bounces.empty());  // else this test shows nothing
+  double floor_rmse = 0, vigil_rmse = 0, floor_within = 0, vigil_within = 0;
+  for (int run = 0; run < o.runs; ++run) {
+    std::vector<LostFramesSeriesRow> series;
+    e.run_once(0.7, o.base_seed + static_cast<std::uint64_t>(run), &series);
+    double floor_ss = 0, vigil_ss = 0;
+    std::size_t deleted = 0, scored = 0, floor_in = 0, vigil_in = 0;
+    long kept = -1;  // every frame of this capture has a ball detection
+    for (std::size_t i = 0; i < series.size(); ++i) {
+      const LostFramesSeriesRow& r = series[i];
+      if (!r.deleted) kept = static_cast<long>(i);
+      const bool after_bounce = std::any_of(bounces.begin(), bounces.end(), [&](std::size_t k) {
+        return static_cast<long>(k) > kept && k <= i;
+      });
+      if (!r.scored || after_bounce) continue;
+      ++scored;
+      const double fe = r.floor_has ? (r.floor_m - r.truth_m).norm() : 1e9;
+      const double ve = r.vigil_has ? (r.vigil_m - r.truth_m).norm() : 1e9;
+      floor_in += fe <= 0.1 ? 1 : 0;
+      vigil_in += ve <= 0.1 ? 1 : 0;
+      if (r.deleted && r.floor_has && r.vigil_has) {
+        ++deleted;
+        floor_ss += fe * fe;
+        vigil_ss += ve * ve;
+      }
+    }
+    ASSERT_GT(deleted, 0u);
+    floor_rmse += std::sqrt(floor_ss / static_cast<double>(deleted)) / o.runs;
+    vigil_rmse += std::sqrt(vigil_ss / static_cast<double>(deleted)) / o.runs;
+    floor_within += static_cast<double>(floor_in) / static_cast<double>(scored) / o.runs;
+    vigil_within += static_cast<double>(vigil_in) / static_cast<double>(scored) / o.runs;
+  }
+  EXPECT_LE(floor_rmse, vigil_rmse);
+  EXPECT_GE(floor_within, vigil_within);
+  EXPECT_GT(floor_rmse, 0.0);  // kicks fall on deleted frames
+
+  // With placements scored, and over every frame, the floor is below vigil
+  // and the hold-last baseline (vigil waits for a placed ball to be
+  // confirmed, the floor follows it at the first detection).
+  o.skip_after_placement_s = 0.0;
+  o.threads = 2;
+  const LostFramesResult r = experiment(o).run();
+  ASSERT_EQ(r.shares.size(), 1u);
+  const LostFramesShareResult& s = r.shares[0];
+  EXPECT_LE(s.floor.rmse_deleted_m, s.vigil.rmse_deleted_m);
+  EXPECT_GE(s.floor.within_share, s.vigil.within_share);
+  EXPECT_LE(s.floor.rmse_deleted_m, s.baseline.rmse_deleted_m);
+  EXPECT_GE(s.floor.within_share, s.baseline.within_share);
 }
 
 TEST(LostFrames, RejectsBadOptionsAndForeignTruth) {
@@ -200,6 +474,16 @@ TEST(LostFrames, RejectsBadOptionsAndForeignTruth) {
   o.shares = {0.5};
   o.runs = 0;
   EXPECT_THROW(experiment(o), std::invalid_argument);
+  o.runs = 1;
+  o.floor_event_dv_m_s = 0.0;
+  EXPECT_THROW(experiment(o), std::invalid_argument);
+  o.floor_event_dv_m_s = std::nan("");
+  EXPECT_THROW(experiment(o), std::invalid_argument);
+  o.floor_event_dv_m_s = 0.5;
+  o.floor_wall_margin_m = -0.1;
+  EXPECT_THROW(experiment(o), std::invalid_argument);
+  o.floor_wall_margin_m = 0.25;
+  EXPECT_THROW(experiment(o).run_deleted({capture().truth.balls.size()}), std::invalid_argument);
   GroundTruth other = capture().truth;
   for (BallTruth& b : other.balls) b.t_s += 100.0;
   EXPECT_THROW(LostFramesExperiment(capture().inputs, other, TrackerOptions{}), std::invalid_argument);

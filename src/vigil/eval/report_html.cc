@@ -140,7 +140,9 @@ std::string lost_frames_section(const ReportPage& page) {
   s += fmt::format(
       "<p>The ball's detections are deleted from a share of the frames, chosen at random ({} runs per share, a "
       "new seed per run), and the primary ball is scored on the deleted frames: vigil against holding the last "
-      "seen position. {} frames, {} placements, {} frames not scored right after them; {:.1f} s.</p>\n",
+      "seen position, beside the causal oracle floor (the truth, continued from the last event seen: a "
+      "tracker that only uses the past and foresees all but the kicks and touches it has not seen). {} frames, {} placements, {} frames not scored right "
+      "after them; {:.1f} s.</p>\n",
       count(at(lf, {"runs"})), count(at(lf, {"frames"})), count(at(lf, {"placements"})),
       at(lf, {"frames"}).is_number() && at(lf, {"scored_frames"}).is_number()
           ? fmt::format("{}", at(lf, {"frames"}).get<long>() - at(lf, {"scored_frames"}).get<long>())
@@ -148,23 +150,26 @@ std::string lost_frames_section(const ReportPage& page) {
       at(lf, {"wall_s"}).is_number() ? at(lf, {"wall_s"}).get<double>() : 0.0);
   for (const ReportFigure& f : page.lost_frames_figures) s += figure(f);
   s += "<table>\n<tr><th>lost</th><th>deleted frames</th><th>vigil RMSE</th><th>hold-last RMSE</th><th>gain</th>"
-       "<th>vigil mean</th><th>hold-last mean</th><th>vigil within 100 mm</th><th>hold-last within 100 mm</th></tr>\n";
+       "<th>vigil mean</th><th>hold-last mean</th><th>vigil within 100 mm</th><th>hold-last within 100 mm</th>"
+       "<th>floor RMSE</th><th>floor within 100 mm</th></tr>\n";
   const json& shares = at(lf, {"shares"});
   if (shares.is_array())
     for (const json& r : shares) {
       const json& v = at(r, {"vigil"});
       const json& h = at(r, {"hold_last"});
+      const json& f = at(r, {"floor"});  // absent from older results: shown as "-"
       const json &vr = at(v, {"rmse_deleted_m"}), &hr = at(h, {"rmse_deleted_m"});
       std::string gain = "-";
       if (vr.is_number() && hr.is_number() && vr.get<double>() > 0)
         gain = fmt::format("{:.2f}x", hr.get<double>() / vr.get<double>());
       s += fmt::format(
           "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-          "</tr>\n",
+          "<td>{}</td><td>{}</td></tr>\n",
           number(at(r, {"share"}), 100.0, 0, " %"), count(at(r, {"deleted_frames"})), number(vr, 1e3, 1, " mm"),
           number(hr, 1e3, 1, " mm"), gain, number(at(v, {"mean_deleted_m"}), 1e3, 1, " mm"),
           number(at(h, {"mean_deleted_m"}), 1e3, 1, " mm"), number(at(v, {"within_100mm"}), 100.0, 1, " %"),
-          number(at(h, {"within_100mm"}), 100.0, 1, " %"));
+          number(at(h, {"within_100mm"}), 100.0, 1, " %"), number(at(f, {"rmse_deleted_m"}), 1e3, 1, " mm"),
+          number(at(f, {"within_100mm"}), 100.0, 1, " %"));
     }
   s += "</table>\n<p>RMSE and mean: of the primary ball on the deleted frames, averaged over the runs. Within "
        "100 mm: share of all scored frames (a frame without any ball estimate counts as not within).</p>\n";

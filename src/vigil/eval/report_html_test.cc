@@ -31,7 +31,8 @@ TEST(ReportHtml, TablesFromTheJsonAndImagesEmbedded) {
       "robot_identity": {"switches": 2}})");
   page.lost_frames = nlohmann::json::parse(R"({"runs": 5, "frames": 100, "scored_frames": 90, "shares": [
       {"share": 0.5, "deleted_frames": 50, "vigil": {"rmse_deleted_m": 0.02, "within_100mm": 0.99},
-       "hold_last": {"rmse_deleted_m": 0.08, "within_100mm": null}}]})");
+       "hold_last": {"rmse_deleted_m": 0.08, "within_100mm": null},
+       "floor": {"rmse_deleted_m": 0.015, "within_100mm": 0.995}}]})");
   page.lost_frames_figures.push_back({"lost frames", std::string("\x89PNG", 4)});
   page.notices.push_back("no python");
   const std::string html = render_report_html(page);
@@ -44,6 +45,8 @@ TEST(ReportHtml, TablesFromTheJsonAndImagesEmbedded) {
   // 0.08 / 0.02: hold-last is 4 times worse; the null share shows as "-".
   EXPECT_NE(html.find("<td>4.00x</td>"), std::string::npos);
   EXPECT_NE(html.find("<td>99.0 %</td><td>-</td>"), std::string::npos);
+  // The causal floor's columns come last.
+  EXPECT_NE(html.find("<td>99.0 %</td><td>-</td><td>15.0 mm</td><td>99.5 %</td></tr>"), std::string::npos);
   EXPECT_NE(html.find("src=\"data:image/png;base64,iVBORw==\""), std::string::npos);
   EXPECT_NE(html.find("class=\"notice\">no python<"), std::string::npos);
   // Missing parts of the JSON render as "-" rather than failing.
