@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -63,12 +64,20 @@ TEST(EvalCli, ThePassesCaptureMeetsTheAccuracyTargets) {
 // ground projections, as SSL-Vision reports them), and cannot:
 // `vigil experiment chip-floor` puts an oracle that knows when and where
 // each flight began in place of the tracker in flight. Knowing the launch
-// angles' spread (41 +- 8 deg) the capture's RMSE is 16.86 mm (vigil
-// 18.71); knowing every kick's own angle to a degree it is still 6.31 mm.
+// angles' spread (41 +- 8 deg) the capture's RMSE is 17.22 mm (vigil
+// 18.71); knowing every kick's own angle to a degree it is still 7.01 mm.
 struct FloorFigures {
-  double tracker_mm = 0.0, floor_mm = 0.0;
+  double tracker_mm = NAN, floor_mm = NAN;
   std::string output;
 };
+// The last line: "capture (N instants): tracker RMSE X mm; with the floor
+// in place of the tracker where it is determined Y mm". NaN when missing.
+double number_after(const std::string& text, std::size_t from, const std::string& label) {
+  const auto at = text.find(label, from);
+  if (at == std::string::npos) return NAN;
+  double x = NAN;
+  return std::sscanf(text.c_str() + at + label.size(), " %lf", &x) == 1 ? x : NAN;
+}
 FloorFigures chip_floor_on(const std::string& prefix, const std::vector<std::string>& extra,
                            const std::filesystem::path& csv) {
   std::vector<std::string> args{testing::vigil_binary(), "experiment", "chip-floor", "--capture", prefix, "--csv",
@@ -78,19 +87,19 @@ FloorFigures chip_floor_on(const std::string& prefix, const std::vector<std::str
   FloorFigures f;
   EXPECT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
   f.output = c.output();
-  const auto at = f.output.find("capture (");
-  if (at == std::string::npos) return f;
-  std::sscanf(f.output.c_str() + f.output.find("tracker RMSE", at), "tracker RMSE %lf", &f.tracker_mm);
-  std::sscanf(f.output.c_str() + f.output.find("determined ", f.output.find("with the floor", at)), "determined %lf",
-              &f.floor_mm);
+  const auto line = f.output.find("capture (");
+  if (line == std::string::npos) return f;
+  f.tracker_mm = number_after(f.output, line, "tracker RMSE");
+  f.floor_mm = number_after(f.output, line, "where it is determined");
   return f;
 }
 
-TEST(EvalCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget) {
+TEST(ChipFloorCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget) {
   VIGIL_REQUIRE_SHARED(log, "grsim/chips_proj.log");
   const auto dir = testing::temp_dir("chip_floor_cli");
   const std::string prefix = log.string().substr(0, log.string().size() - 4);
   const FloorFigures spread = chip_floor_on(prefix, {}, dir / "floor.csv");
+  ASSERT_FALSE(std::isnan(spread.floor_mm) || std::isnan(spread.tracker_mm)) << spread.output;
   EXPECT_GT(spread.floor_mm, 10.0) << spread.output;
   EXPECT_LT(spread.floor_mm, spread.tracker_mm) << spread.output;
   EXPECT_LT(spread.tracker_mm, 25.0) << spread.output;
@@ -98,6 +107,7 @@ TEST(EvalCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget) {
   EXPECT_EQ(csv.rfind("t_s,flight,frames_since_launch,sightings,determined,floor_error_m,tracker_error_m\n", 0), 0u);
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 500);
   const FloorFigures each = chip_floor_on(prefix, {"--elevation-per-flight"}, dir / "each.csv");
+  ASSERT_FALSE(std::isnan(each.floor_mm)) << each.output;
   EXPECT_NE(each.output.find("each flight's own true angle +- 1.0 deg"), std::string::npos) << each.output;
   EXPECT_GT(each.floor_mm, 3.0) << each.output;
   EXPECT_LT(each.floor_mm, spread.floor_mm) << each.output;

@@ -51,8 +51,9 @@ std::vector<ChipFlight> find_flights(const GroundTruth& truth, const ChipFloorOp
       f.p_launch_m << b[i].p_m.head<2>() - b[i].v_m_s.head<2>() * tau, o.plane_z_m;
       f.launch_vz_m_s = launch_vz;
       f.launch_elevation_deg = std::atan2(launch_vz, b[i].v_m_s.head<2>().norm()) * 180.0 / M_PI;
-      f.t_land_s = j < b.size() ? b[j].t_s : b.back().t_s;
+      f.first_row = i;
       f.instants = static_cast<int>(j - i);
+      f.t_end_s = j < b.size() ? b[j].t_s : b.back().t_s;
       flights.push_back(f);
     }
     i = j;
@@ -101,28 +102,22 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
   // Rows just after a placement (the truth jumping: moved by hand) are left
   // out, as in vigil eval's "without placements" row.
   const EvalOptions eval_options;
-  std::vector<char> after_placement(truth.balls.size(), 0);
-  for (std::size_t k = 1; k < truth.balls.size(); ++k) {
-    if ((truth.balls[k].p_m - truth.balls[k - 1].p_m).head<2>().norm() <= eval_options.placement_jump_m) continue;
-    for (std::size_t m = k; m < truth.balls.size() &&
-                            truth.balls[m].t_s - truth.balls[k].t_s <= eval_options.placement_grace_s;
-         ++m)
-      after_placement[m] = 1;
-  }
+  std::vector<char> placed(truth.balls.size(), 0);
+  for (std::size_t k = 0; k < truth.balls.size(); ++k)
+    placed[k] = after_placement(truth, static_cast<long>(k), eval_options) ? 1 : 0;
 
-  // The tracker's error at every truth instant, as `vigil eval` scores it.
-  std::unordered_map<long, double> tracker_error;  // truth row -> error (NaN: no ball)
+  // The tracker's error at every capture instant, as vigil eval scores it,
+  // filed under the instant's truth row.
+  std::unordered_map<long, std::vector<double>> tracker_errors;  // truth row -> errors (NaN: no ball)
   {
     Tracker tracker(options);
-    TrackingEvaluator eval(truth);
+    TrackingEvaluator eval(truth, eval_options);
     run_inputs(inputs.inputs, tracker, [&](const OutputTag&, const WorldState& w) { eval.add(w); });
     eval.finish();
     for (const auto& [t, e] : eval.ball_error_series()) {
       const long k = truth.ball_at(t);
-      if (k < 0 || after_placement[static_cast<std::size_t>(k)]) continue;
-      tracker_error[k] = e;
-    }
-    for (const auto& [k, e] : tracker_error) {
+      if (k < 0 || placed[static_cast<std::size_t>(k)]) continue;
+      tracker_errors[k].push_back(e);
       if (std::isnan(e)) continue;
       ++r.capture_instants;
       r.capture_tracker_sq_m2 += e * e;
@@ -185,10 +180,8 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
     fit.launch = LaunchPoint{f.t_launch_s, f.p_launch_m.head<2>(), o.launch_sigma_m, o.launch_sigma_m};
     if (o.elevation_per_flight) fit.elevation_prior_deg = f.launch_elevation_deg;
     sightings.clear();
-    // The flight's rows: from the first after the launch while airborne.
-    auto k = static_cast<long>(std::lower_bound(rows.begin(), rows.end(), f.t_launch_s,
-                                                [](const BallTruth& b, double t) { return b.t_s < t; }) -
-                               rows.begin());
+    // The flight's rows: its first airborne one on.
+    auto k = static_cast<long>(f.first_row);
     for (int n = 1; n <= f.instants && k < static_cast<long>(rows.size()); ++n, ++k) {
       const BallTruth& bt = rows[static_cast<std::size_t>(k)];
       if (const auto it = frames_at.find(k); it != frames_at.end()) {
@@ -203,14 +196,18 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
           if (best) sightings.push_back(GroundSighting{rf.t_s, best->p_F_m, rf.p_FC_m});
         }
       }
-      if (after_placement[static_cast<std::size_t>(k)]) continue;
+      if (placed[static_cast<std::size_t>(k)]) continue;
       ChipFloorInstant in;
       in.t_s = bt.t_s;
       in.flight = static_cast<int>(fi);
       in.frames_since_launch = n;
       in.sightings = static_cast<int>(sightings.size());
-      const auto te = tracker_error.find(k);
-      in.tracker_error_m = te == tracker_error.end() ? std::numeric_limits<double>::quiet_NaN() : te->second;
+      double sq = 0.0;
+      if (const auto te = tracker_errors.find(k); te != tracker_errors.end())
+        for (double e : te->second)
+          if (!std::isnan(e)) sq += e * e, ++in.tracker_instants;
+      in.tracker_error_m = in.tracker_instants > 0 ? std::sqrt(sq / in.tracker_instants)
+                                                   : std::numeric_limits<double>::quiet_NaN();
       if (sightings.size() >= 3) {
         const BallisticFit b = best_fit(sightings, f, fit, fit.elevation_prior_deg);
         if (b.ok) {
@@ -245,12 +242,15 @@ std::string format_chip_floor(const ChipFloorResult& r, const ChipFloorOptions& 
         b->tracker_sq_same += in.tracker_error_m * in.tracker_error_m;
       }
     }
-    if (in.determined && !std::isnan(in.tracker_error_m))
-      capture_with_floor_sq += in.floor_error_m * in.floor_error_m - in.tracker_error_m * in.tracker_error_m;
+    // Every capture instant at this row takes the floor's error (the floor
+    // at the row's time stands for its instants, a few ms apart).
+    if (in.determined && in.tracker_instants > 0)
+      capture_with_floor_sq += in.tracker_instants * (in.floor_error_m * in.floor_error_m -
+                                                      in.tracker_error_m * in.tracker_error_m);
   }
   auto rms_mm = [](double sq, std::size_t n) { return n ? 1000.0 * std::sqrt(sq / static_cast<double>(n)) : NAN; };
   std::string s = fmt::format(
-      "chip floor: {} flights (launch vz >= {:.1f} m/s), {} instants in flight, {} sightings ({} camera frames "
+      "chip floor: {} flights (launch vz >= {:.1f} m/s), {} truth rows in flight, {} sightings ({} camera frames "
       "matching no truth row or camera centre)\n"
       "errors in the field plane, as vigil eval scores them; floor: the flight's parabola fitted to its sightings "
       "so far from the true launch, {}\n",
@@ -259,7 +259,7 @@ std::string format_chip_floor(const ChipFloorResult& r, const ChipFloorOptions& 
       : o.elevation_per_flight
           ? fmt::format("launch elevation prior each flight's own true angle +- {:.1f} deg", r.elevation_sigma_deg)
           : fmt::format("launch elevation prior {:.1f} +- {:.1f} deg", r.elevation_prior_deg, r.elevation_sigma_deg));
-  s += fmt::format("{:>8} {:>9} {:>11} {:>11} {:>13} {:>11}\n", "frame", "instants", "determined", "floor_mm",
+  s += fmt::format("{:>8} {:>9} {:>11} {:>11} {:>13} {:>11}\n", "frame", "rows", "determined", "floor_mm",
                    "tracker_mm", "tracker_all");
   for (int k = 1; k <= later; ++k) {
     const Bin& b = bins[static_cast<std::size_t>(k)];

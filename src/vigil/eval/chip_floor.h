@@ -1,13 +1,14 @@
 #pragma once
 // The oracle floor of a chip seen at its ground projections: how well any
-// causal estimator could know a flying ball's 3D position from what
+// causal estimator could know a flying ball's position from what
 // SSL-Vision reports of it (each camera's ground projection, filters/
 // ground_projection.h) if it knew exactly when and where each flight began
 // and that it was a flight. At each instant in a flight it is the maximum-
 // likelihood fit of the flight's parabola (gravity, and the simulator's
 // constant braking in the air) to the flight's sightings up to and
 // including that instant, started from the true launch point, evaluated at
-// the instant (fit_ballistic, filters/chip_fit.h). `vigil experiment
+// the instant (fit_ballistic, filters/chip_fit.h) and scored, as vigil eval
+// scores the tracker, by its distance in the field plane. `vigil experiment
 // chip-floor` runs it beside the tracker on a capture with ground truth,
 // so that an accuracy target on flying balls can be shown infeasible by a
 // command rather than asserted.
@@ -84,8 +85,12 @@ struct ChipFloorInstant {
   int frames_since_launch = 0;   // truth rows since the launch, 1 = the first airborne
   int sightings = 0;             // the flight's sightings up to this instant
   bool determined = false;       // the fit had three sightings and converged
-  double floor_error_m = 0.0;    // 3D, when determined
-  double tracker_error_m = 0.0;  // the tracker's primary ball (NaN: no ball)
+  double floor_error_m = 0.0;    // in the field plane, when determined
+  /// The tracker's primary ball, in the field plane: the RMS over the
+  /// capture instants at this truth row (unsynchronised cameras give a row
+  /// several; NaN: no ball at any of them).
+  double tracker_error_m = 0.0;
+  int tracker_instants = 0;      // those instants with a ball
 };
 
 struct ChipFlight {
@@ -93,8 +98,13 @@ struct ChipFlight {
   Eigen::Vector3d p_launch_m = Eigen::Vector3d::Zero();
   double launch_vz_m_s = 0.0;
   double launch_elevation_deg = 0.0;
-  double t_land_s = 0.0;
+  /// The first truth row after the launch that is not on the floor (truth
+  /// rows: GroundTruth::balls), and how many rows from it the flight lasts.
+  std::size_t first_row = 0;
   int instants = 0;
+  /// The row that ends it: back on the floor, the next flight's first (a
+  /// bounce between two rows), a hit in the air, or the truth's last row.
+  double t_end_s = 0.0;
 };
 
 struct ChipFloorResult {
@@ -102,8 +112,11 @@ struct ChipFloorResult {
   /// Every truth instant in a flight, except those just after a placement
   /// (left out as by vigil eval's "without placements" row).
   std::vector<ChipFloorInstant> instants;
-  std::size_t capture_instants = 0;        // with truth and a tracker error, not after a placement
-  double capture_tracker_sq_m2 = 0.0;      // sum of the tracker's squared errors over them
+  /// The capture instants as vigil eval counts them (one per t_capture
+  /// with a truth row and a ball, not after a placement), and the sum of
+  /// the tracker's squared errors over them.
+  std::size_t capture_instants = 0;
+  double capture_tracker_sq_m2 = 0.0;
   std::size_t sightings = 0, unmatched_frames = 0;
   double elevation_prior_deg = 0.0, elevation_sigma_deg = 0.0;  // the prior used (sigma 0: none)
 };

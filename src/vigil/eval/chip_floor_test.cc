@@ -13,13 +13,15 @@ constexpr double kDt = 1.0 / 60.0;
 constexpr double kG = 9.81;
 constexpr double kR = 0.0215;
 
-// Truth rows of one ball at 60 Hz: at rest, chipped at t = 0.105 s (between
+// Truth rows of one ball at 60 Hz: at rest, chipped at t = 0.113 s (between
 // two rows) from (1, 2) at 2 m/s along x and 3 m/s up, bouncing at its
-// landing (half the upward speed back, between rows again), hit in the air
-// in the second hop (the horizontal velocity turns), and so on to the floor.
+// landing (half the upward speed back) 8 ms after one row and 8.7 ms before
+// the next, both of them well off the floor, hit in the air in the second
+// hop (the horizontal velocity turns), and so on to the floor.
+constexpr double kLaunch = 0.113;
 GroundTruth chip_truth() {
   GroundTruth t;
-  const double t_launch = 0.105;
+  const double t_launch = kLaunch;
   const double vz1 = 3.0, t_land1 = t_launch + 2.0 * vz1 / kG;  // ~0.717
   const double vz2 = 1.5, t_hit = t_land1 + 0.1;
   for (int k = 0; k < 90; ++k) {
@@ -49,24 +51,27 @@ GroundTruth chip_truth() {
 TEST(ChipFloor, FindsFlightsBouncesBetweenRowsAndHitsInTheAir) {
   const std::vector<ChipFlight> f = find_flights(chip_truth());
   ASSERT_EQ(f.size(), 2u);
-  EXPECT_NEAR(f[0].t_launch_s, 0.105, 1e-9);
+  EXPECT_NEAR(f[0].t_launch_s, kLaunch, 1e-9);
+  EXPECT_EQ(f[0].first_row, 7u);  // 0.1167 s, 3.7 ms after the launch: 11 mm up
   EXPECT_NEAR((f[0].p_launch_m - Eigen::Vector3d(1.0, 2.0, kR)).norm(), 0.0, 1e-9);
   EXPECT_NEAR(f[0].launch_vz_m_s, 3.0, 1e-9);
   EXPECT_NEAR(f[0].launch_elevation_deg, std::atan2(3.0, 2.0) * 180.0 / M_PI, 1e-6);
-  // The landing at 0.717 s falls between two rows, neither on the floor:
-  // the bounce ends the first flight and starts the second.
-  const double t_land1 = 0.105 + 6.0 / kG;
+  // The landing at 0.725 s falls between two rows, neither on the floor
+  // (22 and 13 mm up): the bounce ends the first flight and starts the
+  // second at the row after it.
+  const double t_land1 = kLaunch + 6.0 / kG;
+  const GroundTruth truth = chip_truth();
+  ASSERT_GT(truth.balls[43].p_m.z(), 0.025);
+  ASSERT_LT(truth.balls[43].v_m_s.z(), 0.0);
+  ASSERT_GT(truth.balls[44].p_m.z(), 0.025);
+  EXPECT_EQ(f[0].first_row + f[0].instants, 44u);
+  EXPECT_EQ(f[1].first_row, 44u);
   EXPECT_NEAR(f[1].t_launch_s, t_land1, 1e-9);
   EXPECT_NEAR(f[1].launch_vz_m_s, 1.5, 1e-9);
-  // The second flight ends at the hit, not at its landing 0.3 s later.
-  EXPECT_NEAR(f[1].t_land_s, std::ceil((t_land1 + 0.1) / kDt) * kDt, 1e-9);
-  // Its rows: those airborne (over 3.5 mm above the floor: the first row
-  // after the bounce, 16 us after it, counts as on the floor) before the hit.
-  int airborne = 0;
-  for (const BallTruth& b : chip_truth().balls)
-    if (b.t_s > t_land1 && b.t_s < t_land1 + 0.1 && b.p_m.z() > 0.025) ++airborne;
-  EXPECT_EQ(f[1].instants, airborne);
-  EXPECT_EQ(airborne, 5);
+  // The second flight ends at the hit (0.825 s: row 50), not at its
+  // landing 0.2 s later.
+  EXPECT_NEAR(f[1].t_end_s, 50 * kDt, 1e-9);
+  EXPECT_EQ(f[1].instants, 6);
 }
 
 TEST(ChipFloor, SlowHopsAreNotFlights) {
@@ -128,12 +133,17 @@ TEST(ChipFloor, NoiseFreeProjectionsPinEveryFlightDown) {
   const BinRms late = rms_from_frame(r, 6);
   ASSERT_GT(late.n, 50u);
   EXPECT_LT(late.floor_mm, 1.0) << late.floor_mm;
+  // Every flight, not only on average.
+  for (const ChipFloorInstant& in : r.instants)
+    if (in.frames_since_launch >= 6 && in.determined)
+      EXPECT_LT(in.floor_error_m, 0.003) << "flight " << in.flight << " at " << in.t_s;
 }
 
 // With the simulator's noise (3 mm) the oracle, which knows each launch,
-// stays well below the tracker on the flights: seed 7, 30 s, measured
-// 19.0 (with the flights' angle spread as its prior) against 45.3 mm in flight, and 9.3 against 20.6 mm over the capture
-// with the floor in place of the tracker in flight.
+// stays well below the tracker on the flights: seed 7, 30 s, measured 18.9
+// (with the flights' angle spread as its prior) against 37.9 mm in flight,
+// and 9.2 against 17.2 mm over the capture with the floor in place of the
+// tracker in flight.
 TEST(ChipFloor, OnSimulatedChipsTheOracleIsBelowTheTracker) {
   const sim::SimOutput s = sim::run_scenario(sim::scenario("chips", 7, 30.0));
   ChipFloorOptions o;
@@ -151,7 +161,7 @@ TEST(ChipFloor, OnSimulatedChipsTheOracleIsBelowTheTracker) {
   const std::string table = format_chip_floor(r, o);
   EXPECT_NE(table.find("capture ("), std::string::npos) << table;
 
-  // Knowing each kick's own angle the oracle knows far more (measured 4.74
+  // Knowing each kick's own angle the oracle knows far more (measured 4.6
   // mm in flight).
   o.elevation_per_flight = true;
   const ChipFloorResult each = chip_floor(inputs_of(s), s.truth, TrackerOptions{}, o);

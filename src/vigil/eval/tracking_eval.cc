@@ -20,14 +20,19 @@ void TrackingEvaluator::add_raw_ball(TimeS t, const Eigen::Vector2d& p_m) {
   if (k >= 0) raw_p_.push_back((p_m - truth_.balls[k].p_m.head<2>()).norm());
 }
 
-bool TrackingEvaluator::after_placement(long k) const {
+bool after_placement(const GroundTruth& truth, long k, const EvalOptions& options) {
   // Walk back over the grace period looking for a jump between truth rows.
-  const double t = truth_.balls[k].t_s;
-  for (long i = k; i > 0 && t - truth_.balls[i].t_s <= options_.placement_grace_s; --i) {
-    if ((truth_.balls[i].p_m - truth_.balls[i - 1].p_m).head<2>().norm() > options_.placement_jump_m) return true;
+  const double t = truth.balls[static_cast<std::size_t>(k)].t_s;
+  for (long i = k; i > 0 && t - truth.balls[static_cast<std::size_t>(i)].t_s <= options.placement_grace_s; --i) {
+    const auto& b = truth.balls;
+    if ((b[static_cast<std::size_t>(i)].p_m - b[static_cast<std::size_t>(i - 1)].p_m).head<2>().norm() >
+        options.placement_jump_m)
+      return true;
   }
   return false;
 }
+
+bool TrackingEvaluator::after_placement(long k) const { return vigil::after_placement(truth_, k, options_); }
 
 void TrackingEvaluator::evaluate(const WorldState& w) {
   const long k = truth_.ball_at(w.t_s);

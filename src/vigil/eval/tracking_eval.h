@@ -140,6 +140,11 @@ class TrackingEvaluator {
   std::map<std::pair<int, int>, RobotInstant> prev_robot_;
 };
 
+/// Whether truth row k lies within options.placement_grace_s after a
+/// placement (a jump of the truth ball by more than placement_jump_m
+/// between two rows): the rows the "without placements" figures leave out.
+bool after_placement(const GroundTruth& truth, long k, const EvalOptions& options);
+
 /// Prints a report as an aligned table.
 std::string format_report(const EvalReport& r);
 /// The report as a JSON object (nlohmann), serialised.

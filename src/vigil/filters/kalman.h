@@ -1,6 +1,8 @@
 // The Kalman filter arithmetic, in one place, for fixed-size states. Every
-// filter in vigil (ball, robot, stereo ball) calls these two functions; the
-// models (F, Q, H, R) are theirs, the algebra is here.
+// filter in vigil (ball, robot, stereo ball) calls these functions (the
+// update in two steps, innovation() then apply_update(), and their forms
+// for a measurement of the state's head); the models (F, Q, H, R) are
+// theirs, the algebra is here.
 //
 //   predict:  P <- F P F^T + Q   (constant-velocity F; the mean is the model's job)
 //   update:   y = z - h(x)         innovation

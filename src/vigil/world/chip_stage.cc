@@ -232,11 +232,16 @@ bool refit_drifted_flight(const ChipContext& c, BallSlot& slot, std::span<bool> 
   FlightState& f = slot.flight;
   const RefitOptions& ro = c.o.chips.refit;
   if (!ro.enabled || f.filter.hops() != f.hop_fit_hops || f.hop_sightings.n < ro.min_hop_sightings) return false;
-  std::array<GroundSighting, HopSightings::kCapacity + kMaxCameras> s;
+  // The hop's sightings, then this frame's near the flight; each with the
+  // camera slot it came from.
+  constexpr int kMax = HopSightings::kCapacity + kMaxCameras;
+  std::array<GroundSighting, kMax> s;
+  std::array<int, kMax> camera_of{};
   int n = 0;
-  for (int k = 0; k < f.hop_sightings.n; ++k) {
+  for (int k = 0; k < f.hop_sightings.n; ++k, ++n) {
     const ChipWatch::Entry& e = f.hop_sightings.entries[static_cast<std::size_t>(k)];
-    s[static_cast<std::size_t>(n++)] = GroundSighting{e.t_s, Eigen::Vector2d(e.x_m, e.y_m), c.cameras.centre(e.camera_slot)};
+    s[static_cast<std::size_t>(n)] = GroundSighting{e.t_s, Eigen::Vector2d(e.x_m, e.y_m), c.cameras.centre(e.camera_slot)};
+    camera_of[static_cast<std::size_t>(n)] = e.camera_slot;
   }
   // This frame's sightings near the flight, one per camera (the nearest).
   std::array<int, kMaxCameras> near_of_camera;
@@ -258,25 +263,18 @@ bool refit_drifted_flight(const ChipContext& c, BallSlot& slot, std::span<bool> 
   for (int i : near_of_camera) {
     if (i < 0) continue;
     const BallSighting& b = c.step.ball_sightings[static_cast<std::size_t>(i)];
-    s[static_cast<std::size_t>(n++)] = GroundSighting{c.step.t_s, b.p_F_m, c.cameras.centre(b.camera_slot)};
+    s[static_cast<std::size_t>(n)] = GroundSighting{c.step.t_s, b.p_F_m, c.cameras.centre(b.camera_slot)};
+    camera_of[static_cast<std::size_t>(n++)] = b.camera_slot;
   }
   if (n == before) return false;  // nothing seen near it: a miss, not a drift
-  // Two cameras at least, twice each: one camera alone leaves the height
-  // to the priors, no better than the flight it would replace.
-  std::array<int, kMaxCameras> per_camera{};
-  for (int k = 0; k < n; ++k)
-    for (int cam = 0; cam < kMaxCameras; ++cam)
-      if (c.cameras.centre(cam) == s[static_cast<std::size_t>(k)].p_FC_m) {
-        ++per_camera[static_cast<std::size_t>(cam)];
-        break;
-      }
-  if (std::count_if(per_camera.begin(), per_camera.end(), [](int m) { return m >= 2; }) < 2) return false;
+  // The chip test's fit, but with the chip filter's noise on a ground
+  // projection (5 mm, not the rolling ball's 3: chip_filter.h says why) and
+  // none of its launch priors: a hop starts at a bounce, at an angle the
+  // kicker did not choose.
   const ChipFilterOptions flight = flight_filter_options(c.o, c.d);
-  ChipFitOptions fo;
-  fo.gravity_m_s2 = flight.gravity_m_s2;
-  fo.plane_z_m = c.o.contact.ball_radius_m;
+  ChipFitOptions fo = fit_options(c);
   fo.measurement_sigma_m = flight.measurement_sigma_m;
-  fo.horizontal_decel_m_s2 = flight.horizontal_decel_m_s2;
+  fo.elevation_sigma_deg = 0.0;
   // The hop's first frame may still be before its bounce (the filter
   // bounced where it believed the floor was reached): without it, and
   // without the first two, if the whole hop does not fit. The height prior
@@ -288,8 +286,13 @@ bool refit_drifted_flight(const ChipContext& c, BallSlot& slot, std::span<bool> 
       const TimeS t_first = s[static_cast<std::size_t>(first)].t_s;
       while (first < before && s[static_cast<std::size_t>(first)].t_s == t_first) ++first;
     }
+    if (n - first < ro.min_hop_sightings) break;
+    // Two cameras at least, twice each: one camera alone leaves the height
+    // to the priors, no better than the flight it would replace.
+    std::array<int, kMaxCameras> per_camera{};
+    for (int k = first; k < n; ++k) ++per_camera[static_cast<std::size_t>(camera_of[static_cast<std::size_t>(k)])];
+    if (std::count_if(per_camera.begin(), per_camera.end(), [](int m) { return m >= 2; }) < 2) break;
     const std::span<const GroundSighting> all(s.data() + first, static_cast<std::size_t>(n - first));
-    if (static_cast<int>(all.size()) < ro.min_hop_sightings) break;
     const SightingSpan span = sighting_span(all);
     if (span.length_s() < c.o.chips.detect.min_span_s) break;
     fo.z0_prior_sigma_m = skip_frames == 0 ? ChipFitOptions{}.z0_prior_sigma_m : 0.0;
