@@ -1,5 +1,6 @@
 #include "vigil/eval/chip_floor.h"
 
+#include "vigil/eval/error_stats.h"
 #include "vigil/eval/tracking_eval.h"
 #include "vigil/filters/chip_fit.h"
 #include "vigil/filters/ground_projection.h"
@@ -154,12 +155,11 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
   r.elevation_sigma_deg = o.elevation_sigma_deg;
   if (o.elevation_per_flight && r.elevation_sigma_deg < 0.0) r.elevation_sigma_deg = 1.0;
   if (r.elevation_sigma_deg < 0.0 && !r.flights.empty()) {
-    double sum = 0.0, sq = 0.0;
-    for (const ChipFlight& f : r.flights) sum += f.launch_elevation_deg;
-    const double mean = sum / static_cast<double>(r.flights.size());
-    for (const ChipFlight& f : r.flights) sq += (f.launch_elevation_deg - mean) * (f.launch_elevation_deg - mean);
-    r.elevation_prior_deg = mean;
-    r.elevation_sigma_deg = r.flights.size() > 1 ? std::sqrt(sq / static_cast<double>(r.flights.size() - 1)) : 0.0;
+    std::vector<double> angles;
+    for (const ChipFlight& f : r.flights) angles.push_back(f.launch_elevation_deg);
+    const MeanStd spread = mean_std(angles);
+    r.elevation_prior_deg = spread.mean;
+    r.elevation_sigma_deg = spread.std;
   }
   if (r.elevation_sigma_deg < 0.0) r.elevation_sigma_deg = 0.0;
 

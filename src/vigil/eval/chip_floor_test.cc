@@ -134,9 +134,11 @@ TEST(ChipFloor, NoiseFreeProjectionsPinEveryFlightDown) {
   ASSERT_GT(late.n, 50u);
   EXPECT_LT(late.floor_mm, 1.0) << late.floor_mm;
   // Every flight, not only on average.
-  for (const ChipFloorInstant& in : r.instants)
-    if (in.frames_since_launch >= 6 && in.determined)
+  for (const ChipFloorInstant& in : r.instants) {
+    if (in.frames_since_launch >= 6 && in.determined) {
       EXPECT_LT(in.floor_error_m, 0.003) << "flight " << in.flight << " at " << in.t_s;
+    }
+  }
 }
 
 // With the simulator's noise (3 mm) the oracle, which knows each launch,

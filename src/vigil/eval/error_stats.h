@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -14,5 +15,13 @@ struct ErrorStats {
 
 /// Sorts a copy; empty input gives n = 0 and zeros.
 ErrorStats error_stats(std::vector<double> errors);
+
+/// Mean and sample standard deviation (n - 1) of the finite values: NaN
+/// when there are none, a std of 0 for one value (or equal values, up to
+/// rounding). For spreads across runs or events.
+struct MeanStd {
+  double mean = std::numeric_limits<double>::quiet_NaN(), std = std::numeric_limits<double>::quiet_NaN();
+};
+MeanStd mean_std(const std::vector<double>& xs);
 
 }  // namespace vigil

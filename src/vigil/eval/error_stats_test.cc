@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -81,6 +82,18 @@ TEST(ErrorStatsProperty, OrderedAndBounded) {
     EXPECT_LE(s.rmse, s.max * (1 + 1e-12));
     EXPECT_EQ(s.max, *std::max_element(e.begin(), e.end()));
   }
+}
+
+TEST(MeanStd, SampleSpreadOfTheFiniteValues) {
+  const MeanStd a = mean_std({1.0, 2.0, 3.0, std::numeric_limits<double>::quiet_NaN(), 6.0});
+  EXPECT_DOUBLE_EQ(a.mean, 3.0);
+  EXPECT_DOUBLE_EQ(a.std, std::sqrt(14.0 / 3.0));  // (4 + 1 + 0 + 9) / (4 - 1)
+  const MeanStd one = mean_std({2.5});
+  EXPECT_DOUBLE_EQ(one.mean, 2.5);
+  EXPECT_EQ(one.std, 0.0);
+  EXPECT_EQ(mean_std({0.1, 0.1, 0.1}).std, 0.0);  // equal values, up to rounding
+  EXPECT_TRUE(std::isnan(mean_std({}).mean));
+  EXPECT_TRUE(std::isnan(mean_std({std::numeric_limits<double>::infinity()}).std));
 }
 
 }  // namespace

@@ -20,28 +20,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Mean and sample standard deviation of the finite values; NaN when none.
-struct MeanStd {
-  double mean = kNaN, std = kNaN;
-};
-MeanStd mean_std(const std::vector<double>& xs) {
-  double sum = 0;
-  std::size_t n = 0;
-  for (double x : xs)
-    if (std::isfinite(x)) {
-      sum += x;
-      ++n;
-    }
-  MeanStd r;
-  if (n == 0) return r;
-  r.mean = sum / static_cast<double>(n);
-  double ss = 0;
-  for (double x : xs)
-    if (std::isfinite(x)) ss += (x - r.mean) * (x - r.mean);
-  r.std = n > 1 ? std::sqrt(ss / static_cast<double>(n - 1)) : 0.0;
-  if (r.std <= 1e-12 * std::abs(r.mean)) r.std = 0.0;  // equal values, up to rounding
-  return r;
-}
 
 std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.9g}", x) : std::string("nan"); }
 

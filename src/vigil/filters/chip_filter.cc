@@ -77,6 +77,12 @@ void ChipFilter::reset_flight(TimeS t, double contact_z_m) {
 void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, const BallModelChipFixedLoss& model,
                       const ChipFilterOptions& o) {
   reset_flight(fit.t0_s, contact_z_m);
+  start_from(fit, t, model, o);
+}
+
+void ChipFilter::start_from(const BallisticFit& fit, TimeS t, const BallModelChipFixedLoss& model,
+                            const ChipFilterOptions& o) {
+  t_ = fit.t0_s;
   x_ << fit.p0_m, fit.v0_m_s;
   P_ = fit.covariance;
   // A fit can start a little below the floor (noise on a low kick): the
@@ -87,12 +93,8 @@ void ChipFilter::init(const BallisticFit& fit, TimeS t, double contact_z_m, cons
 
 void ChipFilter::refit(const BallisticFit& fit, TimeS t, const BallModelChipFixedLoss& model,
                        const ChipFilterOptions& o) {
-  t_ = fit.t0_s;
   landed_ = false;
-  x_ << fit.p0_m, fit.v0_m_s;
-  P_ = fit.covariance;
-  x_(2) = std::max(x_(2), contact_z_m_);
-  predict(t, model, o);
+  start_from(fit, t, model, o);
 }
 
 ChipFilter::Motion ChipFilter::advance(const Motion& m0, TimeS t0, double dt, const BallModelChipFixedLoss& model,

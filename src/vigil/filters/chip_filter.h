@@ -145,6 +145,10 @@ class ChipFilter {
   void reset_flight(TimeS t, double contact_z_m);
   void keep_above_floor();
 
+  /// The state from a fit (at its t0, lifted onto the floor if below),
+  /// predicted to t: init's and refit's common part.
+  void start_from(const BallisticFit& fit, TimeS t, const BallModelChipFixedLoss& model, const ChipFilterOptions& o);
+
   Vec6 x_ = Vec6::Zero();
   Mat6 P_ = Mat6::Identity();
   TimeS t_ = 0.0;
