@@ -5,7 +5,9 @@ Two panels against the share of lost frames, vigil beside the naive
 "hold the last position" baseline and, when the CSV has its rows, the
 causal oracle floor (method "floor", grey and dashed: the truth continued
 from the last event seen, a tracker that only uses the past and foresees
-all but the kicks and touches it has not seen; src/vigil/eval/lost_frames.h):
+all but the kicks and touches it has not seen; src/vigil/eval/lost_frames.h)
+and the noisy floor (method "floor_noisy", dotted: it also knows each kick's
+instant and point, but learns the kick's velocity from the noisy sightings):
 the mean error of the primary ball on the deleted frames (mm, log scale)
 and the share of all frames with the ball within 100 mm. Error bars are the across-run standard
 deviation (the columns mean_deleted_std_m and within_100mm_std when
@@ -27,13 +29,19 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-LABELS = {"vigil": "vigil (tracker)", "hold_last": "hold last position", "floor": "causal floor (oracle)"}
+LABELS = {
+    "vigil": "vigil (tracker)",
+    "hold_last": "hold last position",
+    "floor": "causal floor (oracle)",
+    "floor_noisy": "noisy floor (oracle, noisy sightings)",
+}
 STYLES = {
     "vigil": dict(color="tab:blue", marker="o"),
     "hold_last": dict(color="tab:orange", marker="s"),
     "floor": dict(color="0.45", marker="^", linestyle="--"),
+    "floor_noisy": dict(color="0.2", marker="v", linestyle=":"),
 }
-KNOWN = ("vigil", "hold_last", "floor")
+KNOWN = ("vigil", "hold_last", "floor", "floor_noisy")
 
 
 def number(row, key):

@@ -113,6 +113,32 @@ TEST(ChipFloorCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget)
   EXPECT_LT(each.floor_mm, spread.floor_mm) << each.output;
 }
 
+// Issue 3's 3 mm target does not hold on vanish_b05 (each ball detection
+// dropped with p = 0.5 per camera), and cannot by any tracker without a
+// prior on the kicks' velocities: the lost-frame experiment's noisy floor,
+// which knows every kick's instant and point and the truth's motion after
+// it but must learn the kick's velocity from the (3 mm noisy) sightings,
+// is at 3.60 mm over the capture (vigil 5.65 mm), the noise-free floor at
+// 2.79 mm.
+TEST(EvalCli, OnVanishB05EvenTheNoisyFloorIsAboveTheThreeMillimetreTarget) {
+  VIGIL_REQUIRE_SHARED(log, "grsim/vanish_b05.log");
+  const auto dir = testing::temp_dir("lost_frames_floor_cli");
+  const std::string prefix = log.string().substr(0, log.string().size() - 4);
+  testing::Child c({testing::vigil_binary(), "experiment", "lost-frames", "--capture", prefix, "--runs", "1",
+                    "--shares", "0", "--quiet", "--json", (dir / "lf.json").string()});
+  ASSERT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
+  EXPECT_NE(c.output().find("floor_noisy"), std::string::npos) << c.output();  // the legend names it
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "lf.json"));
+  const auto& share = j.at("shares").at(0);
+  const double vigil = share.at("vigil").at("rmse_all_m").get<double>();
+  const double floor = share.at("floor").at("rmse_all_m").get<double>();
+  const double noisy = share.at("floor_noisy").at("rmse_all_m").get<double>();
+  EXPECT_GT(noisy, 0.003);
+  EXPECT_GT(noisy, floor);
+  EXPECT_LT(noisy, vigil);
+  EXPECT_GT(vigil, 0.003);
+}
+
 TEST(EvalCli, UnknownScenarioIsNamed) {
   testing::Child c({testing::vigil_binary(), "eval", "--scenario", "no-such-thing"});
   EXPECT_EQ(c.wait_exit(milliseconds(20000)), 1);

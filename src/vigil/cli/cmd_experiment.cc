@@ -126,7 +126,9 @@ int run_lost_frames(LostFramesArgs a) {
       r.floor_geometry ? std::string() : std::string(" (no geometry in the log: the default field's walls)"));
   std::cout << "rmse_del: RMSE of the primary ball on the deleted frames (mean over runs); <100mm: share of all "
                "frames within 100 mm;\nfloor: the causal oracle floor, the truth continued from the last event "
-               "seen (a tracker that foresaw all but the kicks and touches it has not seen);\ngain: hold-last rmse_del / vigil rmse_del\n";
+               "seen (a tracker that foresaw all but the kicks and touches it has not seen);\nnoisy: floor_noisy, the "
+               "floor that also knows when and where each kick happened but learns its velocity from the noisy "
+               "sightings since;\ngain: hold-last rmse_del / vigil rmse_del\n";
   std::cout << format_lost_frames_table(r);
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);
@@ -204,8 +206,8 @@ void setup_experiment(CLI::App& app) {
   auto args = std::make_shared<LostFramesArgs>();
   CLI::App* lf = cmd->add_subcommand(
       "lost-frames",
-      "Delete a share of the frames' ball detections; vigil vs holding the last position and the causal oracle floor "
-      "(TDP Fig. 8)");
+      "Delete a share of the frames' ball detections; vigil vs holding the last position and two causal oracle floors, "
+      "noise-free and noisy (TDP Fig. 8)");
   lf->add_option("log", args->log, "SSL log to track")->check(CLI::ExistingFile);
   lf->add_option("--capture", args->capture, "capture prefix: PREFIX.log and PREFIX.sim_ball.csv");
   lf->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");

@@ -36,6 +36,7 @@ const char* method_name(LostFramesMethod m) {
     case LostFramesMethod::kVigil: return "vigil";
     case LostFramesMethod::kHoldLast: return "hold_last";
     case LostFramesMethod::kFloor: return "floor";
+    case LostFramesMethod::kFloorNoisy: return "floor_noisy";
   }
   return "?";
 }
@@ -105,7 +106,12 @@ LostFramesExperiment::LostFramesExperiment(const VisionInputs& inputs, const Gro
     const long tk = truth_of_packet[packet++];
     const long fi = tk < 0 ? -1 : frame_of_truth[static_cast<std::size_t>(tk)];
     frame_of_packet_.push_back(fi);
-    if (fi >= 0 && !inputs_[i].frame->balls.empty()) frames_[static_cast<std::size_t>(fi)].inputs.push_back(i);
+    if (fi < 0 || inputs_[i].frame->balls.empty()) continue;
+    Frame& f = frames_[static_cast<std::size_t>(fi)];
+    f.inputs.push_back(i);
+    const Eigen::Vector2d truth_m = truth_.balls[f.truth_index].p_m.head<2>();
+    for (const BallDetection& b : inputs_[i].frame->balls)
+      if ((b.p_F_m - truth_m).norm() <= kNoisyFloorGate_m) f.noise_m.push_back(b.p_F_m - truth_m);
   }
   for (const Frame& f : frames_) frames_with_ball_ += f.inputs.empty() ? 0 : 1;
   // Placements: truth jumps; the frames shortly after them are not scored.
@@ -152,6 +158,18 @@ void LostFramesExperiment::find_floor_events(const FieldGeometry& g) {
       else frames_[k].floor_event = true;
     }
     floor_events_ += frames_[k].floor_event ? 1 : 0;
+    if (frames_[k].floor_event) {
+      // The kick's instant: where the straight motions before (from a) and
+      // after (back from b) meet, p_a + v_a s = p_b - v_b (h - s), solved
+      // for s in the least-squares sense.
+      const double h = b.t_s - a.t_s;
+      const Eigen::Vector2d va = a.v_m_s.head<2>(), vb = b.v_m_s.head<2>();
+      const Eigen::Vector2d d = va - vb;
+      const Eigen::Vector2d r = (b.p_m - a.p_m).head<2>() - vb * h;
+      double s = d.squaredNorm() > 1e-12 ? d.dot(r) / d.squaredNorm() : 0.5 * h;
+      if (!std::isfinite(s)) s = 0.5 * h;
+      frames_[k].event_t_s = a.t_s + std::clamp(s, 0.0, h);
+    }
   }
 }
 
@@ -322,6 +340,57 @@ LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::u
       (*series)[i].floor_has = ws.has[i] != 0;
       (*series)[i].floor_m = ws.est[i];
     }
+
+  // (d) the noisy floor: the truth plus the error of its kick velocity,
+  // dv * (t - t_kick), dv fitted to the noise of the sightings since the
+  // kick (see the header).
+  {
+    long noisy_seen = -1, latest_event = -1, unseen = -1;
+    TimeS kick_t_s = frames_.front().t_s;  // the start counts as a kick with no sighting yet
+    double sum_tau2 = 0.0;                 // sum tau_j^2
+    Eigen::Vector2d sum_tau_n = Eigen::Vector2d::Zero();  // sum tau_j n_j
+    Eigen::Vector2d held_dv = Eigen::Vector2d::Zero();    // dv and t_kick while a kick is unseen
+    TimeS held_kick_t_s = kick_t_s;
+    auto dv = [&] { return sum_tau2 > 0.0 ? Eigen::Vector2d(sum_tau_n / sum_tau2) : Eigen::Vector2d::Zero(); };
+    for (std::size_t i = 0; i < n; ++i) {
+      const Frame& f = frames_[i];
+      if (f.floor_event) {
+        if (unseen < 0) {
+          unseen = static_cast<long>(i);
+          held_dv = dv();
+          held_kick_t_s = kick_t_s;
+        }
+        latest_event = static_cast<long>(i);
+      }
+      if (!ws.is_deleted[i] && !f.noise_m.empty()) {
+        if (latest_event > noisy_seen) {
+          // The first sighting since a kick: its velocity is learnt anew,
+          // from the latest kick on (the trajectory since is known but it).
+          kick_t_s = frames_[static_cast<std::size_t>(latest_event)].event_t_s;
+          sum_tau2 = 0.0;
+          sum_tau_n.setZero();
+        }
+        const double tau_s = f.t_s - kick_t_s;
+        for (const Eigen::Vector2d& noise : f.noise_m) {
+          sum_tau2 += tau_s * tau_s;
+          sum_tau_n += tau_s * noise;
+        }
+        noisy_seen = static_cast<long>(i);
+        unseen = -1;
+      }
+      ws.has[i] = noisy_seen >= 0 ? 1 : 0;
+      const Eigen::Vector2d truth_m = truth_.balls[f.truth_index].p_m.head<2>();
+      if (noisy_seen < 0) ws.est[i] = Eigen::Vector2d::Zero();
+      else if (unseen < 0) ws.est[i] = truth_m + dv() * (f.t_s - kick_t_s);
+      else ws.est[i] = floor_continuation(static_cast<std::size_t>(unseen), i) + held_dv * (f.t_s - held_kick_t_s);
+    }
+  }
+  run.floor_noisy = score(ws.est, ws.has, ws.is_deleted);
+  if (series)
+    for (std::size_t i = 0; i < n; ++i) {
+      (*series)[i].floor_noisy_has = ws.has[i] != 0;
+      (*series)[i].floor_noisy_m = ws.est[i];
+    }
   return run;
 }
 
@@ -424,17 +493,19 @@ LostFramesResult LostFramesExperiment::run(const LostFramesProgress& progress) c
   for (std::size_t si = 0; si < options_.shares.size(); ++si) {
     LostFramesShareResult sr;
     sr.share = options_.shares[si];
-    std::vector<const LostFramesRunScore*> v, b, f;
+    std::vector<const LostFramesRunScore*> v, b, f, fn;
     for (std::size_t r = 0; r < runs; ++r) {
       const LostFramesRun& run = result.all_runs[si * runs + r];
       sr.deleted_frames = run.deleted.size();
       v.push_back(&run.vigil);
       b.push_back(&run.baseline);
       f.push_back(&run.floor);
+      fn.push_back(&run.floor_noisy);
     }
     sr.vigil = summarize_runs(v);
     sr.baseline = summarize_runs(b);
     sr.floor = summarize_runs(f);
+    sr.floor_noisy = summarize_runs(fn);
     result.shares.push_back(sr);
   }
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -502,15 +573,16 @@ std::string lost_frames_json(const LostFramesResult& r, const std::string& captu
 std::string format_lost_frames_table(const LostFramesResult& r) {
   auto mm = [](double m) { return std::isfinite(m) ? fmt::format("{:.1f}", 1e3 * m) : std::string("-"); };
   auto pct = [](double x) { return std::isfinite(x) ? fmt::format("{:.1f} %", 100 * x) : std::string("-"); };
-  std::string s = fmt::format("{:>6} {:>8} | {:^23} | {:^23} | {:>6}\n", "share", "deleted", "rmse_del, mm",
+  std::string s = fmt::format("{:>6} {:>8} | {:^31} | {:^31} | {:>6}\n", "share", "deleted", "rmse_del, mm",
                               "<100mm, all frames", "gain");
-  s += fmt::format("{:>6} {:>8} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} | {:>6}\n", "", "frames", "vigil", "hold",
-                   "floor", "vigil", "hold", "floor", "x");
+  s += fmt::format("{:>6} {:>8} | {:>7} {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} {:>7} | {:>6}\n", "", "frames", "vigil",
+                   "hold", "floor", "noisy", "vigil", "hold", "floor", "noisy", "x");
   for (const LostFramesShareResult& sr : r.shares) {
     const double g = sr.baseline.rmse_deleted_m / sr.vigil.rmse_deleted_m;
-    s += fmt::format("{:>6.2f} {:>8} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} | {:>6}\n", sr.share, sr.deleted_frames,
-                     mm(sr.vigil.rmse_deleted_m), mm(sr.baseline.rmse_deleted_m), mm(sr.floor.rmse_deleted_m),
-                     pct(sr.vigil.within_share), pct(sr.baseline.within_share), pct(sr.floor.within_share),
+    s += fmt::format("{:>6.2f} {:>8} | {:>7} {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} {:>7} | {:>6}\n", sr.share,
+                     sr.deleted_frames, mm(sr.vigil.rmse_deleted_m), mm(sr.baseline.rmse_deleted_m),
+                     mm(sr.floor.rmse_deleted_m), mm(sr.floor_noisy.rmse_deleted_m), pct(sr.vigil.within_share),
+                     pct(sr.baseline.within_share), pct(sr.floor.within_share), pct(sr.floor_noisy.within_share),
                      std::isfinite(g) ? fmt::format("{:.2f}", g) : std::string("-"));
   }
   return s;
@@ -519,14 +591,15 @@ std::string format_lost_frames_table(const LostFramesResult& r) {
 std::string lost_frames_series_csv(const std::vector<LostFramesSeriesRow>& series) {
   std::string s =
       "t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m,"
-      "floor_x_m,floor_y_m,floor_error_m\n";
+      "floor_x_m,floor_y_m,floor_error_m,floor_noisy_x_m,floor_noisy_y_m,floor_noisy_error_m\n";
   auto est = [](bool has, const Eigen::Vector2d& p, const Eigen::Vector2d& truth) {
     return has ? fmt::format("{:.5f},{:.5f},{:.5f}", p.x(), p.y(), (p - truth).norm()) : std::string(",,");
   };
   for (const LostFramesSeriesRow& r : series)
-    s += fmt::format("{:.6f},{},{},{:.5f},{:.5f},{},{},{}\n", r.t_s, r.deleted ? 1 : 0, r.scored ? 1 : 0, r.truth_m.x(),
-                     r.truth_m.y(), est(r.vigil_has, r.vigil_m, r.truth_m),
-                     est(r.baseline_has, r.baseline_m, r.truth_m), est(r.floor_has, r.floor_m, r.truth_m));
+    s += fmt::format("{:.6f},{},{},{:.5f},{:.5f},{},{},{},{}\n", r.t_s, r.deleted ? 1 : 0, r.scored ? 1 : 0,
+                     r.truth_m.x(), r.truth_m.y(), est(r.vigil_has, r.vigil_m, r.truth_m),
+                     est(r.baseline_has, r.baseline_m, r.truth_m), est(r.floor_has, r.floor_m, r.truth_m),
+                     est(r.floor_noisy_has, r.floor_noisy_m, r.truth_m));
   return s;
 }
 

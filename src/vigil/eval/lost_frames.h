@@ -54,6 +54,33 @@
 // floor there (lost_frames_test.cc). On grSim's passes it stays below vigil
 // at every share.
 //
+// The noisy floor "floor_noisy". The floor knows a kick's whole motion from
+// one sighting after it, noise-free; a tracker learns the kick's velocity
+// from noisy sightings, and that costs most when a kick is seen once and
+// then lost (grSim's vanish_b05). floor_noisy knows all the floor knows and
+// more (the instant and point of every kick, from the truth), but not the
+// velocity a kick gave the ball: it estimates that from the sightings since
+// the kick, as it must. Its model is the truth's own motion since the kick
+// (braking, wall bounces, touches too small to be events) but for an
+// unknown velocity error dv there, growing as dv * (t - t_kick); dv is the
+// least-squares fit of the sightings' measurement noise n_j (detection
+// minus truth, so the noise the inputs really carry) at tau_j = t_j -
+// t_kick: dv = sum tau_j n_j / sum tau_j^2. Under this model that is the
+// best unbiased estimate (Gauss-Markov, equal noise per detection), so a
+// tracker without a prior on the kick's velocity does no better on
+// average; one with a prior (a kick along the kicker's heading) can, right
+// after a kick. With one sighting 8 ms after a kick and 3 mm noise, dv is
+// ~0.4 m/s per axis (1 sigma), and 150 ms of lost frames later the error
+// is ~60 mm. Long after a kick it is far below any tracker's (it knows the
+// kick's point exactly): its median says nothing, its RMSE is made where
+// kicks are seen rarely. Until a kick is seen, floor_noisy is the floor's
+// continuation plus the previous kick's dv carried on; the capture's start
+// counts as a kick. The kick's instant: where the truth's straight motions
+// before and after it meet (least squares, clamped to the frame interval).
+// A detection further than kNoisyFloorGate_m from the truth is not the
+// ball's (a false ball, a chip's ground projection) and no sighting for
+// floor_noisy.
+//
 // Runs are independent and deterministic: the same inputs, options and seed
 // give the same numbers, whatever the thread count.
 #pragma once
@@ -71,6 +98,9 @@
 #include <vector>
 
 namespace vigil {
+
+/// floor_noisy's sightings: the detections within this of the truth.
+inline constexpr double kNoisyFloorGate_m = 0.5;
 
 struct LostFramesOptions {
   /// Shares of lost frames, each in [0, 1].
@@ -104,11 +134,25 @@ struct LostFramesOptions {
   static std::vector<double> default_shares();
 };
 
-enum class LostFramesMethod { kVigil = 0, kHoldLast = 1, kFloor = 2 };
-const char* method_name(LostFramesMethod m);  // "vigil", "hold_last", "floor"
+enum class LostFramesMethod { kVigil = 0, kHoldLast = 1, kFloor = 2, kFloorNoisy = 3 };
+/// "vigil", "hold_last", "floor", "floor_noisy".
+const char* method_name(LostFramesMethod m);
 /// Every method, in the order of the CSV's rows.
 inline constexpr LostFramesMethod kLostFramesMethods[] = {LostFramesMethod::kVigil, LostFramesMethod::kHoldLast,
-                                                         LostFramesMethod::kFloor};
+                                                         LostFramesMethod::kFloor, LostFramesMethod::kFloorNoisy};
+
+/// The member of a per-method holder (a run's scores, a share's summaries)
+/// that holds method m.
+template <class Holder>
+const auto& of_method(const Holder& h, LostFramesMethod m) {
+  switch (m) {
+    case LostFramesMethod::kVigil: return h.vigil;
+    case LostFramesMethod::kHoldLast: return h.baseline;
+    case LostFramesMethod::kFloor: return h.floor;
+    case LostFramesMethod::kFloorNoisy: break;
+  }
+  return h.floor_noisy;
+}
 
 /// One method in one run.
 struct LostFramesRunScore {
@@ -131,10 +175,8 @@ struct LostFramesRun {
   double share = 0.0;
   std::uint64_t seed = 0;
   std::vector<std::size_t> deleted;  // frame indices, ascending
-  LostFramesRunScore vigil, baseline, floor;
-  const LostFramesRunScore& score(LostFramesMethod m) const {
-    return m == LostFramesMethod::kVigil ? vigil : m == LostFramesMethod::kHoldLast ? baseline : floor;
-  }
+  LostFramesRunScore vigil, baseline, floor, floor_noisy;
+  const LostFramesRunScore& score(LostFramesMethod m) const { return of_method(*this, m); }
 };
 
 /// One frame of one run, for plots and diagnosis.
@@ -143,9 +185,10 @@ struct LostFramesSeriesRow {
   bool deleted = false;
   bool scored = true;  // false: skipped after a placement
   Eigen::Vector2d truth_m = Eigen::Vector2d::Zero();
-  bool vigil_has = false, baseline_has = false, floor_has = false;  // false: no ball estimate
+  // false: no ball estimate
+  bool vigil_has = false, baseline_has = false, floor_has = false, floor_noisy_has = false;
   Eigen::Vector2d vigil_m = Eigen::Vector2d::Zero(), baseline_m = Eigen::Vector2d::Zero(),
-                  floor_m = Eigen::Vector2d::Zero();
+                  floor_m = Eigen::Vector2d::Zero(), floor_noisy_m = Eigen::Vector2d::Zero();
 };
 
 /// One method at one share, over the runs. Means over runs; a statistic
@@ -163,10 +206,8 @@ struct LostFramesSummary {
 struct LostFramesShareResult {
   double share = 0.0;
   std::size_t deleted_frames = 0;  // round(share * frames)
-  LostFramesSummary vigil, baseline, floor;
-  const LostFramesSummary& summary(LostFramesMethod m) const {
-    return m == LostFramesMethod::kVigil ? vigil : m == LostFramesMethod::kHoldLast ? baseline : floor;
-  }
+  LostFramesSummary vigil, baseline, floor, floor_noisy;
+  const LostFramesSummary& summary(LostFramesMethod m) const { return of_method(*this, m); }
 };
 
 struct LostFramesResult {
@@ -235,6 +276,11 @@ class LostFramesExperiment {
     std::size_t truth_index = 0;
     bool scored = true;
     bool floor_event = false;         // an event between the previous frame and this one
+    TimeS event_t_s = 0;              // floor_event: when it happened (floor_noisy's kick instant)
+    /// Ball detections of its camera frames minus the truth (the measurement
+    /// noise floor_noisy must live with); those further than
+    /// kNoisyFloorGate_m from the truth are another ball's and left out.
+    std::vector<Eigen::Vector2d> noise_m;
     std::vector<std::size_t> inputs;  // indices into inputs_ of its camera frames with balls
   };
   struct Workspace;
@@ -262,8 +308,8 @@ class LostFramesExperiment {
 /// Per-share aggregation of runs (exposed for tests).
 LostFramesSummary summarize_runs(const std::vector<const LostFramesRunScore*>& runs);
 
-/// CSV: one row per share and method (vigil, hold_last, floor, in that
-/// order): share,method,runs,rmse_deleted_m,mean_deleted_m,rmse_all_m,
+/// CSV: one row per share and method (vigil, hold_last, floor, floor_noisy,
+/// in that order): share,method,runs,rmse_deleted_m,mean_deleted_m,rmse_all_m,
 /// median_all_m,p95_all_m,within_100mm,rmse_all_std_m, then the extra
 /// columns mean_deleted_std_m,rmse_deleted_std_m,within_100mm_std,
 /// within_100mm_deleted,missing_share,deleted_frames,frames. Undefined
@@ -271,13 +317,14 @@ LostFramesSummary summarize_runs(const std::vector<const LostFramesRunScore*>& r
 std::string lost_frames_csv(const LostFramesResult& r);
 /// The result (summaries per method name and the capture's counts) as JSON.
 std::string lost_frames_json(const LostFramesResult& r, const std::string& capture, int indent = 2);
-/// The table the CLI prints: share, vigil/baseline/floor rmse on deleted
-/// frames, vigil/baseline/floor within 100 mm, gain (baseline rmse / vigil
+/// The table the CLI prints: share, vigil/baseline/floor/floor_noisy rmse
+/// on deleted frames, the same four within 100 mm, gain (baseline rmse / vigil
 /// rmse).
 std::string format_lost_frames_table(const LostFramesResult& r);
 /// A run's series as CSV: t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,
 /// vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,hold_error_m,floor_x_m,
-/// floor_y_m,floor_error_m (empty cells: no estimate).
+/// floor_y_m,floor_error_m,floor_noisy_x_m,floor_noisy_y_m,
+/// floor_noisy_error_m (empty cells: no estimate).
 std::string lost_frames_series_csv(const std::vector<LostFramesSeriesRow>& series);
 
 }  // namespace vigil

@@ -155,7 +155,7 @@ TEST(LostFrames, FramesAreTheTruthInstantsOfTheCapture) {
 TEST(LostFrames, EveryMethodScoresWithoutLoss) {
   const LostFramesRun r = experiment().run_once(0.0, 1);
   EXPECT_TRUE(r.deleted.empty());
-  for (const LostFramesRunScore* s : {&r.vigil, &r.baseline, &r.floor}) {
+  for (const LostFramesRunScore* s : {&r.vigil, &r.baseline, &r.floor, &r.floor_noisy}) {
     EXPECT_EQ(s->deleted_frames, 0u);
     EXPECT_EQ(s->deleted.n, 0u);
     EXPECT_GT(s->all.n, s->frames * 9 / 10);
@@ -189,6 +189,8 @@ TEST(LostFrames, DeletesExactlyTheRoundedShare) {
   EXPECT_EQ(r.floor.deleted_frames, half);
   EXPECT_EQ(r.vigil.frames, n);
   EXPECT_EQ(r.floor.frames, n);
+  EXPECT_EQ(r.floor_noisy.deleted_frames, half);
+  EXPECT_EQ(r.floor_noisy.frames, n);
 }
 
 TEST(LostFrames, VigilBeatsHoldingTheLastPositionOnDeletedFrames) {
@@ -283,7 +285,10 @@ TEST(LostFrames, CsvHasTheDocumentedColumns) {
   // The floor's rows come third, so that readers of the first two keep working.
   EXPECT_NE(csv.find("\n0.0000,floor,2,nan,nan,"), std::string::npos);
   EXPECT_LT(csv.find("\n0.5000,hold_last,"), csv.find("\n0.5000,floor,"));
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * 3);
+  // The noisy floor's fourth.
+  EXPECT_NE(csv.find("\n0.0000,floor_noisy,2,nan,nan,"), std::string::npos);
+  EXPECT_LT(csv.find("\n0.5000,floor,"), csv.find("\n0.5000,floor_noisy,"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * 4);
 }
 
 TEST(LostFrames, JsonAndSeriesHaveTheFloor) {
@@ -293,7 +298,7 @@ TEST(LostFrames, JsonAndSeriesHaveTheFloor) {
   const LostFramesExperiment e = experiment(o);
   const nlohmann::json j = nlohmann::json::parse(lost_frames_json(e.run(), "sim"));
   ASSERT_EQ(j["shares"].size(), 1u);
-  for (const char* m : {"vigil", "hold_last", "floor"})
+  for (const char* m : {"vigil", "hold_last", "floor", "floor_noisy"})
     EXPECT_TRUE(j["shares"][0][m]["rmse_deleted_m"].is_number()) << m;
   EXPECT_EQ(j["floor_events"].get<std::size_t>(), e.floor_events());
   EXPECT_TRUE(j["floor_geometry"].get<bool>());
@@ -301,12 +306,12 @@ TEST(LostFrames, JsonAndSeriesHaveTheFloor) {
   std::vector<LostFramesSeriesRow> series;
   e.run_once(0.5, 1, &series);
   const std::string csv = lost_frames_series_csv(series);
-  // The old columns first, in their order; the floor's appended.
+  // The old columns first, in their order; the floors' appended.
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t_s,deleted,scored,truth_x_m,truth_y_m,vigil_x_m,vigil_y_m,vigil_error_m,hold_x_m,hold_y_m,"
-            "hold_error_m,floor_x_m,floor_y_m,floor_error_m");
+            "hold_error_m,floor_x_m,floor_y_m,floor_error_m,floor_noisy_x_m,floor_noisy_y_m,floor_noisy_error_m");
   const std::string row = csv.substr(csv.find('\n') + 1, csv.find('\n', csv.find('\n') + 1) - csv.find('\n') - 1);
-  EXPECT_EQ(std::count(row.begin(), row.end(), ','), 13) << row;
+  EXPECT_EQ(std::count(row.begin(), row.end(), ','), 16) << row;
 }
 
 TEST(LostFrames, FloorOfAKnownCapture) {
@@ -465,6 +470,71 @@ TEST(LostFrames, FloorIsNeverWorseThanVigilWhereItCannotForesee) {
   EXPECT_GE(s.floor.within_share, s.vigil.within_share);
   EXPECT_LE(s.floor.rmse_deleted_m, s.baseline.rmse_deleted_m);
   EXPECT_GE(s.floor.within_share, s.baseline.within_share);
+}
+
+TEST(LostFrames, NoisyFloorLearnsAKicksVelocityFromTheNoiseOfItsSightings) {
+  // The known capture with one noisy sighting: the first after the kick
+  // before frame 20 is 3 mm off in y, and the five frames after it are
+  // lost. The kick's instant is frame 19's (the ball rested until then).
+  KnownCapture c = known_capture();
+  const Eigen::Vector2d noise(0.0, 0.003);
+  // inputs[0] is the geometry, inputs[1 + k] frame k.
+  c.inputs.inputs[1 + 20].frame->balls[0].p_F_m += noise;
+  const LostFramesExperiment e(c.inputs, c.truth, TrackerOptions{});
+  std::vector<std::size_t> deleted = {21, 22, 23, 24, 25};
+  std::vector<LostFramesSeriesRow> series;
+  const LostFramesRun run = e.run_deleted(deleted, &series);
+  for (std::size_t k = 1; k < 120; ++k) {
+    const LostFramesSeriesRow& r = series[k];
+    ASSERT_TRUE(r.floor_noisy_has) << k;
+    const Eigen::Vector2d error = r.floor_noisy_m - r.truth_m;
+    if (k < 20) {
+      EXPECT_EQ(error.norm(), 0.0) << k;  // noise-free sightings: the truth
+    } else if (k <= 25) {
+      // One sighting at tau = dt: dv = noise / dt, the error dv * tau,
+      // growing by the noise every frame.
+      EXPECT_NEAR(error.x(), 0.0, 1e-12) << k;
+      EXPECT_NEAR(error.y(), 0.003 * static_cast<double>(k - 19), 1e-9) << k;
+      EXPECT_EQ((r.floor_m - r.truth_m).norm(), 0.0) << k;  // the floor knows the kick from the sighting
+    } else if (k == 26) {
+      // A second, exact sighting at tau = 7 dt: dv = noise dt / (dt^2 + 49 dt^2).
+      EXPECT_NEAR(error.y(), 0.003 * 7.0 / 50.0, 1e-9) << k;
+    } else if (k >= 34 && k <= 80) {
+      // The touch before frame 34 starts afresh from exact sightings.
+      EXPECT_NEAR(error.norm(), 0.0, 1e-12) << k;
+    }
+  }
+  EXPECT_GT(run.floor_noisy.all.rmse, run.floor.all.rmse);
+  // A detection further than the gate from the truth is another ball's:
+  // no sighting, no noise.
+  KnownCapture far = known_capture();
+  BallDetection other;
+  other.p_F_m = far.truth.balls[20].p_m.head<2>() + Eigen::Vector2d(0.0, 2 * kNoisyFloorGate_m);
+  far.inputs.inputs[1 + 20].frame->balls.push_back(other);
+  std::vector<LostFramesSeriesRow> far_series;
+  LostFramesExperiment(far.inputs, far.truth, TrackerOptions{}).run_deleted(deleted, &far_series);
+  for (std::size_t k = 1; k < 120; ++k)
+    EXPECT_EQ((far_series[k].floor_noisy_m - far_series[k].truth_m).norm(), 0.0) << k;
+}
+
+TEST(LostFrames, NoisyFloorLiesBetweenTheFloorAndHoldingTheLastPosition) {
+  // The simulated passes with the simulator's detection noise: learning a
+  // kick's velocity from noisy sightings costs more than knowing it, and
+  // less than not following the ball at all.
+  LostFramesOptions o;
+  o.shares = {0.0, 0.5, 0.9};
+  o.runs = 3;
+  o.skip_after_placement_s = 1.0;
+  o.threads = 2;
+  const LostFramesResult r = experiment(o).run();
+  ASSERT_EQ(r.shares.size(), 3u);
+  EXPECT_GT(r.shares[0].floor_noisy.rmse_all_m, 0.0);
+  EXPECT_EQ(r.shares[0].floor.rmse_all_m, 0.0);
+  for (const LostFramesShareResult& s : r.shares) {
+    EXPECT_GE(s.floor_noisy.rmse_all_m, s.floor.rmse_all_m) << s.share;
+    EXPECT_LT(s.floor_noisy.rmse_all_m, s.baseline.rmse_all_m) << s.share;
+    EXPECT_LE(s.floor_noisy.within_share, s.floor.within_share) << s.share;
+  }
 }
 
 TEST(LostFrames, RejectsBadOptionsAndForeignTruth) {
