@@ -139,6 +139,81 @@ TEST(EvalCli, OnVanishB05EvenTheNoisyFloorIsAboveTheThreeMillimetreTarget) {
   EXPECT_GT(vigil, 0.003);
 }
 
+// `vigil eval` of a 60 s simulated scenario, as JSON.
+nlohmann::json eval_scenario(const std::string& scenario, int seed, const std::string& yaml = "") {
+  const std::string name = scenario + "_" + std::to_string(seed) + (yaml.empty() ? "" : "_cfg");
+  const auto dir = testing::temp_dir("eval_" + name);
+  std::vector<std::string> args{testing::vigil_binary(), "eval", "--scenario", scenario, "--seed",
+                                std::to_string(seed), "--duration", "60", "--work", (dir / "work").string(),
+                                "--json", (dir / "eval.json").string()};
+  if (!yaml.empty()) {
+    std::ofstream(dir / "options.yaml") << yaml;
+    args.insert(args.end(), {"--config", (dir / "options.yaml").string()});
+  }
+  testing::Child c(args);
+  EXPECT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
+  return nlohmann::json::parse(read_all(dir / "eval.json"));
+}
+double rmse_without_placements(const nlohmann::json& j) {
+  return j.at("ball_position_without_placements_m").at("rmse").get<double>();
+}
+double longest_reacquisition_s(const nlohmann::json& j) {
+  return j.at("reacquisition").at("all_s").at("max").get<double>();
+}
+
+// A ball put down by hand (the simulator's referee places a ball that left
+// the field) among bursts of false balls: the primary must move to it
+// within a tenth of a second, the time the evaluation leaves out after a
+// placement. Before the hand-over asked every rival (not only the
+// best-scored one), preferred one first seen after the ball vanished, took
+// a hand-over to a false ball back when that vanished, and counted a
+// candidate moved there by a "kick" as appearing anew, seeds 1-4
+// re-acquired in 0.15 / 0.23 / 0.78 / 0.30 s and scored 119 / 346 / 787 /
+// 219 mm; now 2.7-4.4 mm.
+TEST(EvalCli, ABallPutDownIsTakenUpWithinATenthOfASecondAmongFalseBalls) {
+  for (int seed : {1, 2, 3, 4}) {
+    const nlohmann::json j = eval_scenario("false-balls", seed);
+    ASSERT_GT(j.at("placements").get<int>(), 1) << seed;
+    EXPECT_LT(rmse_without_placements(j), 0.010) << seed;
+    EXPECT_LE(longest_reacquisition_s(j), 0.1) << seed;
+  }
+}
+
+// Without the provisional hand-over (a hand-over to a false ball taken back
+// when it vanishes), false-balls seed 1 follows a false ball for 0.15 s
+// (133 mm against 4.4).
+TEST(EvalCli, WithoutTheProvisionalHandOverAFalseBallKeepsTheBall) {
+  const double by_default = rmse_without_placements(eval_scenario("false-balls", 1));
+  const nlohmann::json off = eval_scenario("false-balls", 1, "balls:\n  provisional_handover_s: 0\n");
+  EXPECT_LT(by_default, 0.010);
+  EXPECT_GT(rmse_without_placements(off), 10 * by_default);
+  EXPECT_GT(longest_reacquisition_s(off), 0.1);
+}
+
+// The simulated match, seed 5: at 31.47 s the ball at the field's edge is
+// missed for three frames while a false ball, first seen 37 ms before the
+// ball's last sighting, has been seen five times. With 50 ms of overlap it
+// counted as appearing after the ball vanished and took over for 0.1 s
+// (246 mm RMSE); with the default 20 ms it is no fresh rival (8.5 mm).
+TEST(EvalCli, AFalseBallSeenWhileTheBallWasIsNoFreshRival) {
+  const double by_default = rmse_without_placements(eval_scenario("match", 5));
+  const double wide = rmse_without_placements(eval_scenario("match", 5, "balls:\n  handover_overlap_s: 0.05\n"));
+  EXPECT_LT(by_default, 0.02);
+  EXPECT_GT(wide, 10 * by_default);
+}
+
+// A ball that rolled off the field, beyond every camera's view, cannot miss
+// frames, and the rule "the primary missed three expected frames" never
+// fired: the ball put back on the field waited until it outscored the one
+// that left (the simulated match, seed 7: 0.104 s, 65.16 mm RMSE). Now it
+// is handed over as if the primary had missed them: 0.047 s, 3.91 mm.
+TEST(EvalCli, ABallGoneOutOfViewIsHandedOverWhenPutBack) {
+  const nlohmann::json j = eval_scenario("match", 7);
+  ASSERT_GE(j.at("placements").get<int>(), 4);
+  EXPECT_LE(longest_reacquisition_s(j), 0.07);
+  EXPECT_LT(rmse_without_placements(j), 0.010);
+}
+
 TEST(EvalCli, UnknownScenarioIsNamed) {
   testing::Child c({testing::vigil_binary(), "eval", "--scenario", "no-such-thing"});
   EXPECT_EQ(c.wait_exit(milliseconds(20000)), 1);

@@ -196,13 +196,15 @@ bool clean_handover(StepContext& c) {
   for (int j = 0; j < kMaxBallSlots; ++j) {
     const BallSlot& r = d.balls[j];
     if (j == d.primary || !r.active) continue;
-    if (fresh >= 0 || r.t_created_s < p.t_last_seen_s) return false;  // more than one, or not new
+    if (fresh >= 0 || r.t_appeared_s < p.t_last_seen_s) return false;  // more than one, or not new
     fresh = j;
   }
   // Seen twice: one sighting of a false ball in the frame the real ball
   // happened to be missed must not take over.
   if (fresh < 0 || !d.balls[fresh].seen_this_step || d.balls[fresh].seen_count < 2) return false;
   d.previous_primary_track = p.track_id;
+  d.t_ball_vanished_s = p.t_last_seen_s;
+  d.t_handover_s = c.step.t_s;
   d.balls[fresh].score = std::max(p.score, c.o.balls.initial_score);
   d.balls[fresh].seen_count = std::max(d.balls[fresh].seen_count, c.o.balls.min_seen_to_become_primary);
   d.primary = fresh;
@@ -214,12 +216,23 @@ void select_primary(StepContext& c) {
   TrackerData& d = c.d;
   const BallHypothesesOptions& ob = c.o.balls;
   if (clean_handover(c)) return;
-  auto eligible = [&](int j) { return d.balls[j].active && d.balls[j].seen_count >= ob.min_seen_to_become_primary; };
-  int rival = -1;
-  for (int j = 0; j < kMaxBallSlots; ++j) {
-    if (j == d.primary || !eligible(j)) continue;
-    if (rival < 0 || d.balls[j].score > d.balls[rival].score) rival = j;
-  }
+  auto eligible = [&](int j) {
+    return j != d.primary && d.balls[j].active && d.balls[j].seen_count >= ob.min_seen_to_become_primary;
+  };
+  // The best-scored rival that passes `ok`, among those with the fewest
+  // `demerits`.
+  auto best_rival = [&](auto ok, auto demerits) {
+    int best = -1;
+    for (int j = 0; j < kMaxBallSlots; ++j) {
+      const BallSlot& r = d.balls[j];
+      if (!eligible(j) || !ok(r)) continue;
+      if (best < 0 || demerits(r) < demerits(d.balls[best]) ||
+          (demerits(r) == demerits(d.balls[best]) && r.score > d.balls[best].score))
+        best = j;
+    }
+    return best;
+  };
+  const int rival = best_rival([](const BallSlot&) { return true; }, [](const BallSlot&) { return 0; });
   const bool primary_ok = d.primary >= 0 && d.balls[d.primary].active;
   if (!primary_ok) {
     int any = rival;
@@ -229,26 +242,51 @@ void select_primary(StepContext& c) {
     }
     if (any != d.primary && any >= 0 && d.primary >= 0) ++d.counters.primary_switches;
     d.primary = any;
+    d.t_handover_s = -std::numeric_limits<double>::infinity();
     return;
   }
   if (rival < 0) return;
   const BallSlot& p = d.balls[d.primary];
-  const BallSlot& r = d.balls[rival];
-  const bool outscored = r.score > p.score + ob.switch_margin;
   // The ball vanished here and appeared there (moved by hand, or an
   // association lost at a kick): hand over quickly, but only to a rival that
   // appeared after the primary was last seen (a long-standing rival, e.g. a
   // static false ball beside the field, must win on score), or back to the
-  // previous primary. A primary hidden by a robot waits three times longer.
+  // previous primary. Every rival is asked, not just the best-scored one:
+  // a false ball seen a little longer must not block the ball put down.
+  // - A primary hidden by a robot waits three times longer.
+  // - A primary that went out of every camera's view (rolled off the field)
+  //   cannot miss frames, and yet it is gone as surely: the ball put back
+  //   on the field is handed over as quickly.
+  // - A primary that itself came by a quick hand-over and vanished soon
+  //   after was a guess, and likely a wrong one (a false ball seen just
+  //   then): the ball vanished when the primary before it was last seen,
+  //   and a rival that appeared since is fresh.
   const int needed = ob.handover_miss_streak * (p.hidden ? 3 : 1);
-  const bool fresh_rival = r.t_created_s >= p.t_last_seen_s - 0.05 || r.track_id == d.previous_primary_track;
-  const bool handover = p.miss_streak >= needed && r.seen_streak >= ob.handover_miss_streak &&
-                        r.score >= ob.handover_min_score && fresh_rival;
-  if (outscored || handover) {
+  const bool gone = p.miss_streak >= needed || (p.out_of_view && !p.seen_this_step);
+  const bool provisional = p.t_last_seen_s - d.t_handover_s < ob.provisional_handover_s;
+  const TimeS vanished_s = provisional ? std::min(p.t_last_seen_s, d.t_ball_vanished_s) : p.t_last_seen_s;
+  // Among the fresh, one that appeared after the ball vanished comes before
+  // one seen a little earlier, while the ball was still seen elsewhere
+  // (handover_overlap_s).
+  auto qualifies = [&](const BallSlot& r) {
+    const bool fresh = r.t_appeared_s >= vanished_s - ob.handover_overlap_s || r.track_id == d.previous_primary_track;
+    return fresh && r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
+  };
+  auto seen_before_it_vanished = [&](const BallSlot& r) { return r.t_appeared_s < vanished_s ? 1 : 0; };
+  const int heir = gone ? best_rival(qualifies, seen_before_it_vanished) : -1;
+  if (heir >= 0) {
     // A quick hand-over passes the old primary's score on (as
-    // clean_handover does), or the old spot wins straight back on score
-    // while the ball rests where it stopped until it is placed.
-    if (handover) d.balls[rival].score = std::max(r.score, p.score);
+    // clean_handover does).
+    d.balls[heir].score = std::max(d.balls[heir].score, p.score);
+    d.t_ball_vanished_s = vanished_s;
+    d.t_handover_s = c.step.t_s;
+    d.previous_primary_track = p.track_id;
+    d.primary = heir;
+    ++d.counters.primary_switches;
+  } else if (d.balls[rival].score > p.score + ob.switch_margin) {
+    // Outscored: the old spot wins straight back on score while the ball
+    // rests where it stopped until it is placed.
+    d.t_handover_s = -std::numeric_limits<double>::infinity();
     d.previous_primary_track = p.track_id;
     d.primary = rival;
     ++d.counters.primary_switches;
@@ -296,6 +334,12 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         pairs.add(i, j, in.nis + std::log(in.S.determinant() / (r2 * r2)));
         continue;
       }
+      // A candidate seen too rarely to be a ball yet (a false ball's
+      // sighting) has no motion to be kicked out of: a sighting far from it
+      // is a new candidate, not this one moved. (Else a false ball seen
+      // once took the sightings of a ball put down 2 m away, and, older
+      // than the primary's vanishing, it was no fresh rival to hand over to.)
+      if (slot.seen_count < o.balls.min_seen_to_become_primary) continue;
       const double unseen = step.t_s - slot.t_last_seen_s;
       const double reach = o.kick_reach_m(unseen);
       const double dist = (z.p_F_m - slot.p_last_seen_m).norm();
@@ -345,6 +389,10 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       }
       slot.dribbler_robot = -1;
       finish_rolling_fit(c, slot);
+      // A candidate seen somewhere new (the ball put down near an old
+      // candidate's last place) appears there now, as a new one would:
+      // the hand-over's freshness is about when it was first seen here.
+      if (p.track != d.primary) slot.t_appeared_s = step.t_s;
       ++d.counters.kicks;
       slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), o.ball_filter);
       if (p.track == d.primary) {
@@ -407,7 +455,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     slot.filter.init(step.balls[i].p_F_m, step.t_s, o.ball_filter);
     slot.score = o.balls.initial_score;  // seen_count 0: scoring below does not raise it yet
     slot.visibility = 0.5;               // one sighting: detection rate unknown
-    slot.t_created_s = step.t_s;
+    slot.t_appeared_s = step.t_s;
     slot.seen_this_step = true;
     ++d.counters.ball_tracks_created;
     start_chip_watch(c.chip, slot);
@@ -430,6 +478,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         note_ball_seen(d.walls, slot.p_last_seen_m, o.contact.ball_radius_m);
       slot.visibility += 0.3 * (1.0 - slot.visibility);
       slot.hidden = false;
+      slot.out_of_view = false;
       if (!slot.flight.active && (slot.dribbler_robot < 0 || slot.filter.velocity().norm() > 0.05)) {
         const auto dribble = find_dribbler_contact(slot.filter.position(), slot.filter.velocity(), scratch.bodies, o.contact);
         slot.dribbler_robot = dribble ? scratch.body_track[dribble->robot] : -1;
@@ -448,10 +497,12 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         slot.visibility -= 0.3 * slot.visibility;
         slot.seen_streak = 0;
         ++slot.miss_streak;
+        slot.out_of_view = false;
       } else if (!c.cameras.covered_by_any(slot_position(slot), step.t_s)) {
         // Out of every camera's view (off the field): nobody can confirm it,
         // so it fades slowly and a ball seen on the field can win.
         slot.score -= o.balls.miss_penalty * o.balls.out_of_view_penalty_factor;
+        slot.out_of_view = true;
       }
       slot.hidden = hidden;
       const bool primary = &slot == &d.balls[std::max(d.primary, 0)] && d.primary >= 0;

@@ -173,7 +173,7 @@ struct BallSlot {
   std::uint32_t track_id = 0;
   BallFilter filter;
   double score = 0.0;
-  TimeS t_created_s = 0.0;
+  TimeS t_appeared_s = 0.0;  // created, or (not the primary) taken to a new place by a kick
   TimeS t_last_seen_s = 0.0;
   Eigen::Vector2d p_last_seen_m = Eigen::Vector2d::Zero();  // filtered, at t_last_seen
   int seen_count = 0;
@@ -181,6 +181,7 @@ struct BallSlot {
   int miss_streak = 0;      // expected-but-missed frames in a row, not hidden
   double visibility = 0.0;  // running share of expected frames that saw it
   bool hidden = false;      // a robot hides it from the cameras that should see it
+  bool out_of_view = false; // unseen where no camera covers it (off the field), since its last sighting or miss
   int dribbler_robot = -1;  // robot track index it moves with, -1 none
   Eigen::Vector2d dribble_offset_R_m = Eigen::Vector2d::Zero();
   bool seen_this_step = false;
@@ -231,6 +232,10 @@ struct TrackerData {
   std::array<BallSlot, kMaxBallSlots> balls{};
   int primary = -1;
   std::uint32_t previous_primary_track = 0;
+  // The last quick hand-over: when, and when the primary handed over from
+  // was last seen (the ball's vanishing, as far as is known).
+  TimeS t_handover_s = -std::numeric_limits<double>::infinity();
+  TimeS t_ball_vanished_s = -std::numeric_limits<double>::infinity();
   TimeS t_last_rival_s = -std::numeric_limits<double>::infinity();  // a second ball seen beside the primary
   TimeS t_rival_unconfirmed_s = -std::numeric_limits<double>::infinity();  // seen while the primary was not
   std::uint32_t next_ball_track_id = 1;

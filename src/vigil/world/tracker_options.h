@@ -33,6 +33,15 @@ struct BallHypothesesOptions {
   /// never qualify.
   int handover_miss_streak = 3;
   double handover_min_score = 0.6;
+  /// A primary that came by a quick hand-over and vanished within this
+  /// long of it was a guess (a false ball seen just as the ball was moved):
+  /// a rival that appeared after the ball itself vanished is then as fresh
+  /// as if the guess had not been made.
+  double provisional_handover_s = 0.5;
+  /// A rival first seen up to this long before the primary's last sighting
+  /// still counts as appearing after it vanished (cameras that are not
+  /// synchronised).
+  double handover_overlap_s = 0.02;
   double gate_chi2 = 16.0;          // NIS gate for a normal update: chi-squared, 2 dof, p = 0.9997
   /// A ball seen within reach of a hypothesis but outside the gate was kicked
   /// or bounced: reach = max_speed * time since last seen + this margin.
@@ -290,6 +299,8 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("balls.switch_margin", o.balls.switch_margin);
   v("balls.min_seen_to_become_primary", o.balls.min_seen_to_become_primary);
   v("balls.handover_miss_streak", o.balls.handover_miss_streak);
+  v("balls.provisional_handover_s", o.balls.provisional_handover_s);
+  v("balls.handover_overlap_s", o.balls.handover_overlap_s);
   v("balls.handover_min_score", o.balls.handover_min_score);
   v("balls.gate_chi2", o.balls.gate_chi2);
   v("balls.kick_reach_margin_m", o.balls.kick_reach_margin_m);
