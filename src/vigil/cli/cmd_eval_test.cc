@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace vigil {
@@ -151,15 +152,18 @@ nlohmann::json eval_scenario(const std::string& scenario, int seed, const std::s
     args.insert(args.end(), {"--config", (dir / "options.yaml").string()});
   }
   testing::Child c(args);
-  EXPECT_EQ(c.wait_exit(milliseconds(60000)), 0) << c.output();
+  const std::optional<int> exit_code = c.wait_exit(milliseconds(60000));
+  EXPECT_EQ(exit_code, 0) << c.output();
+  if (exit_code != 0) return nlohmann::json();  // the figures below are then NaN: every check fails
   return nlohmann::json::parse(read_all(dir / "eval.json"));
 }
 double rmse_without_placements(const nlohmann::json& j) {
-  return j.at("ball_position_without_placements_m").at("rmse").get<double>();
+  return j.is_object() ? j.at("ball_position_without_placements_m").at("rmse").get<double>() : NAN;
 }
 double longest_reacquisition_s(const nlohmann::json& j) {
-  return j.at("reacquisition").at("all_s").at("max").get<double>();
+  return j.is_object() ? j.at("reacquisition").at("all_s").at("max").get<double>() : NAN;
 }
+int placements(const nlohmann::json& j) { return j.is_object() ? j.at("placements").get<int>() : -1; }
 
 // A ball put down by hand (the simulator's referee places a ball that left
 // the field) among bursts of false balls: the primary must move to it
@@ -173,7 +177,7 @@ double longest_reacquisition_s(const nlohmann::json& j) {
 TEST(EvalCli, ABallPutDownIsTakenUpWithinATenthOfASecondAmongFalseBalls) {
   for (int seed : {1, 2, 3, 4}) {
     const nlohmann::json j = eval_scenario("false-balls", seed);
-    ASSERT_GT(j.at("placements").get<int>(), 1) << seed;
+    ASSERT_GT(placements(j), 1) << seed;
     EXPECT_LT(rmse_without_placements(j), 0.010) << seed;
     EXPECT_LE(longest_reacquisition_s(j), 0.1) << seed;
   }
@@ -209,7 +213,7 @@ TEST(EvalCli, AFalseBallSeenWhileTheBallWasIsNoFreshRival) {
 // is handed over as if the primary had missed them: 0.047 s, 3.91 mm.
 TEST(EvalCli, ABallGoneOutOfViewIsHandedOverWhenPutBack) {
   const nlohmann::json j = eval_scenario("match", 7);
-  ASSERT_GE(j.at("placements").get<int>(), 4);
+  ASSERT_GE(placements(j), 4);
   EXPECT_LE(longest_reacquisition_s(j), 0.07);
   EXPECT_LT(rmse_without_placements(j), 0.010);
 }

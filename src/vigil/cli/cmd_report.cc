@@ -214,7 +214,9 @@ int run_report(const ReportArgs& a) {
          read_file(w + ".robots.png")});
     plot({(scripts / "plot_lost_frames.py").string(), w + ".lost_frames.csv", "--out", w + ".lost_frames.png", "--no-svg",
           "--capture", name},
-         w + ".lost_frames.png", "Lost-frame experiment: vigil against holding the last position, beside the causal oracle floor.",
+         w + ".lost_frames.png",
+         "Lost-frame experiment: vigil against holding the last position, beside the causal oracle floors "
+         "(noise-free, and learning each kick's velocity from the noisy sightings).",
          page.lost_frames_figures);
   }
   if (!page.notices.empty() && !a.quiet)

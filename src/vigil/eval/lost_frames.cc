@@ -347,11 +347,21 @@ LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::u
   {
     long noisy_seen = -1, latest_event = -1, unseen = -1;
     TimeS kick_t_s = frames_.front().t_s;  // the start counts as a kick with no sighting yet
+    Eigen::Vector2d kick_v_m_s = truth_.balls[frames_.front().truth_index].v_m_s.head<2>();  // true, after it
     double sum_tau2 = 0.0;                 // sum tau_j^2
     Eigen::Vector2d sum_tau_n = Eigen::Vector2d::Zero();  // sum tau_j n_j
     Eigen::Vector2d held_dv = Eigen::Vector2d::Zero();    // dv and t_kick while a kick is unseen
     TimeS held_kick_t_s = kick_t_s;
-    auto dv = [&] { return sum_tau2 > 0.0 ? Eigen::Vector2d(sum_tau_n / sum_tau2) : Eigen::Vector2d::Zero(); };
+    // The fit, its velocity capped at the tracker's maximum ball speed (as
+    // a tracker caps it): one sighting just after a kick divides its noise
+    // by a tiny tau.
+    const double max_speed_m_s = tracker_options_.ball_filter.max_speed_m_s;
+    auto dv = [&]() -> Eigen::Vector2d {
+      if (!(sum_tau2 > 0.0)) return Eigen::Vector2d::Zero();
+      const Eigen::Vector2d fit = sum_tau_n / sum_tau2;
+      const Eigen::Vector2d v = kick_v_m_s + fit;
+      return v.norm() > max_speed_m_s ? Eigen::Vector2d(v * (max_speed_m_s / v.norm()) - kick_v_m_s) : fit;
+    };
     for (std::size_t i = 0; i < n; ++i) {
       const Frame& f = frames_[i];
       if (f.floor_event) {
@@ -367,6 +377,7 @@ LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::u
           // The first sighting since a kick: its velocity is learnt anew,
           // from the latest kick on (the trajectory since is known but it).
           kick_t_s = frames_[static_cast<std::size_t>(latest_event)].event_t_s;
+          kick_v_m_s = truth_.balls[frames_[static_cast<std::size_t>(latest_event)].truth_index].v_m_s.head<2>();
           sum_tau2 = 0.0;
           sum_tau_n.setZero();
         }

@@ -57,29 +57,35 @@
 // The noisy floor "floor_noisy". The floor knows a kick's whole motion from
 // one sighting after it, noise-free; a tracker learns the kick's velocity
 // from noisy sightings, and that costs most when a kick is seen once and
-// then lost (grSim's vanish_b05). floor_noisy knows all the floor knows and
-// more (the instant and point of every kick, from the truth), but not the
-// velocity a kick gave the ball: it estimates that from the sightings since
-// the kick, as it must. Its model is the truth's own motion since the kick
-// (braking, wall bounces, touches too small to be events) but for an
-// unknown velocity error dv there, growing as dv * (t - t_kick); dv is the
-// least-squares fit of the sightings' measurement noise n_j (detection
-// minus truth, so the noise the inputs really carry) at tau_j = t_j -
-// t_kick: dv = sum tau_j n_j / sum tau_j^2. Under this model that is the
-// best unbiased estimate (Gauss-Markov, equal noise per detection), so a
-// tracker without a prior on the kick's velocity does no better on
-// average; one with a prior (a kick along the kicker's heading) can, right
-// after a kick. With one sighting 8 ms after a kick and 3 mm noise, dv is
-// ~0.4 m/s per axis (1 sigma), and 150 ms of lost frames later the error
-// is ~60 mm. Long after a kick it is far below any tracker's (it knows the
-// kick's point exactly): its median says nothing, its RMSE is made where
-// kicks are seen rarely. Until a kick is seen, floor_noisy is the floor's
-// continuation plus the previous kick's dv carried on; the capture's start
-// counts as a kick. The kick's instant: where the truth's straight motions
-// before and after it meet (least squares, clamped to the frame interval).
-// A detection further than kNoisyFloorGate_m from the truth is not the
-// ball's (a false ball, a chip's ground projection) and no sighting for
-// floor_noisy.
+// then lost (grSim's vanish_b05). floor_noisy knows what the floor knows
+// and more (the instant and point of every kick, from the truth), but not
+// the velocity a kick gave the ball: it estimates that from the sightings
+// since the kick, as it must (its sightings: the detections within
+// kNoisyFloorGate_m of the truth; nearer ones are noise, further ones a
+// false ball or a chip's ground projection). Its model is the truth's own
+// motion since the kick (braking, wall bounces, touches too small to be
+// events) but for an unknown velocity error dv there, growing as dv * (t -
+// t_kick); dv is the least-squares fit of the sightings' measurement noise
+// n_j (detection minus truth, so the noise the inputs really carry) at
+// tau_j = t_j - t_kick: dv = sum tau_j n_j / sum tau_j^2, the velocity then
+// capped at the tracker's maximum ball speed (ball_filter.max_speed_m_s):
+// one sighting just after a kick divides its noise by a tiny tau. Under
+// this model that is the best linear unbiased estimate (Gauss-Markov,
+// equal noise per detection), so a tracker without a prior on the kick's
+// velocity does no better on average, up to the cap; one with a prior (a
+// kick along the kicker's heading, typical kick speeds) can, right after a
+// kick. With one sighting 8 ms after a kick and 3 mm noise, dv is ~0.4 m/s
+// per axis (1 sigma), and 150 ms of lost frames later the error is ~60 mm.
+// Where it is optimistic: a kick whose instant falls on a frame (tau = 0
+// for that sighting) leaves dv at 0 until the next sighting, the true
+// velocity; and long after a kick it is far below any tracker (it knows
+// the kick's point exactly): its median says nothing, its RMSE is made
+// where kicks are seen rarely. Until a kick is seen, floor_noisy is the
+// floor's continuation plus the previous kick's dv carried on; the
+// capture's start counts as a kick. The kick's instant: where the truth's
+// straight motions before and after it meet (least squares, clamped to the
+// frame interval). It is no strict bound: while a kick is unseen the
+// carried dv can shorten the continuation's error as well as lengthen it.
 //
 // Runs are independent and deterministic: the same inputs, options and seed
 // give the same numbers, whatever the thread count.
@@ -100,7 +106,7 @@
 namespace vigil {
 
 /// floor_noisy's sightings: the detections within this of the truth.
-inline constexpr double kNoisyFloorGate_m = 0.5;
+inline constexpr double kNoisyFloorGate_m = 0.1;  // ~30 sigma of SSL-Vision's 3 mm
 
 struct LostFramesOptions {
   /// Shares of lost frames, each in [0, 1].

@@ -16,6 +16,9 @@ constexpr int kMaxObservations = 32;
 // ranks after a well-predicted gated pair (cost ~2-10) and before a stale
 // hypothesis whose covariance has grown past ~10 cm (cost > ~25).
 constexpr double kKickCostOffset = 20.0;
+// A candidate kicked further than this appears anew there (see the kick
+// branch of the update); a false ball's sighting jitters by centimetres.
+constexpr double kAppearsAnewBeyond_m = 0.3;
 
 struct StepContext {
   const TrackerOptions& o;
@@ -180,6 +183,25 @@ bool expected_and_hidden(StepContext& c, const BallSlot& slot, bool& hidden) {
   return expected;
 }
 
+// When the ball vanished, as far as is known: when the primary p was last
+// seen, or, when p itself came by a quick hand-over less than
+// provisional_handover_s before its last sighting (a guess, perhaps a false
+// ball seen just then), when the primary before it was.
+TimeS ball_vanished_s(const TrackerData& d, const BallSlot& p, const BallHypothesesOptions& ob) {
+  const bool provisional = ob.provisional_handover_s > 0 && p.t_last_seen_s - d.t_handover_s < ob.provisional_handover_s;
+  return provisional ? std::min(p.t_last_seen_s, d.t_ball_vanished_s) : p.t_last_seen_s;
+}
+
+// Frames of the slowest active camera: how long "a few frames" lasts.
+double frame_interval_s(const StepContext& c) {
+  double frame_s = 0.0;
+  for (int cam = 0; cam < kMaxCameras; ++cam) {
+    const double f = c.cameras.camera(cam).frame_interval_s;
+    if ((c.cameras.active_mask(c.step.t_s) >> cam & 1u) && f > 0.0) frame_s = std::max(frame_s, f);
+  }
+  return frame_s > 0.0 ? frame_s : 1.0 / 60.0;
+}
+
 // A single ball appears somewhere new after the primary vanished, and
 // nothing has suggested a second ball for a while: the ball was moved
 // (placement, or a jump the filter could not follow). Hand over at once; in
@@ -203,7 +225,7 @@ bool clean_handover(StepContext& c) {
   // happened to be missed must not take over.
   if (fresh < 0 || !d.balls[fresh].seen_this_step || d.balls[fresh].seen_count < 2) return false;
   d.previous_primary_track = p.track_id;
-  d.t_ball_vanished_s = p.t_last_seen_s;
+  d.t_ball_vanished_s = ball_vanished_s(d, p, c.o.balls);
   d.t_handover_s = c.step.t_s;
   d.balls[fresh].score = std::max(p.score, c.o.balls.initial_score);
   d.balls[fresh].seen_count = std::max(d.balls[fresh].seen_count, c.o.balls.min_seen_to_become_primary);
@@ -260,20 +282,28 @@ void select_primary(StepContext& c) {
   // - A primary that itself came by a quick hand-over and vanished soon
   //   after was a guess, and likely a wrong one (a false ball seen just
   //   then): the ball vanished when the primary before it was last seen,
-  //   and a rival that appeared since is fresh.
+  //   and a rival that appeared since is fresh (ball_vanished_s).
+  // - Out of view counts once the primary has been unseen for as long as
+  //   it would take to miss `needed` frames. (A camera silent for
+  //   inactive_after_s no longer covers its area: a ball there is out of
+  //   view too, and a fresh rival may then take over.)
   const int needed = ob.handover_miss_streak * (p.hidden ? 3 : 1);
-  const bool gone = p.miss_streak >= needed || (p.out_of_view && !p.seen_this_step);
-  const bool provisional = p.t_last_seen_s - d.t_handover_s < ob.provisional_handover_s;
-  const TimeS vanished_s = provisional ? std::min(p.t_last_seen_s, d.t_ball_vanished_s) : p.t_last_seen_s;
-  // Among the fresh, one that appeared after the ball vanished comes before
-  // one seen a little earlier, while the ball was still seen elsewhere
-  // (handover_overlap_s).
+  const bool gone = p.miss_streak >= needed ||
+                    (p.out_of_view && c.step.t_s - p.t_last_seen_s >= needed * frame_interval_s(c));
+  const TimeS vanished_s = ball_vanished_s(d, p, ob);
+  // Among the fresh, one that appeared after the primary itself vanished
+  // comes first, then one that appeared after the ball vanished (while a
+  // provisional primary was seen), then one seen a little earlier, while
+  // the ball was still seen elsewhere (handover_overlap_s).
   auto qualifies = [&](const BallSlot& r) {
     const bool fresh = r.t_appeared_s >= vanished_s - ob.handover_overlap_s || r.track_id == d.previous_primary_track;
     return fresh && r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
   };
-  auto seen_before_it_vanished = [&](const BallSlot& r) { return r.t_appeared_s < vanished_s ? 1 : 0; };
-  const int heir = gone ? best_rival(qualifies, seen_before_it_vanished) : -1;
+  auto demerits = [&](const BallSlot& r) {
+    if (r.track_id == d.previous_primary_track) return 0;
+    return r.t_appeared_s < p.t_last_seen_s - ob.handover_overlap_s ? 2 : r.t_appeared_s < vanished_s ? 1 : 0;
+  };
+  const int heir = gone ? best_rival(qualifies, demerits) : -1;
   if (heir >= 0) {
     // A quick hand-over passes the old primary's score on (as
     // clean_handover does).
@@ -334,12 +364,13 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         pairs.add(i, j, in.nis + std::log(in.S.determinant() / (r2 * r2)));
         continue;
       }
-      // A candidate seen too rarely to be a ball yet (a false ball's
+      // A candidate (not the primary, which may be young after a start or
+      // a loss) seen too rarely to be a ball yet (a false ball's
       // sighting) has no motion to be kicked out of: a sighting far from it
       // is a new candidate, not this one moved. (Else a false ball seen
       // once took the sightings of a ball put down 2 m away, and, older
       // than the primary's vanishing, it was no fresh rival to hand over to.)
-      if (slot.seen_count < o.balls.min_seen_to_become_primary) continue;
+      if (j != d.primary && slot.seen_count < o.balls.min_seen_to_become_primary) continue;
       const double unseen = step.t_s - slot.t_last_seen_s;
       const double reach = o.kick_reach_m(unseen);
       const double dist = (z.p_F_m - slot.p_last_seen_m).norm();
@@ -392,7 +423,9 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       // A candidate seen somewhere new (the ball put down near an old
       // candidate's last place) appears there now, as a new one would:
       // the hand-over's freshness is about when it was first seen here.
-      if (p.track != d.primary) slot.t_appeared_s = step.t_s;
+      // (Not a false ball's sighting jittering just outside its gate.)
+      if (p.track != d.primary && (z.p_F_m - slot.p_last_seen_m).norm() > kAppearsAnewBeyond_m)
+        slot.t_appeared_s = step.t_s;
       ++d.counters.kicks;
       slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), o.ball_filter);
       if (p.track == d.primary) {
@@ -530,6 +563,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         if (!near_flight_projection(c.chip, flying, other.filter.position(), 0.1)) continue;
         flying.score = std::max(flying.score, other.score);
         flying.seen_count = std::max(flying.seen_count, other.seen_count);
+        // The same ball: a hand-over's bookkeeping (t_handover_s) stays.
         if (&other == &d.balls[std::max(d.primary, 0)] && d.primary >= 0) d.primary = static_cast<int>(&flying - d.balls.data());
         other.active = false;
         continue;

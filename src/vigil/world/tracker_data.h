@@ -181,7 +181,7 @@ struct BallSlot {
   int miss_streak = 0;      // expected-but-missed frames in a row, not hidden
   double visibility = 0.0;  // running share of expected frames that saw it
   bool hidden = false;      // a robot hides it from the cameras that should see it
-  bool out_of_view = false; // unseen where no camera covers it (off the field), since its last sighting or miss
+  bool out_of_view = false;  // unseen where no camera covers it (off the field), since its last sighting or miss
   int dribbler_robot = -1;  // robot track index it moves with, -1 none
   Eigen::Vector2d dribble_offset_R_m = Eigen::Vector2d::Zero();
   bool seen_this_step = false;

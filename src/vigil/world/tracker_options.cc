@@ -21,6 +21,10 @@ bool TrackerOptions::IsValid(std::string* error) const {
   if (!(balls.seen_gain > 0 && balls.seen_gain <= 1)) return fail("balls.seen_gain", balls.seen_gain, "must be in (0, 1]");
   if (!(balls.miss_penalty > 0 && balls.miss_penalty < 1)) return fail("balls.miss_penalty", balls.miss_penalty, "must be in (0, 1)");
   if (!(balls.gate_chi2 > 0)) return fail("balls.gate_chi2", balls.gate_chi2, "must be > 0");
+  if (!(balls.provisional_handover_s >= 0 && balls.provisional_handover_s <= 10))
+    return fail("balls.provisional_handover_s", balls.provisional_handover_s, "must be in [0, 10] s (0: off)");
+  if (!(balls.handover_overlap_s >= 0 && balls.handover_overlap_s <= 1))
+    return fail("balls.handover_overlap_s", balls.handover_overlap_s, "must be in [0, 1] s");
   if (!(chips.learn_slide_max_sigma_m_s2 > 0)) return fail("chips.learn_slide_max_sigma_m_s2", chips.learn_slide_max_sigma_m_s2, "must be > 0 m/s^2");
   if (!(chips.soft_min_sightings >= 3)) return fail("chips.soft_min_sightings", chips.soft_min_sightings, "must be >= 3 (the parabola's launch speeds)");
   if (!(chips.filter.measurement_sigma_m > 0)) return fail("chips.filter.measurement_sigma_m", chips.filter.measurement_sigma_m, "must be > 0 m");

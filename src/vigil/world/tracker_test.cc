@@ -414,6 +414,18 @@ TEST(TrackerOptions, InvalidOptionsAreRejectedWithTheirName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("balls.seen_gain = 1.5"), std::string::npos) << e.what();
   }
+  // A NaN overlap would silently switch the quick hand-over off.
+  TrackerOptions h;
+  h.balls.handover_overlap_s = std::numeric_limits<double>::quiet_NaN();
+  std::string why;
+  EXPECT_FALSE(h.IsValid(&why));
+  EXPECT_NE(why.find("balls.handover_overlap_s"), std::string::npos) << why;
+  h.balls.handover_overlap_s = 0.02;
+  h.balls.provisional_handover_s = -1.0;
+  EXPECT_FALSE(h.IsValid(&why));
+  EXPECT_NE(why.find("balls.provisional_handover_s"), std::string::npos) << why;
+  h.balls.provisional_handover_s = 0.0;  // off
+  EXPECT_TRUE(h.IsValid(&why)) << why;
 }
 
 }  // namespace
