@@ -375,7 +375,7 @@ LostFramesRun LostFramesExperiment::run_with(Workspace& ws, double share, std::u
       if (!ws.is_deleted[i] && !f.noise_m.empty()) {
         if (latest_event > noisy_seen) {
           // The first sighting since a kick: its velocity is learnt anew,
-          // from the latest kick on (the trajectory since is known but it).
+          // from the latest kick on (the trajectory since is known, but for it).
           kick_t_s = frames_[static_cast<std::size_t>(latest_event)].event_t_s;
           kick_v_m_s = truth_.balls[frames_[static_cast<std::size_t>(latest_event)].truth_index].v_m_s.head<2>();
           sum_tau2 = 0.0;

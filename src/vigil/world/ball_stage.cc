@@ -291,10 +291,11 @@ void select_primary(StepContext& c) {
   const bool gone = p.miss_streak >= needed ||
                     (p.out_of_view && c.step.t_s - p.t_last_seen_s >= needed * frame_interval_s(c));
   const TimeS vanished_s = ball_vanished_s(d, p, ob);
-  // Among the fresh, one that appeared after the primary itself vanished
-  // comes first, then one that appeared after the ball vanished (while a
-  // provisional primary was seen), then one seen a little earlier, while
-  // the ball was still seen elsewhere (handover_overlap_s).
+  // Among the fresh, best first (demerits 0, 1, 2): one that appeared after
+  // the primary itself was last seen; one first seen within
+  // handover_overlap_s before that (cameras not synchronised); one seen
+  // earlier still, while a provisional primary was seen after the ball
+  // itself had vanished. The previous primary, coming back, ranks first.
   auto qualifies = [&](const BallSlot& r) {
     const bool fresh = r.t_appeared_s >= vanished_s - ob.handover_overlap_s || r.track_id == d.previous_primary_track;
     return fresh && r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
