@@ -195,9 +195,10 @@ TimeS ball_vanished_s(const TrackerData& d, const BallSlot& p, const BallHypothe
 // Frames of the slowest active camera: how long "a few frames" lasts.
 double frame_interval_s(const StepContext& c) {
   double frame_s = 0.0;
+  const std::uint32_t active = c.cameras.active_mask(c.step.t_s);
   for (int cam = 0; cam < kMaxCameras; ++cam) {
     const double f = c.cameras.camera(cam).frame_interval_s;
-    if ((c.cameras.active_mask(c.step.t_s) >> cam & 1u) && f > 0.0) frame_s = std::max(frame_s, f);
+    if ((active >> cam & 1u) && f > 0.0) frame_s = std::max(frame_s, f);
   }
   return frame_s > 0.0 ? frame_s : 1.0 / 60.0;
 }
