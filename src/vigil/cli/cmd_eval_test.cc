@@ -172,7 +172,7 @@ int placements(const nlohmann::json& j) { return j.is_object() ? j.at("placement
 // best-scored one), preferred one first seen after the ball vanished, took
 // a hand-over to a false ball back when that vanished, and counted a
 // candidate moved there by a "kick" as appearing anew, seeds 1-4
-// re-acquired in 0.15 / 0.23 / 0.78 / 0.30 s and scored 119 / 346 / 787 /
+// re-acquired in 0.15 / 0.23 / 0.78 / 0.40 s and scored 119 / 346 / 787 /
 // 219 mm; now 2.7-4.4 mm.
 TEST(EvalCli, ABallPutDownIsTakenUpWithinATenthOfASecondAmongFalseBalls) {
   for (int seed : {1, 2, 3, 4}) {
