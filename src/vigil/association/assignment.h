@@ -15,7 +15,8 @@ struct Pair {
   int observation = -1;
   int track = -1;
   double cost = std::numeric_limits<double>::infinity();
-  bool kick = false;  // explained by a velocity jump, not by the prediction
+  bool kick = false;       // explained by a velocity jump, not by the prediction
+  bool manoeuvre = false;  // by the prediction widened for a manoeuvre only
 };
 
 /// Fixed-capacity list of candidate pairs (no allocation on the hot path).
@@ -24,9 +25,9 @@ class CandidatePairs {
  public:
   void clear() { n_ = 0; }
   /// Returns false (and drops the pair) when full.
-  bool add(int observation, int track, double cost, bool kick = false) {
+  bool add(int observation, int track, double cost, bool kick = false, bool manoeuvre = false) {
     if (n_ >= Capacity) return false;
-    pairs_[n_++] = Pair{observation, track, cost, kick};
+    pairs_[n_++] = Pair{observation, track, cost, kick, manoeuvre};
     return true;
   }
   /// Picks pairs cheapest first; calls take(pair) for each chosen one.

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -138,6 +139,37 @@ TEST(EvalCli, OnVanishB05EvenTheNoisyFloorIsAboveTheThreeMillimetreTarget) {
   EXPECT_GT(noisy, floor);
   EXPECT_LT(noisy, vigil);
   EXPECT_GT(vigil, 0.003);
+}
+
+// vanish_b05 (grSim drops the ball from each camera half the time: 39 % of
+// its frames have no ball) meets the 2 mm median target since the twelfth
+// session: the rolling ball's filter is tight (0.05 m/s^2), and a sighting
+// just outside its gate is a manoeuvre, not a kick, while the ball rolls.
+// Without that gate the tight filter declares kicks on noise: 19 against
+// the capture's 16 (12 passes, 4 passes at robots), and restarts the
+// velocity from a guess each time.
+int kicks_declared(const std::string& output) {
+  const auto at = output.find(" kicks,");
+  if (at == std::string::npos) return -1;
+  auto from = output.rfind(' ', at - 1);
+  return std::atoi(output.c_str() + from + 1);
+}
+TEST(EvalCli, OnVanishB05TheMedianMeetsTheTwoMillimetreTargetAndNoiseIsNoKick) {
+  VIGIL_REQUIRE_SHARED(log, "grsim/vanish_b05.log");
+  const auto dir = testing::temp_dir("eval_vanish_median");
+  const std::string prefix = log.string().substr(0, log.string().size() - 4);
+  testing::Child eval({testing::vigil_binary(), "eval", "--capture", prefix, "--json", (dir / "vb.json").string()});
+  ASSERT_EQ(eval.wait_exit(milliseconds(60000)), 0) << eval.output();
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "vb.json"));
+  EXPECT_LE(j.at("ball_position_without_placements_m").at("median").get<double>(), 0.002);
+  const int kicks = kicks_declared(eval.output());
+  EXPECT_GT(kicks, 0) << eval.output();
+  EXPECT_LE(kicks, 16) << eval.output();
+
+  std::ofstream(dir / "off.yaml") << "balls:\n  manoeuvre_gate: false\n";
+  testing::Child off({testing::vigil_binary(), "eval", "--capture", prefix, "--config", (dir / "off.yaml").string()});
+  ASSERT_EQ(off.wait_exit(milliseconds(60000)), 0) << off.output();
+  EXPECT_GT(kicks_declared(off.output()), 16) << off.output();
 }
 
 // `vigil eval` of a 60 s simulated scenario, as JSON.

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <optional>
 
 namespace vigil {
 
@@ -26,8 +27,12 @@ struct BallFilterOptions {
   /// Unmodelled acceleration (carpet bumps, spin, model error), 1-sigma
   /// over one second. Small: a rolling ball is very predictable, and what
   /// the model does not know (a push, a curve) the manoeuvre re-update and
-  /// the running NIS scale below take up.
-  double accel_sigma_m_s2 = 0.2;
+  /// the running NIS scale below take up. (0.2 until the twelfth session;
+  /// with the manoeuvre gate, BallHypothesesOptions::manoeuvre_gate, 0.05
+  /// averages a rolling ball over more frames: ball median on passes 1.81
+  /// -> 1.44 mm, vanish_b05 2.29 -> 1.93, RMSE 2.53 -> 2.24 and 5.65 ->
+  /// 5.36; long gaps get their own, gap_accel_sigma_m_s2. docs/results.md.)
+  double accel_sigma_m_s2 = 0.05;
   /// ...at this speed and above; slower balls get proportionally less (down
   /// to a tenth), a ball at rest stays put. 0: the same noise at any speed.
   double full_noise_speed_m_s = 3.0;
@@ -39,7 +44,7 @@ struct BallFilterOptions {
   /// model lagging (a push, a curve, a wrong deceleration).
   double max_noise_scale = 25.0;
   /// Manoeuvre re-update: an innovation beyond this NIS (chi-squared, 2
-  /// dof; 9.2 is the 1 % tail) is not believed to be noise. The covariance
+  /// dof; 11.5 is the 0.3 % tail) is not believed to be noise. The covariance
   /// is widened by manoeuvre_accel_sigma_m_s2 over the time since the last
   /// update and the same measurement is applied against it, so a push, a
   /// curve or a hop is followed in the frame it shows instead of after the
@@ -47,10 +52,26 @@ struct BallFilterOptions {
   /// manoeuvre_max_gap_s since the last update): after a longer one the
   /// prediction is uncertain already, and widening it further hands the
   /// velocity to one noisy measurement (measured: it costs the lost-frame
-  /// experiment more than it gains). 0 turns it off.
-  double manoeuvre_nis = 9.2;
+  /// experiment more than it gains). 0 turns it off. (9.2, the 1 % tail,
+  /// until the twelfth session: against the tighter prediction of
+  /// accel_sigma_m_s2 0.05 a noise spike then widened the filter and took
+  /// its velocity 0.7 m/s off, vanish_b05 at 1.43 s.)
+  double manoeuvre_nis = 11.5;
   double manoeuvre_accel_sigma_m_s2 = 4.0;
   double manoeuvre_max_gap_s = 0.04;
+  /// A sighting after a gap of lost frames longer than gap_min_s is gated
+  /// and applied against a prediction widened to this unmodelled
+  /// acceleration over the whole gap (instead of accel_sigma_m_s2): the
+  /// model's small errors (a deceleration off by a little, a slight curve)
+  /// add up over a long gap, and against the tight prediction the ball
+  /// seen again looked kicked, its velocity restarted from a guess. Short
+  /// gaps (vanish_b05's 1-3 frames) keep the tight prediction. (With
+  /// accel_sigma_m_s2 0.05 and without it, 90 % of frames lost on `vigil
+  /// sim passes --seed 7 --duration 20`: 95.8 -> 91.9 % within 100 mm; with
+  /// it 96.4 %. On grSim's passes 88.3 % (accel 0.2) -> 87.2 %.) <=
+  /// accel_sigma_m_s2: off.
+  double gap_accel_sigma_m_s2 = 0.5;
+  double gap_min_s = 0.12;
 };
 
 class BallFilter {
@@ -70,6 +91,16 @@ class BallFilter {
   kalman::Innovation<2> innovation(const Eigen::Vector2d& z_m, double weight,
                                    const BallFilterOptions& o) const;
   void update(const kalman::Innovation<2>& in, const BallFilterOptions& o);
+
+  /// The innovation against the prediction widened as update() widens it
+  /// for a manoeuvre (manoeuvre_accel_sigma_m_s2 over the time since the
+  /// last update), or nothing when update() would not widen it (the
+  /// manoeuvre re-update off, or a gap longer than manoeuvre_max_gap_s).
+  /// A sighting outside the ordinary gate but inside this one is the ball
+  /// turning, braking or jittering more than the model allows, which the
+  /// re-update follows; only one outside both is a kick.
+  std::optional<kalman::Innovation<2>> manoeuvre_innovation(const Eigen::Vector2d& z_m, double weight,
+                                                            const BallFilterOptions& o) const;
 
   /// A kick or a collision: the motion is unknown again. Keeps the position
   /// mean with a wide covariance (the next update takes the measurement),
@@ -104,6 +135,13 @@ class BallFilter {
   Eigen::Vector2d velocity() const { return x_.tail<2>(); }
   const Vec4& state() const { return x_; }
   const Mat4& covariance() const { return P_; }
+  /// The covariance as the next sighting will be gated against it: with
+  /// the widening of a gap of lost frames (gap_accel_sigma_m_s2), which
+  /// P_ takes on only at that sighting. What the world publishes.
+  Mat4 covariance_with_gap(const BallFilterOptions& o) const { return P_ + gap_covariance(o); }
+  /// The extra covariance of the gap since the last update (zero up to
+  /// gap_min_s; ball_filter.cc).
+  Mat4 gap_covariance(const BallFilterOptions& o) const;
   TimeS time() const { return t_; }
   double kick_speed() const { return s_kick_m_s_; }
 
@@ -111,6 +149,7 @@ class BallFilter {
   /// The kick speed a speed estimate above the current one implies
   /// (ball_filter.cc).
   double implied_kick_speed(double speed_m_s) const;
+
   Vec4 x_ = Vec4::Zero();
   Mat4 P_ = Mat4::Identity();
   TimeS t_ = 0.0;

@@ -180,6 +180,87 @@ TEST(BallFilter, UpdateClampsSpeedAndRaisesKickSpeed) {
   EXPECT_NEAR(f.kick_speed(), f.velocity().norm(), 1e-9);
 }
 
+TEST(BallFilter, TheManoeuvreGateIsThePredictionWidenedAsTheReUpdateWidensIt) {
+  // A ball rolling along x at 1 m/s, seen exactly for half a second; then
+  // a sighting 15 mm off its line.
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  for (int k = 1; k <= 30; ++k) {
+    f.predict(k * kDt60, constant_velocity_model(), o);
+    update(f, Eigen::Vector2d(k * kDt60, 0.0), 1.0, o);
+  }
+  f.predict(31 * kDt60, constant_velocity_model(), o);
+  const Eigen::Vector2d z = f.position() + Eigen::Vector2d(0.0, 0.015);
+  const auto plain = f.innovation(z, 1.0, o);
+  const auto wide = f.manoeuvre_innovation(z, 1.0, o);
+  ASSERT_TRUE(wide.has_value());
+  // S grows by the manoeuvre's white acceleration over the frame since the
+  // last update: q dt^3 / 3 on the position.
+  const double q = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
+  EXPECT_NEAR(wide->S(1, 1) - plain.S(1, 1), q * kDt60 * kDt60 * kDt60 / 3.0, 1e-15);
+  EXPECT_NEAR(wide->S(0, 1), plain.S(0, 1), 1e-18);
+  EXPECT_GE(plain.nis, 16.0) << "outside the ordinary gate (balls.gate_chi2)";
+  EXPECT_LT(wide->nis, 16.0) << "inside the widened one";
+  EXPECT_EQ(wide->y, plain.y);
+  EXPECT_LT(wide->nis, plain.nis);
+  // The update widens the same way once the NIS is past manoeuvre_nis: the
+  // position lands where an update against the widened S puts it.
+  ASSERT_GT(plain.nis, o.manoeuvre_nis);
+  BallFilter g = f;
+  g.update(plain, o);
+  const double gain = (f.covariance()(1, 1) + q * kDt60 * kDt60 * kDt60 / 3.0) / wide->S(1, 1);
+  EXPECT_NEAR(g.position().y() - f.position().y(), gain * 0.015, 1e-12);
+
+  // After a gap longer than manoeuvre_max_gap_s, or with the re-update off,
+  // update() does not widen, and neither does the gate.
+  BallFilter late = f;
+  late.predict(31 * kDt60 + o.manoeuvre_max_gap_s, constant_velocity_model(), o);
+  EXPECT_FALSE(late.manoeuvre_innovation(z, 1.0, o).has_value());
+  BallFilterOptions off = o;
+  off.manoeuvre_nis = 0.0;
+  EXPECT_FALSE(f.manoeuvre_innovation(z, 1.0, off).has_value());
+}
+
+TEST(BallFilter, AGapOfLostFramesWidensThePredictionTheNextSightingMeets) {
+  // A ball rolling above full-noise speed (speed factor 1), seen every
+  // frame for half a second, then unseen.
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  const double v = 2.0 * o.full_noise_speed_m_s;
+  for (int k = 1; k <= 30; ++k) {
+    f.predict(k * kDt60, constant_velocity_model(), o);
+    update(f, Eigen::Vector2d(v * k * kDt60, 0.0), 1.0, o);
+  }
+  const double t_seen = 30 * kDt60;
+  const Eigen::Vector2d z(v * (t_seen + 0.2), 0.0);
+  // Up to gap_min_s nothing is added.
+  BallFilter shortgap = f;
+  shortgap.predict(t_seen + 0.5 * o.gap_min_s, constant_velocity_model(), o);
+  EXPECT_EQ(shortgap.gap_covariance(o), Mat4::Zero());
+  // After 0.2 s: the white acceleration of gap_accel_sigma_m_s2 over the
+  // whole gap, less what predict() already put in.
+  ASSERT_LT(o.gap_min_s, 0.2);
+  f.predict(t_seen + 0.2, constant_velocity_model(), o);
+  const double q = o.gap_accel_sigma_m_s2 * o.gap_accel_sigma_m_s2 - o.accel_sigma_m_s2 * o.accel_sigma_m_s2;
+  const Mat4 want = hand_q(std::sqrt(q), 0.2);
+  EXPECT_LT((f.gap_covariance(o) - want).cwiseAbs().maxCoeff(), 1e-15);
+  const auto in = f.innovation(z, 1.0, o);
+  EXPECT_NEAR(in.S(0, 0), f.covariance()(0, 0) + want(0, 0) + 9e-6, 1e-15);
+  EXPECT_LT((f.covariance_with_gap(o) - f.covariance() - want).cwiseAbs().maxCoeff(), 1e-15);
+  // The update takes the widening on, and the next gap starts from zero.
+  update(f, z, 1.0, o);
+  EXPECT_EQ(f.gap_covariance(o), Mat4::Zero());
+  expect_symmetric_psd(f.covariance());
+  // Off when not above the ordinary noise.
+  BallFilterOptions off = o;
+  off.gap_accel_sigma_m_s2 = o.accel_sigma_m_s2;
+  BallFilter g = shortgap;
+  g.predict(t_seen + 0.2, constant_velocity_model(), off);
+  EXPECT_EQ(g.gap_covariance(off), Mat4::Zero());
+}
+
 TEST(BallFilter, RestartVelocityWidensVelocityCovariance) {
   BallFilterOptions o;
   BallFilter f;
@@ -336,12 +417,13 @@ TEST(BallFilter, FilteredRmseWellBelowRawNoiseOnKickedBall) {
 }
 
 TEST(BallFilter, SmallerProcessNoiseFiltersMore) {
-  // accel_sigma 0.1 m/s^2: measured 2.1 mm against 4.2 mm raw.
-  BallFilterOptions o;
-  o.accel_sigma_m_s2 = 0.1;
-  const RmseResult r = kicked_ball_rmse(o);
+  // The default 0.05 m/s^2 against the 0.2 it replaced: measured 1.73 and
+  // 2.14 mm against 4.24 mm raw.
+  BallFilterOptions loose;
+  loose.accel_sigma_m_s2 = 0.2;
+  const RmseResult r = kicked_ball_rmse(BallFilterOptions{});
   EXPECT_LT(r.filtered_m, 0.6 * r.raw_m) << "raw " << r.raw_m << " filtered " << r.filtered_m;
-  EXPECT_LT(r.filtered_m, kicked_ball_rmse(BallFilterOptions{}).filtered_m);
+  EXPECT_LT(r.filtered_m, kicked_ball_rmse(loose).filtered_m);
 }
 
 // --- consistency: NEES over seeded Monte Carlo runs ---------------------------
@@ -432,9 +514,10 @@ TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
     return std::sqrt(f.covariance()(1, 1));  // across the motion
   };
   // (Less than a tenth of the noise; the spread also carries the velocity
-  // uncertainty both tracks converged to: measured 6.7 vs 29.9 mm.)
+  // uncertainty both tracks converged to, and the gap's own widening
+  // (gap_accel_sigma_m_s2): measured 3.3 vs 9.3 mm.)
   const double at_rest = spread_after_gap(0.0), rolling = spread_after_gap(o.full_noise_speed_m_s);
-  EXPECT_LT(at_rest, 0.3 * rolling) << at_rest << " vs " << rolling;
+  EXPECT_LT(at_rest, 0.5 * rolling) << at_rest << " vs " << rolling;
 }
 
 TEST(Kalman, AWidenedUpdateIsTheUpdateAgainstTheWidenedCovariance) {

@@ -366,6 +366,21 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
         pairs.add(i, j, in.nis + std::log(in.S.determinant() / (r2 * r2)));
         continue;
       }
+      // Outside the gate but inside the gate widened for a manoeuvre: the
+      // rolling ball was pushed off its line by more than the model allows
+      // (a wrong slide-to-roll switch, a curve, a noise spike against a
+      // tight prediction), which the filter's manoeuvre re-update follows.
+      // Declared a kick instead, its velocity would restart from a guess.
+      // A ball at rest has no line to leave: a sighting off it is a kick.
+      if (o.balls.manoeuvre_gate && in.nis > o.ball_filter.manoeuvre_nis &&
+          slot.filter.velocity().norm() > o.balls.manoeuvre_gate_min_speed_m_s) {
+        if (const auto wide = slot.filter.manoeuvre_innovation(z.p_F_m, w, o.ball_filter);
+            wide && wide->nis < o.balls.gate_chi2) {
+          const double r2 = o.ball_filter.measurement_sigma_m * o.ball_filter.measurement_sigma_m / w;
+          pairs.add(i, j, wide->nis + std::log(wide->S.determinant() / (r2 * r2)), /*kick=*/false, /*manoeuvre=*/true);
+          continue;
+        }
+      }
       // A candidate (not the primary, which may be young after a start or
       // a loss) seen too rarely to be a ball yet (a false ball's
       // sighting) has no motion to be kicked out of: a sighting far from it
@@ -437,6 +452,9 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
       start_chip_watch(c.chip, slot);  // the new motion may be a chip
     } else {
       slot.filter.update(slot.filter.innovation(z.p_F_m, w, o.ball_filter), o.ball_filter);
+      // The new motion may be a chip seen projected (a chip off a rolling
+      // ball leaves its line as little as a manoeuvre at first).
+      if (p.manoeuvre) start_chip_watch(c.chip, slot);
     }
     slot.seen_this_step = true;
     watch_for_chip(c.chip, slot, p.observation);

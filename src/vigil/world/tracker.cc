@@ -343,7 +343,7 @@ void Tracker::state_at(TimeS t, WorldState& out) const {
     }
     b.p_F_m << x.head<2>(), options_.contact.ball_radius_m;
     b.v_F_m_s << x.tail<2>(), 0.0;
-    b.covariance = s.filter.covariance();
+    b.covariance = s.filter.covariance_with_gap(options_.ball_filter);
     const KickWatch& k = data_.kick_watch;
     if (k.active && k.track_id == s.track_id && k.p_chip > 0.0 && !b.dribbled) {
       // Not yet told a chip from a kick along the floor: the mixture of

@@ -13,6 +13,9 @@ bool TrackerOptions::IsValid(std::string* error) const {
   };
   if (!(ball_filter.measurement_sigma_m > 0)) return fail("ball_filter.measurement_sigma_m", ball_filter.measurement_sigma_m, "must be > 0");
   if (!(ball_filter.accel_sigma_m_s2 > 0)) return fail("ball_filter.accel_sigma_m_s2", ball_filter.accel_sigma_m_s2, "must be > 0");
+  if (!(balls.manoeuvre_gate_min_speed_m_s >= 0)) return fail("balls.manoeuvre_gate_min_speed_m_s", balls.manoeuvre_gate_min_speed_m_s, "must be >= 0");
+  if (!(ball_filter.gap_accel_sigma_m_s2 >= 0)) return fail("ball_filter.gap_accel_sigma_m_s2", ball_filter.gap_accel_sigma_m_s2, "must be >= 0");
+  if (!(ball_filter.gap_min_s >= 0)) return fail("ball_filter.gap_min_s", ball_filter.gap_min_s, "must be >= 0");
   if (!(ball_filter.manoeuvre_nis >= 0)) return fail("ball_filter.manoeuvre_nis", ball_filter.manoeuvre_nis, "must be >= 0 (0: off)");
   if (!(ball_filter.manoeuvre_accel_sigma_m_s2 >= 0)) return fail("ball_filter.manoeuvre_accel_sigma_m_s2", ball_filter.manoeuvre_accel_sigma_m_s2, "must be >= 0");
   if (!(ball_filter.manoeuvre_max_gap_s >= 0)) return fail("ball_filter.manoeuvre_max_gap_s", ball_filter.manoeuvre_max_gap_s, "must be >= 0 s");

@@ -46,6 +46,18 @@ struct BallHypothesesOptions {
   /// A ball seen within reach of a hypothesis but outside the gate was kicked
   /// or bounced: reach = max_speed * time since last seen + this margin.
   double kick_reach_margin_m = 0.05;
+  /// A sighting outside the gate of a ball rolling faster than
+  /// manoeuvre_gate_min_speed_m_s, but inside the gate of its prediction
+  /// widened as the filter's manoeuvre re-update widens it
+  /// (BallFilter::manoeuvre_innovation), is the ball off its line by more
+  /// than the model allows, not a kick: the re-update follows it and the
+  /// velocity is kept. Without it a tight filter (ball_filter.accel_sigma
+  /// 0.05) declared kicks on noise and on a wrong slide-to-roll switch and
+  /// restarted the velocity from a guess: vanish_b05 5.83 -> 5.36 mm,
+  /// chips_noproj 2.74 -> 2.68 (with the chip watch it starts, chips_proj
+  /// 18.77 -> 18.33).
+  bool manoeuvre_gate = true;
+  double manoeuvre_gate_min_speed_m_s = 0.3;
   /// Speed assumed for a kick seen only after a gap of lost frames, within
   /// what the distance moved allows (SSL passes: 1-6.5 m/s).
   double typical_kick_speed_m_s = 3.0;
@@ -241,6 +253,8 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("ball_filter.manoeuvre_nis", o.ball_filter.manoeuvre_nis);
   v("ball_filter.manoeuvre_accel_sigma_m_s2", o.ball_filter.manoeuvre_accel_sigma_m_s2);
   v("ball_filter.manoeuvre_max_gap_s", o.ball_filter.manoeuvre_max_gap_s);
+  v("ball_filter.gap_accel_sigma_m_s2", o.ball_filter.gap_accel_sigma_m_s2);
+  v("ball_filter.gap_min_s", o.ball_filter.gap_min_s);
   v("chips.enabled", o.chips.enabled);
   v("chips.watch_s", o.chips.watch_s);
   v("chips.reported_lift_m", o.chips.reported_lift_m);
@@ -304,6 +318,8 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("balls.handover_min_score", o.balls.handover_min_score);
   v("balls.gate_chi2", o.balls.gate_chi2);
   v("balls.kick_reach_margin_m", o.balls.kick_reach_margin_m);
+  v("balls.manoeuvre_gate", o.balls.manoeuvre_gate);
+  v("balls.manoeuvre_gate_min_speed_m_s", o.balls.manoeuvre_gate_min_speed_m_s);
   v("balls.typical_kick_speed_m_s", o.balls.typical_kick_speed_m_s);
   v("balls.max_unseen_s", o.balls.max_unseen_s);
   v("balls.candidate_max_unseen_s", o.balls.candidate_max_unseen_s);

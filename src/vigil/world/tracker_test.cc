@@ -426,6 +426,18 @@ TEST(TrackerOptions, InvalidOptionsAreRejectedWithTheirName) {
   EXPECT_NE(why.find("balls.provisional_handover_s"), std::string::npos) << why;
   h.balls.provisional_handover_s = 0.0;  // off
   EXPECT_TRUE(h.IsValid(&why)) << why;
+  TrackerOptions g;
+  g.ball_filter.gap_min_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(g.IsValid(&why));
+  EXPECT_NE(why.find("ball_filter.gap_min_s"), std::string::npos) << why;
+  g.ball_filter.gap_min_s = 0.12;
+  g.ball_filter.gap_accel_sigma_m_s2 = -0.5;
+  EXPECT_FALSE(g.IsValid(&why));
+  EXPECT_NE(why.find("ball_filter.gap_accel_sigma_m_s2"), std::string::npos) << why;
+  g.ball_filter.gap_accel_sigma_m_s2 = 0.0;  // off
+  g.balls.manoeuvre_gate_min_speed_m_s = -1.0;
+  EXPECT_FALSE(g.IsValid(&why));
+  EXPECT_NE(why.find("balls.manoeuvre_gate_min_speed_m_s"), std::string::npos) << why;
 }
 
 }  // namespace
