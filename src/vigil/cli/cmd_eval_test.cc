@@ -250,6 +250,20 @@ TEST(EvalCli, ABallGoneOutOfViewIsHandedOverWhenPutBack) {
   EXPECT_LT(rmse_without_placements(j), 0.010);
 }
 
+// false-balls seed 11 at 55.83 s: the ball, rolling mid-field, is hidden
+// for 0.67 s (and kicked meanwhile) while false balls come and go. One
+// first seen 0.37 s after it vanished, 6.7 m away, took over: the ball
+// could not have rolled there (8 m/s at most). A rival beyond that reach
+// is no heir of a ball that vanished in play for 1 s
+// (balls.unreachable_handover_s): 478 -> 206 mm without placements, the
+// rest of the scenario's 12 seeds unchanged.
+TEST(EvalCli, AFalseBallBeyondReachDoesNotTakeOverABallHiddenInPlay) {
+  const double by_default = rmse_without_placements(eval_scenario("false-balls", 11));
+  const double off = rmse_without_placements(eval_scenario("false-balls", 11, "balls:\n  unreachable_handover_s: 0\n"));
+  EXPECT_LT(by_default, 0.25);
+  EXPECT_GT(off, 0.4);
+}
+
 TEST(EvalCli, UnknownScenarioIsNamed) {
   testing::Child c({testing::vigil_binary(), "eval", "--scenario", "no-such-thing"});
   EXPECT_EQ(c.wait_exit(milliseconds(20000)), 1);

@@ -61,18 +61,23 @@ kalman::Mat<2> measurement_noise(double weight, const BallFilterOptions& o) {
 // over the whole time since the last update, on top of what predict() added.
 // Not kept in P_ by predict(): the gap is only known to be one when the next
 // sighting comes, and a ball seen again is updated against it (update()).
+bool BallFilter::in_gap(const BallFilterOptions& o) const {
+  return o.gap_accel_sigma_m_s2 > o.accel_sigma_m_s2 && t_ - t_updated_ > o.gap_min_s;
+}
+
 BallFilter::Mat4 BallFilter::gap_covariance(const BallFilterOptions& o) const {
-  const double tau = t_ - t_updated_;
-  if (o.gap_accel_sigma_m_s2 <= o.accel_sigma_m_s2 || tau <= o.gap_min_s) return Mat4::Zero();
+  if (!in_gap(o)) return Mat4::Zero();
   const double speed_factor =
       o.full_noise_speed_m_s > 0.0 ? std::clamp(x_.tail<2>().norm() / o.full_noise_speed_m_s, 0.1, 1.0) : 1.0;
   const double q = (o.gap_accel_sigma_m_s2 * o.gap_accel_sigma_m_s2 - o.accel_sigma_m_s2 * o.accel_sigma_m_s2) *
                    speed_factor * speed_factor;
-  return kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), tau);
+  return kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), t_ - t_updated_);
 }
 
+// (Called for every sighting and hypothesis: outside a gap, P_ as it is.)
 kalman::Innovation<2> BallFilter::innovation(const Eigen::Vector2d& z_m, double weight,
                                              const BallFilterOptions& o) const {
+  if (!in_gap(o)) return kalman::innovation_of_head<4, 2>(z_m - x_.head<2>(), P_, measurement_noise(weight, o));
   return kalman::innovation_of_head<4, 2>(z_m - x_.head<2>(), P_ + gap_covariance(o), measurement_noise(weight, o));
 }
 
@@ -80,14 +85,16 @@ std::optional<kalman::Innovation<2>> BallFilter::manoeuvre_innovation(const Eige
                                                                       const BallFilterOptions& o) const {
   const double since_update = t_ - t_updated_;
   if (o.manoeuvre_nis <= 0.0 || since_update <= 0.0 || since_update > o.manoeuvre_max_gap_s) return std::nullopt;
+  // Only the position block enters the innovation.
   const double q = o.manoeuvre_accel_sigma_m_s2 * o.manoeuvre_accel_sigma_m_s2;
-  const Mat4 P_wide = P_ + gap_covariance(o) + kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), since_update);
-  return kalman::innovation_of_head<4, 2>(z_m - x_.head<2>(), P_wide, measurement_noise(weight, o));
+  const kalman::Mat<2> P_wide = (P_ + gap_covariance(o)).topLeftCorner<2, 2>() +
+                                (q * since_update * since_update * since_update / 3.0) * kalman::Mat<2>::Identity();
+  return kalman::innovation_of_head<2, 2>(z_m - x_.head<2>(), P_wide, measurement_noise(weight, o));
 }
 
 void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions& o) {
   nis_.add(in.nis);
-  P_ += gap_covariance(o);  // in is against it (innovation())
+  if (in_gap(o)) P_ += gap_covariance(o);  // in is against it (innovation())
   const double since_update = t_ - t_updated_;
   if (o.manoeuvre_nis > 0.0 && in.nis > o.manoeuvre_nis && since_update > 0.0 &&
       since_update <= o.manoeuvre_max_gap_s) {

@@ -142,6 +142,8 @@ class BallFilter {
   /// The extra covariance of the gap since the last update (zero up to
   /// gap_min_s; ball_filter.cc).
   Mat4 gap_covariance(const BallFilterOptions& o) const;
+  /// Whether the time since the last update is a gap (gap_min_s).
+  bool in_gap(const BallFilterOptions& o) const;
   TimeS time() const { return t_; }
   double kick_speed() const { return s_kick_m_s_; }
 

@@ -297,8 +297,19 @@ void select_primary(StepContext& c) {
   // handover_overlap_s before that (cameras not synchronised); one seen
   // earlier still, while a provisional primary was seen after the ball
   // itself had vanished. The previous primary, coming back, ranks first.
+  // A ball that vanished in play may come back anywhere it can have
+  // rolled to since; one seen farther is another ball (a false one) until
+  // the primary has been unseen for unreachable_handover_s. (Not for a
+  // provisional primary: where it vanished says nothing of the ball.)
+  const double unseen_s = c.step.t_s - p.t_last_seen_s;
+  const bool in_play = ob.unreachable_handover_s > 0.0 && unseen_s < ob.unreachable_handover_s && !p.out_of_view &&
+                       vanished_s >= p.t_last_seen_s && inside_field_lines(d.walls, p.p_last_seen_m, ob.in_play_margin_m);
   auto qualifies = [&](const BallSlot& r) {
-    const bool fresh = r.t_appeared_s >= vanished_s - ob.handover_overlap_s || r.track_id == d.previous_primary_track;
+    const bool back = r.track_id == d.previous_primary_track;
+    const bool fresh = r.t_appeared_s >= vanished_s - ob.handover_overlap_s || back;
+    if (in_play && !back &&
+        (r.filter.position() - p.p_last_seen_m).norm() > c.o.kick_reach_m(unseen_s) + ob.unreachable_margin_m)
+      return false;
     return fresh && r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
   };
   auto demerits = [&](const BallSlot& r) {

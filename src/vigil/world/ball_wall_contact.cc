@@ -26,6 +26,7 @@ FieldWalls walls_from_geometry(const FieldGeometry& g, const FieldWalls& learned
   w.half_length_m = 0.5 * g.field_length_m;
   w.goal_half_width_m = 0.5 * g.goal_width_m;
   const double half_width = 0.5 * g.field_width_m;
+  w.half_width_m = half_width;
   const double b = g.boundary_width_m;
   w.walls[0] = {0, +1.0, false, w.half_length_m + b};
   w.walls[1] = {0, -1.0, false, w.half_length_m + b};

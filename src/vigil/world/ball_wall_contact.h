@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <optional>
 
 namespace vigil {
@@ -75,6 +76,7 @@ struct FieldWalls {
   };
   std::array<Wall, 6> walls{};
   double half_length_m = 6.0;
+  double half_width_m = 4.5;  // the field lines (the walls stand a boundary beyond)
   double goal_half_width_m = 0.9;
   bool initialised = false;
 };
@@ -88,6 +90,13 @@ FieldWalls walls_from_geometry(const FieldGeometry& g, const FieldWalls& learned
 /// than kMaxWallOffset_m beyond where the geometry puts a wall is outside
 /// it (flew over it, or was carried) and says nothing of it.
 void note_ball_seen(FieldWalls& w, const Eigen::Vector2d& p_m, double ball_radius_m);
+
+/// Whether p lies inside the field lines by at least margin_m (false
+/// before any geometry).
+inline bool inside_field_lines(const FieldWalls& w, const Eigen::Vector2d& p_m, double margin_m) {
+  return w.initialised && std::abs(p_m.x()) <= w.half_length_m - margin_m &&
+         std::abs(p_m.y()) <= w.half_width_m - margin_m;
+}
 
 /// Which wall stops a ball at p moving along axis `axis` towards `side`
 /// (a goal's back within the goal's width, else the side wall), or -1.

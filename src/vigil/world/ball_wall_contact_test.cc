@@ -32,6 +32,16 @@ WallOptions options() {
 
 void make_known(FieldWalls& w, int k) { w.walls[k].state = WallState::kKnown; }
 
+TEST(FieldWalls, TellWhetherAPointIsInsideTheFieldLines) {
+  const FieldWalls w = division_a();
+  EXPECT_DOUBLE_EQ(w.half_width_m, 4.5);
+  EXPECT_TRUE(inside_field_lines(w, Eigen::Vector2d(5.69, -4.19), 0.3));
+  EXPECT_FALSE(inside_field_lines(w, Eigen::Vector2d(5.71, 0.0), 0.3));   // 0.29 m inside the goal line
+  EXPECT_FALSE(inside_field_lines(w, Eigen::Vector2d(0.0, -4.21), 0.3));  // 0.29 m inside the touch line
+  EXPECT_TRUE(inside_field_lines(w, Eigen::Vector2d(-6.0, 4.5), 0.0));
+  EXPECT_FALSE(inside_field_lines(FieldWalls{}, Eigen::Vector2d::Zero(), 0.0)) << "no geometry yet";
+}
+
 TEST(FieldWalls, StandWhereTheGeometryPutsThem) {
   const FieldWalls w = division_a();
   EXPECT_DOUBLE_EQ(w.walls[0].face_m, 6.3);

@@ -26,6 +26,10 @@ bool TrackerOptions::IsValid(std::string* error) const {
   if (!(balls.gate_chi2 > 0)) return fail("balls.gate_chi2", balls.gate_chi2, "must be > 0");
   if (!(balls.provisional_handover_s >= 0 && balls.provisional_handover_s <= 10))
     return fail("balls.provisional_handover_s", balls.provisional_handover_s, "must be in [0, 10] s (0: off)");
+  if (!(balls.unreachable_handover_s >= 0 && balls.unreachable_handover_s <= 10))
+    return fail("balls.unreachable_handover_s", balls.unreachable_handover_s, "must be in [0, 10] s (0: off)");
+  if (!(balls.in_play_margin_m >= 0)) return fail("balls.in_play_margin_m", balls.in_play_margin_m, "must be >= 0");
+  if (!(balls.unreachable_margin_m >= 0)) return fail("balls.unreachable_margin_m", balls.unreachable_margin_m, "must be >= 0");
   if (!(balls.handover_overlap_s >= 0 && balls.handover_overlap_s <= 1))
     return fail("balls.handover_overlap_s", balls.handover_overlap_s, "must be in [0, 1] s");
   if (!(chips.learn_slide_max_sigma_m_s2 > 0)) return fail("chips.learn_slide_max_sigma_m_s2", chips.learn_slide_max_sigma_m_s2, "must be > 0 m/s^2");

@@ -42,6 +42,18 @@ struct BallHypothesesOptions {
   /// still counts as appearing after it vanished (cameras that are not
   /// synchronised).
   double handover_overlap_s = 0.02;
+  /// A primary that vanished in play (inside the field lines by at least
+  /// in_play_margin_m, and in some camera's view) was hidden or lost
+  /// mid-play, not taken away to be placed: the referee places a ball
+  /// that left the field. A rival it could not have reached since its
+  /// last sighting (farther than the kick reach, max_speed times the time
+  /// unseen, plus unreachable_margin_m: the filtered last sighting of a
+  /// ball kicked just then lags the ball) is then no heir, until the
+  /// primary has been unseen for unreachable_handover_s (a ball picked up
+  /// by hand in play). 0: off.
+  double unreachable_handover_s = 1.0;
+  double in_play_margin_m = 0.3;
+  double unreachable_margin_m = 1.0;
   double gate_chi2 = 16.0;          // NIS gate for a normal update: chi-squared, 2 dof, p = 0.9997
   /// A ball seen within reach of a hypothesis but outside the gate was kicked
   /// or bounced: reach = max_speed * time since last seen + this margin.
@@ -315,6 +327,9 @@ void visit_options(TrackerOptions& o, Visitor&& v) {
   v("balls.handover_miss_streak", o.balls.handover_miss_streak);
   v("balls.provisional_handover_s", o.balls.provisional_handover_s);
   v("balls.handover_overlap_s", o.balls.handover_overlap_s);
+  v("balls.unreachable_handover_s", o.balls.unreachable_handover_s);
+  v("balls.in_play_margin_m", o.balls.in_play_margin_m);
+  v("balls.unreachable_margin_m", o.balls.unreachable_margin_m);
   v("balls.handover_min_score", o.balls.handover_min_score);
   v("balls.gate_chi2", o.balls.gate_chi2);
   v("balls.kick_reach_margin_m", o.balls.kick_reach_margin_m);

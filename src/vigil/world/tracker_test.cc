@@ -438,6 +438,12 @@ TEST(TrackerOptions, InvalidOptionsAreRejectedWithTheirName) {
   g.balls.manoeuvre_gate_min_speed_m_s = -1.0;
   EXPECT_FALSE(g.IsValid(&why));
   EXPECT_NE(why.find("balls.manoeuvre_gate_min_speed_m_s"), std::string::npos) << why;
+  g.balls.manoeuvre_gate_min_speed_m_s = 0.3;
+  g.balls.unreachable_handover_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(g.IsValid(&why));
+  EXPECT_NE(why.find("balls.unreachable_handover_s"), std::string::npos) << why;
+  g.balls.unreachable_handover_s = 0.0;  // off
+  EXPECT_TRUE(g.IsValid(&why)) << why;
 }
 
 }  // namespace
