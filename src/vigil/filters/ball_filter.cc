@@ -13,7 +13,7 @@ void BallFilter::init(const Eigen::Vector2d& z_m, TimeS t, const BallFilterOptio
   const double sv = o.init_velocity_sigma_m_s;
   P_.diagonal() << sp * sp, sp * sp, sv * sv, sv * sv;
   t_ = t;
-  t_updated_ = t;
+  t_updated_ = t_gap_from_ = t;
   s_kick_m_s_ = 0.0;
   t_kick_ = t;
   acc_slide_m_s2_ = 0.0;
@@ -58,20 +58,28 @@ kalman::Mat<2> measurement_noise(double weight, const BallFilterOptions& o) {
 
 // Over a gap of lost frames the prediction is widened to the gap's
 // unmodelled acceleration (BallFilterOptions::gap_accel_sigma_m_s2), white
-// over the whole time since the last update, on top of what predict() added.
-// Not kept in P_ by predict(): the gap is only known to be one when the next
-// sighting comes, and a ball seen again is updated against it (update()).
+// over the whole time since the motion was last known (t_gap_from_: the
+// last update, or a restart of the motion by a kick, a bounce, dribbling or
+// a take-over), on top of what predict() added. Not kept in P_ by
+// predict(): the gap is only known to be one when the next sighting comes,
+// and a ball seen again is updated against it (update()). It steps in at
+// gap_min_s: up to there the tight prediction stands (vanish_b05's gaps of
+// 1-3 frames), and the published covariance (covariance_with_gap) jumps
+// there by the term's size then (about 12 mm at full speed). Scaled by
+// speed like predict()'s noise but without its floor: a ball at rest has
+// no model to drift from, and hidden for seconds under a robot it keeps a
+// gate that a kick out of rest fails.
 bool BallFilter::in_gap(const BallFilterOptions& o) const {
-  return o.gap_accel_sigma_m_s2 > o.accel_sigma_m_s2 && t_ - t_updated_ > o.gap_min_s;
+  return o.gap_accel_sigma_m_s2 > o.accel_sigma_m_s2 && t_ - t_gap_from_ > o.gap_min_s;
 }
 
 BallFilter::Mat4 BallFilter::gap_covariance(const BallFilterOptions& o) const {
   if (!in_gap(o)) return Mat4::Zero();
   const double speed_factor =
-      o.full_noise_speed_m_s > 0.0 ? std::clamp(x_.tail<2>().norm() / o.full_noise_speed_m_s, 0.1, 1.0) : 1.0;
+      o.full_noise_speed_m_s > 0.0 ? std::min(x_.tail<2>().norm() / o.full_noise_speed_m_s, 1.0) : 1.0;
   const double q = (o.gap_accel_sigma_m_s2 * o.gap_accel_sigma_m_s2 - o.accel_sigma_m_s2 * o.accel_sigma_m_s2) *
                    speed_factor * speed_factor;
-  return kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), t_ - t_updated_);
+  return kalman::white_acceleration_q_cv<2>(kalman::Vec<2>(q, q), t_ - t_gap_from_);
 }
 
 // (Called for every sighting and hypothesis: outside a gap, P_ as it is.)
@@ -108,7 +116,7 @@ void BallFilter::update(const kalman::Innovation<2>& in, const BallFilterOptions
   } else {
     kalman::apply_update_of_head<4, 2>(x_, P_, in);
   }
-  t_updated_ = t_;
+  t_updated_ = t_gap_from_ = t_;
   const double s = x_.tail<2>().norm();
   if (s > o.max_speed_m_s) x_.tail<2>() *= o.max_speed_m_s / s;
   // A speed above the kick speed (the estimate still converging after a
@@ -143,14 +151,14 @@ void BallFilter::restart_velocity(const Eigen::Vector2d& v_guess_m_s, const Ball
   P_.block<2, 2>(2, 2) = sv * sv * Eigen::Matrix2d::Identity();
   nis_ = {};
   s_kick_m_s_ = v_guess_m_s.norm();
-  t_kick_ = t_;
+  t_kick_ = t_gap_from_ = t_;
 }
 
 void BallFilter::take_over(const Vec4& x, const Mat4& P, TimeS t, double kick_speed_m_s) {
   x_ = x;
   P_ = 0.5 * (P + P.transpose());
   t_ = t;
-  t_updated_ = t;
+  t_updated_ = t_gap_from_ = t;
   s_kick_m_s_ = kick_speed_m_s;
   t_kick_ = t;
   nis_ = {};
@@ -162,7 +170,7 @@ void BallFilter::set_motion(const Eigen::Vector2d& p_m, const Eigen::Vector2d& v
   P_.block<2, 2>(0, 0) += extra_pos_sigma_m * extra_pos_sigma_m * Eigen::Matrix2d::Identity();
   P_.block<2, 2>(2, 2) += extra_vel_sigma_m_s * extra_vel_sigma_m_s * Eigen::Matrix2d::Identity();
   s_kick_m_s_ = v_m_s.norm();
-  t_kick_ = t_;
+  t_kick_ = t_gap_from_ = t_;
 }
 
 }  // namespace vigil

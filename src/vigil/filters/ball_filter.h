@@ -30,7 +30,7 @@ struct BallFilterOptions {
   /// the running NIS scale below take up. (0.2 until the twelfth session;
   /// with the manoeuvre gate, BallHypothesesOptions::manoeuvre_gate, 0.05
   /// averages a rolling ball over more frames: ball median on passes 1.81
-  /// -> 1.44 mm, vanish_b05 2.29 -> 1.93, RMSE 2.53 -> 2.24 and 5.65 ->
+  /// -> 1.44 mm, vanish_b05 2.29 -> 1.97, RMSE 2.53 -> 2.24 and 5.65 ->
   /// 5.36; long gaps get their own, gap_accel_sigma_m_s2. docs/results.md.)
   double accel_sigma_m_s2 = 0.05;
   /// ...at this speed and above; slower balls get proportionally less (down
@@ -65,11 +65,12 @@ struct BallFilterOptions {
   /// model's small errors (a deceleration off by a little, a slight curve)
   /// add up over a long gap, and against the tight prediction the ball
   /// seen again looked kicked, its velocity restarted from a guess. Short
-  /// gaps (vanish_b05's 1-3 frames) keep the tight prediction. (With
-  /// accel_sigma_m_s2 0.05 and without it, 90 % of frames lost on `vigil
-  /// sim passes --seed 7 --duration 20`: 95.8 -> 91.9 % within 100 mm; with
-  /// it 96.4 %. On grSim's passes 88.3 % (accel 0.2) -> 87.2 %.) <=
-  /// accel_sigma_m_s2: off.
+  /// gaps (vanish_b05's 1-3 frames) keep the tight prediction. The gap
+  /// runs from the last update or restart of the motion, and is scaled by
+  /// speed (nothing at rest). (With accel_sigma_m_s2 0.05 and without it,
+  /// 90 % of frames lost on `vigil sim passes --seed 7 --duration 20`: 95.8
+  /// % within 100 mm at accel 0.2 -> 91.9 %; with it 95.8 %. On grSim's
+  /// passes 88.3 -> 88.6 %.) <= accel_sigma_m_s2: off.
   double gap_accel_sigma_m_s2 = 0.5;
   double gap_min_s = 0.12;
 };
@@ -139,10 +140,10 @@ class BallFilter {
   /// the widening of a gap of lost frames (gap_accel_sigma_m_s2), which
   /// P_ takes on only at that sighting. What the world publishes.
   Mat4 covariance_with_gap(const BallFilterOptions& o) const { return P_ + gap_covariance(o); }
-  /// The extra covariance of the gap since the last update (zero up to
-  /// gap_min_s; ball_filter.cc).
+  /// The extra covariance of the gap since the motion was last known (the
+  /// last update, or a restart of it; zero up to gap_min_s; ball_filter.cc).
   Mat4 gap_covariance(const BallFilterOptions& o) const;
-  /// Whether the time since the last update is a gap (gap_min_s).
+  /// Whether the time since the motion was last known is a gap (gap_min_s).
   bool in_gap(const BallFilterOptions& o) const;
   TimeS time() const { return t_; }
   double kick_speed() const { return s_kick_m_s_; }
@@ -157,6 +158,7 @@ class BallFilter {
   TimeS t_ = 0.0;
   double s_kick_m_s_ = 0.0;  // speed at the last kick: decides slide vs roll
   TimeS t_updated_ = 0.0;    // time of the last update (manoeuvre re-update)
+  TimeS t_gap_from_ = 0.0;   // since when the motion is unknown but for the model (gap_covariance)
   TimeS t_kick_ = 0.0;       // when the slide from s_kick_m_s_ started
   double acc_slide_m_s2_ = 0.0, k_switch_ = 1.0;  // the model of the last predict
   kalman::NisMonitor nis_;

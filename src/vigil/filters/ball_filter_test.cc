@@ -497,11 +497,12 @@ namespace vigil {
 namespace {
 
 TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
-  // Speed-dependent process noise: over half a second unseen, a ball at rest
-  // grows a tenth of the position spread a ball rolling at 1 m/s does.
+  // Speed-dependent process noise: unseen for a while, a ball at rest grows
+  // a fraction of the spread a rolling ball does, in the covariance the
+  // next sighting is gated against (with the gap's widening).
   BallFilterOptions o;
   const BallModelStraightTwoPhase model{};
-  auto spread_after_gap = [&](double speed) {
+  auto spread_after_gap = [&](double speed, double gap_s) {
     BallFilter f;
     f.init(Eigen::Vector2d::Zero(), 0.0, o);
     f.restart_velocity(Eigen::Vector2d(speed, 0.0), o);
@@ -510,14 +511,39 @@ TEST(BallFilter, ABallAtRestKeepsATightCovarianceSoAKickFailsTheGate) {
       const Eigen::Vector2d z = f.position();
       f.update(f.innovation(z, 1.0, o), o);
     }
-    f.predict(30 / 60.0 + 0.5, model, o);
-    return std::sqrt(f.covariance()(1, 1));  // across the motion
+    f.predict(30 / 60.0 + gap_s, model, o);
+    return std::sqrt(f.covariance_with_gap(o)(1, 1));  // across the motion
   };
-  // (Less than a tenth of the noise; the spread also carries the velocity
-  // uncertainty both tracks converged to, and the gap's own widening
-  // (gap_accel_sigma_m_s2): measured 3.3 vs 9.3 mm.)
-  const double at_rest = spread_after_gap(0.0), rolling = spread_after_gap(o.full_noise_speed_m_s);
-  EXPECT_LT(at_rest, 0.5 * rolling) << at_rest << " vs " << rolling;
+  // (The spread also carries the velocity uncertainty both tracks converged
+  // to: measured 3.3 vs 60 mm after 0.5 s, 20 vs 553 mm after 3 s, as long
+  // as a primary hidden under a robot may stay unseen.)
+  for (double gap_s : {0.5, 3.0}) {
+    const double at_rest = spread_after_gap(0.0, gap_s), rolling = spread_after_gap(o.full_noise_speed_m_s, gap_s);
+    EXPECT_LT(at_rest, 0.3 * rolling) << gap_s << " s: " << at_rest << " vs " << rolling;
+    EXPECT_LT(at_rest, 0.025) << gap_s << " s";
+  }
+}
+
+TEST(BallFilter, AKickSeenAfterAGapKeepsItsGuessedVelocity) {
+  // A ball at rest, then unseen for half a second and seen 1.5 m away: the
+  // kick path restarts the velocity at its guess, and the update that takes
+  // the sighting moves the position only (the restart's covariance has no
+  // cross term; a gap widening counted from the old sighting would add one,
+  // and hand the velocity the whole jump).
+  BallFilterOptions o;
+  BallFilter f;
+  f.init(Eigen::Vector2d::Zero(), 0.0, o);
+  for (int k = 1; k <= 30; ++k) {
+    f.predict(k * kDt60, constant_velocity_model(), o);
+    update(f, Eigen::Vector2d::Zero(), 1.0, o);
+  }
+  f.predict(30 * kDt60 + 0.5, constant_velocity_model(), o);
+  const Eigen::Vector2d v_guess(3.0, 0.0);
+  f.restart_velocity(v_guess, o);
+  EXPECT_EQ(f.gap_covariance(o), Mat4::Zero());
+  update(f, Eigen::Vector2d(1.5, 0.0), 1.0, o);
+  EXPECT_NEAR(f.velocity().x(), v_guess.x(), 1e-9);
+  EXPECT_NEAR(f.position().x(), 1.5, 0.01);
 }
 
 TEST(Kalman, AWidenedUpdateIsTheUpdateAgainstTheWidenedCovariance) {

@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -589,6 +590,27 @@ ChipDecision detect_chip(std::span<const GroundSighting> s, const ChipFitOptions
     d.flat = rolling ? fit_rolling(s, t_first, *rolling, fit_options) : fit_flat(s, t_first, fit_options);
   d.chip = d.flat.ok && d.flat.chi2 - d.ballistic.chi2 >= o.min_chi2_gain;
   return d;
+}
+
+ChipDecision DetectChipMemo::operator()(std::span<const GroundSighting> sightings, const ChipFitOptions& fit,
+                                        const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling) {
+  ++calls_;
+  for (const Entry& e : entries_) {
+    if (!e.used || e.sightings.size() != sightings.size() || !(e.fit == fit) || !(e.o == o)) continue;
+    if (e.rolling.has_value() != (rolling != nullptr) || (rolling && !(*e.rolling == *rolling))) continue;
+    if (!std::equal(sightings.begin(), sightings.end(), e.sightings.begin())) continue;
+    ++hits_;
+    return e.decision;
+  }
+  Entry& e = entries_[next_];
+  next_ = (next_ + 1) % kEntries;
+  e.sightings.assign(sightings.begin(), sightings.end());
+  e.fit = fit;
+  e.o = o;
+  e.rolling = rolling ? std::optional<BallModelStraightTwoPhase>(*rolling) : std::nullopt;
+  e.decision = detect_chip(sightings, fit, o, rolling);
+  e.used = true;
+  return e.decision;
 }
 
 }  // namespace vigil

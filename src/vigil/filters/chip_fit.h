@@ -30,9 +30,12 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <span>
+#include <vector>
 
 namespace vigil {
 
@@ -42,6 +45,7 @@ struct GroundSighting {
   TimeS t_s = 0.0;
   Eigen::Vector2d g_F_m = Eigen::Vector2d::Zero();
   Eigen::Vector3d p_FC_m = Eigen::Vector3d::Zero();
+  bool operator==(const GroundSighting&) const = default;
 };
 
 /// The earliest and latest time of some sightings (not necessarily in
@@ -60,6 +64,7 @@ struct LaunchPoint {
   Eigen::Vector2d p_F_m = Eigen::Vector2d::Zero();
   double sigma_xy_m = 0.05;  // the kick comes up to a frame after: ~6 m/s x 1/60 s / 2
   double sigma_z_m = 0.03;
+  bool operator==(const LaunchPoint&) const = default;
 };
 
 struct ChipFitOptions {
@@ -88,6 +93,7 @@ struct ChipFitOptions {
   /// its launch direction (chip_filter.h, ChipFilterOptions); fit_ballistic
   /// fits the parabola with it (its linear start without).
   double horizontal_decel_m_s2 = 0.0;
+  bool operator==(const ChipFitOptions&) const = default;
 };
 
 struct BallisticFit {
@@ -247,6 +253,7 @@ struct ChipDetectOptions {
   /// No chip kick in the league goes higher (the fit of an ambiguous ray
   /// can).
   double max_apex_m = 2.5;
+  bool operator==(const ChipDetectOptions&) const = default;
 };
 
 struct ChipDecision {
@@ -261,5 +268,32 @@ struct ChipDecision {
 /// permissive constant acceleration (fit_flat).
 ChipDecision detect_chip(std::span<const GroundSighting> sightings, const ChipFitOptions& fit,
                          const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling = nullptr);
+
+/// detect_chip with a memory of its last few calls. A kick watch asks
+/// again at every step, also at the steps that brought it no new sighting
+/// (with unsynchronised cameras most steps are another camera's frame), and
+/// detect_chip is a pure function of its arguments: a call whose arguments
+/// equal a remembered call's gets that call's decision, exactly.
+class DetectChipMemo {
+ public:
+  ChipDecision operator()(std::span<const GroundSighting> sightings, const ChipFitOptions& fit,
+                          const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling);
+  std::uint64_t calls() const { return calls_; }
+  std::uint64_t hits() const { return hits_; }
+
+ private:
+  struct Entry {
+    std::vector<GroundSighting> sightings;
+    ChipFitOptions fit;
+    ChipDetectOptions o;
+    std::optional<BallModelStraightTwoPhase> rolling;
+    ChipDecision decision;
+    bool used = false;
+  };
+  static constexpr std::size_t kEntries = 4;
+  std::array<Entry, kEntries> entries_{};
+  std::size_t next_ = 0;
+  std::uint64_t calls_ = 0, hits_ = 0;
+};
 
 }  // namespace vigil

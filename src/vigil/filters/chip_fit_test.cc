@@ -445,6 +445,50 @@ TEST(ChipFit, RandomChipsSeenByOneCameraAreDetected) {
   EXPECT_GE(rolled.in_flight, 196);
 }
 
+TEST(DetectChipMemo, GivesTheSameDecisionAsDetectChipAndRemembersOnlyEqualArguments) {
+  const ChipFitOptions o;
+  const ChipDetectOptions d;
+  const BallModelStraightTwoPhase model;
+  std::mt19937 rng(5);
+  const auto s = sightings(kChip, 1.0, kFrames, {kCamA, kCamB}, kSigma, &rng);
+  DetectChipMemo memo;
+  auto expect_same = [](const ChipDecision& a, const ChipDecision& b) {
+    EXPECT_EQ(a.chip, b.chip);
+    EXPECT_EQ(a.ballistic.ok, b.ballistic.ok);
+    EXPECT_EQ(a.ballistic.p0_m, b.ballistic.p0_m);
+    EXPECT_EQ(a.ballistic.v0_m_s, b.ballistic.v0_m_s);
+    EXPECT_EQ(a.ballistic.chi2, b.ballistic.chi2);
+    EXPECT_EQ(a.flat.chi2, b.flat.chi2);
+  };
+  const ChipDecision direct = detect_chip(s, o, d, &model);
+  ASSERT_TRUE(direct.chip) << "the example chip, seen long enough";
+  expect_same(memo(s, o, d, &model), direct);
+  expect_same(memo(s, o, d, &model), direct);
+  EXPECT_EQ(memo.calls(), 2u);
+  EXPECT_EQ(memo.hits(), 1u);
+  // Any argument that differs is a new call: fewer sightings, one sighting
+  // moved, other options, another or no rolling model.
+  const std::span<const GroundSighting> fewer(s.data(), s.size() - 1);
+  expect_same(memo(fewer, o, d, &model), detect_chip(fewer, o, d, &model));
+  auto moved = s;
+  moved[3].g_F_m.x() += 1e-6;
+  expect_same(memo(moved, o, d, &model), detect_chip(moved, o, d, &model));
+  ChipDetectOptions strict = d;
+  strict.min_chi2_gain = 1e6;
+  const ChipDecision refused = memo(s, o, strict, &model);
+  EXPECT_FALSE(refused.chip);
+  BallModelStraightTwoPhase other = model;
+  other.acc_roll_m_s2 -= 0.1;
+  expect_same(memo(s, o, d, &other), detect_chip(s, o, d, &other));
+  expect_same(memo(s, o, d, nullptr), detect_chip(s, o, d, nullptr));
+  EXPECT_EQ(memo.hits(), 1u);
+  // It keeps the last four: the first call's arguments have been pushed out.
+  expect_same(memo(s, o, d, &model), direct);
+  EXPECT_EQ(memo.hits(), 1u);
+  expect_same(memo(s, o, d, nullptr), detect_chip(s, o, d, nullptr));
+  EXPECT_EQ(memo.hits(), 2u);
+}
+
 TEST(ChipFit, FewerThanMinSightingsNeverDetects) {
   const ChipFitOptions o;
   ChipDetectOptions d;

@@ -18,6 +18,7 @@ struct BallModelStraightTwoPhase {
   double acc_slide_m_s2 = -3.0;  // a leading team's real-field value (ssl-wire.md, 5)
   double acc_roll_m_s2 = -0.26;
   double k_switch = 0.64;
+  bool operator==(const BallModelStraightTwoPhase&) const = default;
 };
 
 /// Chip kicks: horizontal speed and vertical speed kept at each bounce.

@@ -308,7 +308,7 @@ void select_primary(StepContext& c) {
     const bool back = r.track_id == d.previous_primary_track;
     const bool fresh = r.t_appeared_s >= vanished_s - ob.handover_overlap_s || back;
     if (in_play && !back &&
-        (r.filter.position() - p.p_last_seen_m).norm() > c.o.kick_reach_m(unseen_s) + ob.unreachable_margin_m)
+        (slot_position(r) - p.p_last_seen_m).norm() > c.o.kick_reach_m(unseen_s) + ob.unreachable_margin_m)
       return false;
     return fresh && r.seen_streak >= ob.handover_miss_streak && r.score >= ob.handover_min_score;
   };
@@ -340,7 +340,7 @@ void select_primary(StepContext& c) {
 
 void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const JoinedStep& step,
                  TrackerData& d, BallStageScratch& scratch) {
-  StepContext c{o, cameras, step, d, scratch, ChipContext{o, cameras, step, d, {}}};
+  StepContext c{o, cameras, step, d, scratch, ChipContext{o, cameras, step, d, {}, &scratch.detect_memo}};
   scratch.bodies.clear();
   scratch.body_track.clear();
   robot_bodies_at(d, step.t_s, scratch.bodies, &scratch.body_track);

@@ -30,6 +30,7 @@ namespace vigil {
 struct BallStageScratch {
   std::vector<RobotBody> bodies;
   std::vector<int> body_track;  // robot track index of each body
+  DetectChipMemo detect_memo;   // chip decisions of the last few steps
 };
 
 void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const JoinedStep& step,

@@ -91,8 +91,9 @@ FieldWalls walls_from_geometry(const FieldGeometry& g, const FieldWalls& learned
 /// it (flew over it, or was carried) and says nothing of it.
 void note_ball_seen(FieldWalls& w, const Eigen::Vector2d& p_m, double ball_radius_m);
 
-/// Whether p lies inside the field lines by at least margin_m (false
-/// before any geometry).
+/// Whether p lies inside the field lines by at least margin_m (false for
+/// walls never set; a Tracker starts from the default geometry's, Division
+/// A, until the vision sends its own).
 inline bool inside_field_lines(const FieldWalls& w, const Eigen::Vector2d& p_m, double margin_m) {
   return w.initialised && std::abs(p_m.x()) <= w.half_length_m - margin_m &&
          std::abs(p_m.y()) <= w.half_width_m - margin_m;

@@ -39,7 +39,7 @@ TEST(FieldWalls, TellWhetherAPointIsInsideTheFieldLines) {
   EXPECT_FALSE(inside_field_lines(w, Eigen::Vector2d(5.71, 0.0), 0.3));   // 0.29 m inside the goal line
   EXPECT_FALSE(inside_field_lines(w, Eigen::Vector2d(0.0, -4.21), 0.3));  // 0.29 m inside the touch line
   EXPECT_TRUE(inside_field_lines(w, Eigen::Vector2d(-6.0, 4.5), 0.0));
-  EXPECT_FALSE(inside_field_lines(FieldWalls{}, Eigen::Vector2d::Zero(), 0.0)) << "no geometry yet";
+  EXPECT_FALSE(inside_field_lines(FieldWalls{}, Eigen::Vector2d::Zero(), 0.0)) << "walls never set";
 }
 
 TEST(FieldWalls, StandWhereTheGeometryPutsThem) {

@@ -18,6 +18,12 @@ constexpr int kMaxSightings = 64;
 // (99.97 %: 16.0 for 2 dof, about 18.6 for 3).
 constexpr double kPointGateExtra = 2.6;
 
+// detect_chip, through the step's memo when there is one.
+ChipDecision decide_chip(const ChipContext& c, std::span<const GroundSighting> sightings, const ChipFitOptions& fit,
+                         const ChipDetectOptions& o, const BallModelStraightTwoPhase* rolling) {
+  return c.detect_memo ? (*c.detect_memo)(sightings, fit, o, rolling) : detect_chip(sightings, fit, o, rolling);
+}
+
 ChipFitOptions fit_options(const ChipContext& c) {
   ChipFitOptions f;
   f.gravity_m_s2 = c.o.chips.filter.gravity_m_s2;
@@ -422,7 +428,7 @@ void start_chip_watch(const ChipContext& c, BallSlot& slot) {
 // next sightings pin it down.
 void take_off_measured(const ChipContext& c, BallSlot& slot, double z_m) {
   const BallFilter::Vec4& x4 = slot.filter.state();
-  const BallFilter::Mat4& P4 = slot.filter.covariance();
+  const BallFilter::Mat4 P4 = slot.filter.covariance_with_gap(c.o.ball_filter);
   ChipFilter::Vec6 x;
   x << x4(0), x4(1), z_m, x4(2), x4(3), 0.0;
   ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
@@ -486,7 +492,7 @@ void watch_for_chip(const ChipContext& c, BallSlot& slot, int observation) {
     if (m < c.o.chips.detect.min_sightings) continue;  // an older anchor has more
     ChipFitOptions fit = fit_options(c);
     if (c.o.chips.launch_from_anchor) fit.launch = launch_before(w, t0, c.o.chips.detect.max_launch_gap_s);
-    const ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
+    const ChipDecision decision = decide_chip(c, std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
     if (!decision.chip) continue;
     take_off(c, slot, decision.ballistic, t0, std::span(sightings.data(), m));
     w.clear();
@@ -792,7 +798,7 @@ void watch_kick(const ChipContext& c, std::span<const bool> flight_claimed) {
     // hypothesis must allow that.
     detect.kicked_floor = false;
   }
-  ChipDecision decision = detect_chip(std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
+  ChipDecision decision = decide_chip(c, std::span(sightings.data(), m), fit, detect, &c.d.ball_model);
   BallSlot* kicked = nullptr;
   for (BallSlot& slot : c.d.balls)
     if (slot.active && slot.track_id == k.track_id) kicked = &slot;
@@ -840,7 +846,7 @@ bool hop_off_wall(const ChipContext& c, BallSlot& slot, const WallBounce& b, int
   const double vt = std::abs(b.v_in_m_s.dot(t));
   const double sn = o.restitution_sigma * vn, st = o.tangential_keep_sigma * vt + 0.05, sz = o.hop_sigma * vn;
   ChipFilter::Mat6 P = ChipFilter::Mat6::Zero();
-  P.topLeftCorner<2, 2>() = slot.filter.covariance().topLeftCorner<2, 2>();
+  P.topLeftCorner<2, 2>() = slot.filter.covariance_with_gap(c.o.ball_filter).topLeftCorner<2, 2>();
   P(2, 2) = 1e-6;
   P.block<2, 2>(3, 3) = sn * sn * n * n.transpose() + st * st * t * t.transpose();
   P(5, 5) = sz * sz;

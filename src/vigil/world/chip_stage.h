@@ -34,6 +34,8 @@ struct ChipContext {
   const JoinedStep& step;
   TrackerData& d;
   std::span<const RobotBody> bodies;  // the robots at the step's instant
+  /// Where detect_chip's recent answers are kept (nullptr: none kept).
+  DetectChipMemo* detect_memo = nullptr;
 };
 
 /// The chip filter's options in use: the configured ones, with the

@@ -1,5 +1,7 @@
 #include "vigil/world/tracker_options.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -13,9 +15,9 @@ bool TrackerOptions::IsValid(std::string* error) const {
   };
   if (!(ball_filter.measurement_sigma_m > 0)) return fail("ball_filter.measurement_sigma_m", ball_filter.measurement_sigma_m, "must be > 0");
   if (!(ball_filter.accel_sigma_m_s2 > 0)) return fail("ball_filter.accel_sigma_m_s2", ball_filter.accel_sigma_m_s2, "must be > 0");
-  if (!(balls.manoeuvre_gate_min_speed_m_s >= 0)) return fail("balls.manoeuvre_gate_min_speed_m_s", balls.manoeuvre_gate_min_speed_m_s, "must be >= 0");
-  if (!(ball_filter.gap_accel_sigma_m_s2 >= 0)) return fail("ball_filter.gap_accel_sigma_m_s2", ball_filter.gap_accel_sigma_m_s2, "must be >= 0");
-  if (!(ball_filter.gap_min_s >= 0)) return fail("ball_filter.gap_min_s", ball_filter.gap_min_s, "must be >= 0");
+  if (!(balls.manoeuvre_gate_min_speed_m_s >= 0 && std::isfinite(balls.manoeuvre_gate_min_speed_m_s))) return fail("balls.manoeuvre_gate_min_speed_m_s", balls.manoeuvre_gate_min_speed_m_s, "must be finite and >= 0");
+  if (!(ball_filter.gap_accel_sigma_m_s2 >= 0 && std::isfinite(ball_filter.gap_accel_sigma_m_s2))) return fail("ball_filter.gap_accel_sigma_m_s2", ball_filter.gap_accel_sigma_m_s2, "must be finite and >= 0");
+  if (!(ball_filter.gap_min_s >= 0 && std::isfinite(ball_filter.gap_min_s))) return fail("ball_filter.gap_min_s", ball_filter.gap_min_s, "must be finite and >= 0");
   if (!(ball_filter.manoeuvre_nis >= 0)) return fail("ball_filter.manoeuvre_nis", ball_filter.manoeuvre_nis, "must be >= 0 (0: off)");
   if (!(ball_filter.manoeuvre_accel_sigma_m_s2 >= 0)) return fail("ball_filter.manoeuvre_accel_sigma_m_s2", ball_filter.manoeuvre_accel_sigma_m_s2, "must be >= 0");
   if (!(ball_filter.manoeuvre_max_gap_s >= 0)) return fail("ball_filter.manoeuvre_max_gap_s", ball_filter.manoeuvre_max_gap_s, "must be >= 0 s");
@@ -28,8 +30,8 @@ bool TrackerOptions::IsValid(std::string* error) const {
     return fail("balls.provisional_handover_s", balls.provisional_handover_s, "must be in [0, 10] s (0: off)");
   if (!(balls.unreachable_handover_s >= 0 && balls.unreachable_handover_s <= 10))
     return fail("balls.unreachable_handover_s", balls.unreachable_handover_s, "must be in [0, 10] s (0: off)");
-  if (!(balls.in_play_margin_m >= 0)) return fail("balls.in_play_margin_m", balls.in_play_margin_m, "must be >= 0");
-  if (!(balls.unreachable_margin_m >= 0)) return fail("balls.unreachable_margin_m", balls.unreachable_margin_m, "must be >= 0");
+  if (!(balls.in_play_margin_m >= 0 && std::isfinite(balls.in_play_margin_m))) return fail("balls.in_play_margin_m", balls.in_play_margin_m, "must be finite and >= 0");
+  if (!(balls.unreachable_margin_m >= 0 && std::isfinite(balls.unreachable_margin_m))) return fail("balls.unreachable_margin_m", balls.unreachable_margin_m, "must be finite and >= 0");
   if (!(balls.handover_overlap_s >= 0 && balls.handover_overlap_s <= 1))
     return fail("balls.handover_overlap_s", balls.handover_overlap_s, "must be in [0, 1] s");
   if (!(chips.learn_slide_max_sigma_m_s2 > 0)) return fail("chips.learn_slide_max_sigma_m_s2", chips.learn_slide_max_sigma_m_s2, "must be > 0 m/s^2");

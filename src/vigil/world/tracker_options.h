@@ -65,9 +65,10 @@ struct BallHypothesesOptions {
   /// than the model allows, not a kick: the re-update follows it and the
   /// velocity is kept. Without it a tight filter (ball_filter.accel_sigma
   /// 0.05) declared kicks on noise and on a wrong slide-to-roll switch and
-  /// restarted the velocity from a guess: vanish_b05 5.83 -> 5.36 mm,
-  /// chips_noproj 2.74 -> 2.68 (with the chip watch it starts, chips_proj
-  /// 18.77 -> 18.33).
+  /// restarted the velocity from a guess (every other default as now, off
+  /// -> on: vanish_b05 5.83 -> 5.36 mm, chips_noproj 2.74 -> 2.68,
+  /// chips_proj 18.77 -> 18.33 with the chip watch it starts; 19.05 without
+  /// that watch).
   bool manoeuvre_gate = true;
   double manoeuvre_gate_min_speed_m_s = 0.3;
   /// Speed assumed for a kick seen only after a gap of lost frames, within
