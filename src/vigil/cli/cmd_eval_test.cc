@@ -67,7 +67,7 @@ TEST(EvalCli, ThePassesCaptureMeetsTheAccuracyTargets) {
 // `vigil experiment chip-floor` puts an oracle that knows when and where
 // each flight began in place of the tracker in flight. Knowing the launch
 // angles' spread (41 +- 8 deg) the capture's RMSE is 17.22 mm (vigil
-// 18.71); knowing every kick's own angle to a degree it is still 7.01 mm.
+// 18.33); knowing every kick's own angle to a degree it is still 7.01 mm.
 struct FloorFigures {
   double tracker_mm = NAN, floor_mm = NAN;
   std::string output;
@@ -113,6 +113,17 @@ TEST(ChipFloorCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget)
   EXPECT_NE(each.output.find("each flight's own true angle +- 1.0 deg"), std::string::npos) << each.output;
   EXPECT_GT(each.floor_mm, 3.0) << each.output;
   EXPECT_LT(each.floor_mm, spread.floor_mm) << each.output;
+  // The 2 mm median is out of reach too: half the capture's instants are in
+  // flight (measured: 3.18 mm with the spread's prior, 2.63 mm knowing every
+  // angle; vigil 3.98).
+  for (const FloorFigures* f : {&spread, &each}) {
+    const auto medians = f->output.find("capture medians:");
+    ASSERT_NE(medians, std::string::npos) << f->output;
+    const double tracker = number_after(f->output, medians, "tracker");
+    const double floor = number_after(f->output, medians, "with the floor in place");
+    EXPECT_GT(floor, 2.0) << f->output;
+    EXPECT_LT(floor, tracker) << f->output;
+  }
 }
 
 // Issue 3's 3 mm target does not hold on vanish_b05 (each ball detection
@@ -120,7 +131,7 @@ TEST(ChipFloorCli, OnChipsProjEvenTheOracleFloorIsAboveTheThreeMillimetreTarget)
 // prior on the kicks' velocities: the lost-frame experiment's noisy floor,
 // which knows every kick's instant and point and the truth's motion after
 // it but must learn the kick's velocity from the (3 mm noisy) sightings,
-// is at 3.60 mm over the capture (vigil 5.65 mm), the noise-free floor at
+// is at 3.60 mm over the capture (vigil 5.36 mm), the noise-free floor at
 // 2.79 mm.
 TEST(EvalCli, OnVanishB05EvenTheNoisyFloorIsAboveTheThreeMillimetreTarget) {
   VIGIL_REQUIRE_SHARED(log, "grsim/vanish_b05.log");

@@ -13,6 +13,7 @@
 #include <limits>
 #include <map>
 #include <unordered_map>
+#include <utility>
 
 namespace vigil {
 
@@ -122,6 +123,7 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
       if (std::isnan(e)) continue;
       ++r.capture_instants;
       r.capture_tracker_sq_m2 += e * e;
+      r.capture_tracker_errors.emplace_back(k, e);
     }
   }
 
@@ -199,6 +201,7 @@ ChipFloorResult chip_floor(const VisionInputs& inputs, const GroundTruth& truth,
       if (placed[static_cast<std::size_t>(k)]) continue;
       ChipFloorInstant in;
       in.t_s = bt.t_s;
+      in.truth_row = k;
       in.flight = static_cast<int>(fi);
       in.frames_since_launch = n;
       in.sightings = static_cast<int>(sightings.size());
@@ -272,11 +275,24 @@ std::string format_chip_floor(const ChipFloorResult& r, const ChipFloorOptions& 
   s += fmt::format("{:>8} {:>9} {:>11} {:>11.2f} {:>13.2f} {:>11.2f}\n", "all", total.instants, total.determined,
                    rms_mm(total.floor_sq, total.determined), rms_mm(total.tracker_sq_same, total.determined),
                    rms_mm(total.tracker_sq_all, total.tracked));
+  // The medians, the floor's error standing for every capture instant at a
+  // row where it is determined (as in the RMSE).
+  std::unordered_map<long, double> floor_at_row;
+  for (const ChipFloorInstant& in : r.instants)
+    if (in.determined) floor_at_row[in.truth_row] = in.floor_error_m;
+  std::vector<double> tracker_e, with_floor_e;
+  for (const auto& [row, e] : r.capture_tracker_errors) {
+    tracker_e.push_back(e);
+    const auto f = floor_at_row.find(row);
+    with_floor_e.push_back(f != floor_at_row.end() ? f->second : e);
+  }
   s += fmt::format(
       "capture ({} instants): tracker RMSE {:.2f} mm; with the floor in place of the tracker where it is "
       "determined {:.2f} mm\n",
       r.capture_instants, rms_mm(r.capture_tracker_sq_m2, r.capture_instants),
       rms_mm(std::max(capture_with_floor_sq, 0.0), r.capture_instants));
+  s += fmt::format("capture medians: tracker {:.2f} mm; with the floor in place {:.2f} mm\n",
+                   1000.0 * error_stats(std::move(tracker_e)).median, 1000.0 * error_stats(std::move(with_floor_e)).median);
   return s;
 }
 

@@ -44,6 +44,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vigil {
@@ -91,6 +92,7 @@ struct ChipFloorInstant {
   /// several; NaN: no ball at any of them).
   double tracker_error_m = 0.0;
   int tracker_instants = 0;      // those instants with a ball
+  long truth_row = -1;           // the truth row it stands for
 };
 
 struct ChipFlight {
@@ -117,6 +119,8 @@ struct ChipFloorResult {
   /// the tracker's squared errors over them.
   std::size_t capture_instants = 0;
   double capture_tracker_sq_m2 = 0.0;
+  /// The same instants' errors with their truth rows (for the medians).
+  std::vector<std::pair<long, double>> capture_tracker_errors;
   std::size_t sightings = 0, unmatched_frames = 0;
   double elevation_prior_deg = 0.0, elevation_sigma_deg = 0.0;  // the prior used (sigma 0: none)
 };
