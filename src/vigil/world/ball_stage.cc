@@ -365,16 +365,17 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
     if (claimed[i]) continue;
     const JoinedBall& z = step.balls[i];
     const double w = z.weight / cameras.options().max_confidence;
+    // -2 log-likelihood up to a constant: the NIS plus the log of how
+    // uncertain the prediction is, so that a stale hypothesis with a huge
+    // covariance does not win every observation near it.
+    const double r2 = o.ball_filter.measurement_sigma_m * o.ball_filter.measurement_sigma_m / w;
+    auto cost = [r2](const kalman::Innovation<2>& in) { return in.nis + std::log(in.S.determinant() / (r2 * r2)); };
     for (int j = 0; j < kMaxBallSlots; ++j) {
       const BallSlot& slot = d.balls[j];
       if (!slot.active || slot.flight.active) continue;
       const auto in = slot.filter.innovation(z.p_F_m, w, o.ball_filter);
       if (in.nis < o.balls.gate_chi2) {
-        // -2 log-likelihood up to a constant: the NIS plus the log of how
-        // uncertain the prediction is, so that a stale hypothesis with a huge
-        // covariance does not win every observation near it.
-        const double r2 = o.ball_filter.measurement_sigma_m * o.ball_filter.measurement_sigma_m / w;
-        pairs.add(i, j, in.nis + std::log(in.S.determinant() / (r2 * r2)));
+        pairs.add(i, j, cost(in));
         continue;
       }
       // Outside the gate but inside the gate widened for a manoeuvre: the
@@ -387,8 +388,7 @@ void track_balls(const TrackerOptions& o, const CameraRegistry& cameras, const J
           slot.filter.velocity().norm() > o.balls.manoeuvre_gate_min_speed_m_s) {
         if (const auto wide = slot.filter.manoeuvre_innovation(z.p_F_m, w, o.ball_filter);
             wide && wide->nis < o.balls.gate_chi2) {
-          const double r2 = o.ball_filter.measurement_sigma_m * o.ball_filter.measurement_sigma_m / w;
-          pairs.add(i, j, wide->nis + std::log(wide->S.determinant() / (r2 * r2)), /*kick=*/false, /*manoeuvre=*/true);
+          pairs.add(i, j, cost(*wide), /*kick=*/false, /*manoeuvre=*/true);
           continue;
         }
       }

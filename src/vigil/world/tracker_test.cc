@@ -414,36 +414,30 @@ TEST(TrackerOptions, InvalidOptionsAreRejectedWithTheirName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("balls.seen_gain = 1.5"), std::string::npos) << e.what();
   }
+  // Each bad value is rejected by its own name; the good ones pass.
+  auto expect_rejected = [](TrackerOptions o, auto set, const std::string& name) {
+    set(o);
+    std::string why;
+    EXPECT_FALSE(o.IsValid(&why)) << name;
+    EXPECT_NE(why.find(name), std::string::npos) << why;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   // A NaN overlap would silently switch the quick hand-over off.
-  TrackerOptions h;
-  h.balls.handover_overlap_s = std::numeric_limits<double>::quiet_NaN();
+  expect_rejected({}, [&](TrackerOptions& o) { o.balls.handover_overlap_s = nan; }, "balls.handover_overlap_s");
+  expect_rejected({}, [](TrackerOptions& o) { o.balls.provisional_handover_s = -1.0; }, "balls.provisional_handover_s");
+  expect_rejected({}, [&](TrackerOptions& o) { o.ball_filter.gap_min_s = nan; }, "ball_filter.gap_min_s");
+  expect_rejected({}, [](TrackerOptions& o) { o.ball_filter.gap_accel_sigma_m_s2 = -0.5; },
+                  "ball_filter.gap_accel_sigma_m_s2");
+  expect_rejected({}, [](TrackerOptions& o) { o.balls.manoeuvre_gate_min_speed_m_s = -1.0; },
+                  "balls.manoeuvre_gate_min_speed_m_s");
+  expect_rejected({}, [&](TrackerOptions& o) { o.balls.unreachable_handover_s = nan; }, "balls.unreachable_handover_s");
+  // 0 switches these off, and is valid.
+  TrackerOptions off;
+  off.balls.provisional_handover_s = 0.0;
+  off.balls.unreachable_handover_s = 0.0;
+  off.ball_filter.gap_accel_sigma_m_s2 = 0.0;
   std::string why;
-  EXPECT_FALSE(h.IsValid(&why));
-  EXPECT_NE(why.find("balls.handover_overlap_s"), std::string::npos) << why;
-  h.balls.handover_overlap_s = 0.02;
-  h.balls.provisional_handover_s = -1.0;
-  EXPECT_FALSE(h.IsValid(&why));
-  EXPECT_NE(why.find("balls.provisional_handover_s"), std::string::npos) << why;
-  h.balls.provisional_handover_s = 0.0;  // off
-  EXPECT_TRUE(h.IsValid(&why)) << why;
-  TrackerOptions g;
-  g.ball_filter.gap_min_s = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE(g.IsValid(&why));
-  EXPECT_NE(why.find("ball_filter.gap_min_s"), std::string::npos) << why;
-  g.ball_filter.gap_min_s = 0.12;
-  g.ball_filter.gap_accel_sigma_m_s2 = -0.5;
-  EXPECT_FALSE(g.IsValid(&why));
-  EXPECT_NE(why.find("ball_filter.gap_accel_sigma_m_s2"), std::string::npos) << why;
-  g.ball_filter.gap_accel_sigma_m_s2 = 0.0;  // off
-  g.balls.manoeuvre_gate_min_speed_m_s = -1.0;
-  EXPECT_FALSE(g.IsValid(&why));
-  EXPECT_NE(why.find("balls.manoeuvre_gate_min_speed_m_s"), std::string::npos) << why;
-  g.balls.manoeuvre_gate_min_speed_m_s = 0.3;
-  g.balls.unreachable_handover_s = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE(g.IsValid(&why));
-  EXPECT_NE(why.find("balls.unreachable_handover_s"), std::string::npos) << why;
-  g.balls.unreachable_handover_s = 0.0;  // off
-  EXPECT_TRUE(g.IsValid(&why)) << why;
+  EXPECT_TRUE(off.IsValid(&why)) << why;
 }
 
 }  // namespace
