@@ -1,6 +1,6 @@
 // vigil sim juggle SCENARIO --out DIR [--seed N] [--duration S] [--fps HZ]
 //   [--exposure S] [--ext .png|.pgm] [--width PX --height PX] [--balls N]
-//   [--drag K] [--noise DN] [--radius M] [--input FILE] [--quiet]
+//   [--drag K] [--noise DN] [--radius M] [--input FILE] [--marker-truth] [--quiet]
 // Renders a juggling scenario (one, two, high, cross, five, or mocap: the
 // recorded juggling in --input) as a stereo image dataset with its truth
 // (layout: sim/juggle_dataset.h).
@@ -37,6 +37,7 @@ struct JuggleArgs {
   double drag_per_m = 0.0;
   double noise_dn = 2.0;
   double radius_m = 0.035;
+  bool marker_truth = false;  // mocap: render the marker, not the ball's centre
   bool quiet = false;
 };
 
@@ -81,7 +82,8 @@ int run_juggle(const JuggleArgs& a) {
       std::cerr << "vigil sim juggle mocap: " << tsv.error << "\n";
       return 2;
     }
-    const sim::MocapOptions mo;
+    sim::MocapOptions mo;
+    mo.ball_centre = !a.marker_truth;
     const sim::MocapJuggling m = sim::analyse_mocap_juggling(tsv.data, mo);
     if (m.balls == 0) {
       std::cerr << "vigil sim juggle mocap: " << input << " has no ball sightings\n";
@@ -95,6 +97,8 @@ int run_juggle(const JuggleArgs& a) {
     rig = sim::make_juggle_rig(sim::juggle_rig_for_volume(box, rig_options));
     meta.push_back({"input", input});
     meta.push_back({"mocap_flights", std::to_string(m.flights.size())});
+    meta.push_back({"mocap_truth", a.marker_truth ? "marker" : "ball_centre"});
+    meta.push_back({"gravity_m_s2", fmt::format("{:.6f}", mo.gravity_m_s2)});
   } else {
     rig = sim::make_juggle_rig(rig_options);
     sim::JuggleOptions jo;
@@ -167,6 +171,9 @@ void add_sim_juggle(CLI::App& sim) {
   cmd->add_option("--noise", args->noise_dn, "sensor noise sigma, DN")->check(CLI::Range(0.0, 63.0));
   cmd->add_option("--radius", args->radius_m, "ball radius, m")->check(CLI::Range(0.006, 0.19));
   cmd->add_option("--input", args->input, "mocap: a Qualisys TSV export (default: the shared recording)");
+  cmd->add_flag("--marker-truth", args->marker_truth,
+               "mocap: the truth and the rendered ball follow the marker, which circles a spinning ball's centre "
+               "(default: the centre, as a camera sees it)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary");
   cmd->callback([args] {
     int rc = 0;

@@ -1,5 +1,6 @@
 #include "vigil/filters/chip_fit.h"
 
+#include "vigil/common/golden_section.h"
 #include "vigil/filters/ball_motion.h"
 #include "vigil/filters/ground_projection.h"
 
@@ -397,36 +398,6 @@ FlatFit fit_rolling_phase(std::span<const GroundSighting> s, TimeS t0_s, const B
   fit.v0_m_s = theta.tail<2>();
   fit.ok = std::isfinite(fit.chi2);
   return fit;
-}
-
-}  // namespace
-
-namespace {
-
-// The minimum of a unimodal f on [lo, hi] by golden-section search: the
-// bracket shrinks by 0.618 each iteration. Returns the better of the last
-// two probes.
-template <typename F>
-double golden_section_minimum(F&& f, double lo, double hi, int iterations) {
-  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
-  double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  for (int it = 0; it < iterations; ++it) {
-    if (f1 < f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - r * (hi - lo);
-      f1 = f(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + r * (hi - lo);
-      f2 = f(x2);
-    }
-  }
-  return f1 < f2 ? x1 : x2;
 }
 
 }  // namespace

@@ -126,6 +126,10 @@ TEST(JuggleDataset, TheMocapRecordingRendersThroughTheCli) {
             0)
       << out;
   EXPECT_NE(out.find("6 throws"), std::string::npos) << out;
+  EXPECT_NE(out.find("scaled by 1.01"), std::string::npos) << "levelled against gravity: " << out;
+  bool centre = false;
+  for (const auto& l : lines(dir / "meta.yaml")) centre = centre || l.find("mocap_truth: ball_centre") != std::string::npos;
+  EXPECT_TRUE(centre) << "the truth is the ball's centre";
   const auto truth = lines(dir / "truth.csv");
   ASSERT_GT(truth.size(), 50u);
   EXPECT_EQ(truth[10].substr(truth[10].size() - 2), ",1") << "in flight at the start of the recording";

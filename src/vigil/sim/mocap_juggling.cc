@@ -4,12 +4,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <stdexcept>
 #include <string_view>
@@ -185,6 +187,13 @@ std::vector<MocapFlight> find_flights(const MocapTrack& tr, int track_index, con
     double t_apex = f.a.z() < 0.0 ? f.t_ref - f.v.z() / f.a.z() : fl.t0_s;
     t_apex = std::clamp(t_apex, fl.t0_s, fl.t1_s);
     fl.apex_z_m = std::max({f.at(t_apex).z(), f.at(fl.t0_s).z(), f.at(fl.t1_s).z()});
+    // The ends are found to a few samples and may hold the hand's push or
+    // catch: the circle is fitted to the flight's inside.
+    int j0 = i0, j1 = i1;
+    while (j0 < j1 && t[j0] < t[i0] + o.spin_fit_trim_s) ++j0;
+    while (j1 > j0 && t[j1] > t[i1] - o.spin_fit_trim_s) --j1;
+    if (j1 - j0 + 1 < 6) j0 = i0, j1 = i1;
+    fl.spin = fit_marker_spin(t, p, j0, j1, o.gravity_m_s2, o.spin);
     out.push_back(fl);
   }
   return out;
@@ -217,6 +226,63 @@ std::vector<BallSample> ball_samples(const MocapJuggling& m, int ball) {
 }
 
 bool same_phase(const BallSample& a, const BallSample& b) { return a.track == b.track && a.flight == b.flight; }
+
+// Step 4: the ball's centre at each sample. In a flight, the flight's
+// gravity parabola (marker_spin.h: the marker's circle and whatever else
+// the marker does on the ball's surface is not the centre's); elsewhere the
+// marker minus an offset that goes linearly in time from the marker's
+// offset at the end of the ball's flight before to that at the start of its
+// flight after (constant where only one of them is there, zero for a ball
+// that never flies), so that the path is continuous at throws and catches.
+std::vector<Eigen::Vector3d> ball_centres(const MocapJuggling& m, const std::vector<BallSample>& s, double trim_s) {
+  std::vector<Eigen::Vector3d> out(s.size());
+  // The marker's offset near each flight's start and end: its mean over
+  // the first and last trim_s of the fitted inside (the flight's own first
+  // and last samples may hold the hand, and one sample holds the noise).
+  std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> end_offsets;
+  {
+    std::map<int, std::array<Eigen::Vector3d, 2>> sum;
+    std::map<int, std::array<int, 2>> n;
+    for (const BallSample& b : s) {
+      if (b.flight < 0) continue;
+      const MocapFlight& f = m.flights[b.flight];
+      const double from_start = b.t - f.t0_s, to_end = f.t1_s - b.t;
+      const Eigen::Vector3d off = b.p - f.spin.centre(b.t);
+      sum.try_emplace(b.flight, std::array<Eigen::Vector3d, 2>{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+      n.try_emplace(b.flight, std::array<int, 2>{0, 0});
+      if (from_start >= trim_s && from_start <= 2.0 * trim_s) sum[b.flight][0] += off, ++n[b.flight][0];
+      if (to_end >= trim_s && to_end <= 2.0 * trim_s) sum[b.flight][1] += off, ++n[b.flight][1];
+    }
+    for (const auto& [k, sums] : sum) {
+      const auto& c = n[k];
+      end_offsets[k] = {c[0] > 0 ? Eigen::Vector3d(sums[0] / c[0]) : Eigen::Vector3d::Zero(),
+                        c[1] > 0 ? Eigen::Vector3d(sums[1] / c[1]) : Eigen::Vector3d::Zero()};
+    }
+  }
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i].flight >= 0) {
+      out[i] = m.flights[s[i].flight].spin.centre(s[i].t);
+      continue;
+    }
+    int before = -1, after = -1;
+    for (const auto& [k, offsets] : end_offsets) {
+      const MocapFlight& f = m.flights[k];
+      if (f.t1_s <= s[i].t && (before < 0 || f.t1_s > m.flights[before].t1_s)) before = k;
+      if (f.t0_s >= s[i].t && (after < 0 || f.t0_s < m.flights[after].t0_s)) after = k;
+    }
+    Eigen::Vector3d off = Eigen::Vector3d::Zero();
+    if (before >= 0 && after >= 0) {
+      const double w = (s[i].t - m.flights[before].t1_s) / (m.flights[after].t0_s - m.flights[before].t1_s);
+      off = (1.0 - w) * end_offsets[before].second + w * end_offsets[after].first;
+    } else if (before >= 0) {
+      off = end_offsets[before].second;
+    } else if (after >= 0) {
+      off = end_offsets[after].first;
+    }
+    out[i] = s[i].p - off;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -380,11 +446,48 @@ MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o
   m.balls = static_cast<int>(last_track_of_ball.size());
 
   // 3. Flights.
-  for (std::size_t k = 0; k < m.tracks.size(); ++k) {
-    const auto fl = find_flights(m.tracks[k], static_cast<int>(k), o);
-    m.flights.insert(m.flights.end(), fl.begin(), fl.end());
+  auto find_all_flights = [&] {
+    m.flights.clear();
+    for (std::size_t k = 0; k < m.tracks.size(); ++k) {
+      const auto fl = find_flights(m.tracks[k], static_cast<int>(k), o);
+      m.flights.insert(m.flights.end(), fl.begin(), fl.end());
+    }
+    std::stable_sort(m.flights.begin(), m.flights.end(),
+                     [](const MocapFlight& a, const MocapFlight& b) { return a.t0_s < b.t0_s; });
+  };
+  find_all_flights();
+  // The recording against gravity: the flights' own accelerations, each
+  // weighted by its precision (samples times duration^4), are the
+  // recording's gravity; a recording whose axes are not level, or whose
+  // length scale is off, is turned and scaled so that it is -9.81 m/s^2
+  // along z, and its flights are found again.
+  // Only throws count, and only several of them: a spinning ball's marker
+  // bends one flight's parabola by up to 0.3 m/s^2 either way (the circle's
+  // phase is random), which averages out over many.
+  double weight = 0.0;
+  int long_flights = 0;
+  Eigen::Vector3d g_sum = Eigen::Vector3d::Zero();
+  for (const MocapFlight& f : m.flights) {
+    if (f.t1_s - f.t0_s < o.calibration_min_flight_s) continue;
+    const double w = f.samples * std::pow(f.t1_s - f.t0_s, 4);
+    g_sum += w * f.a_W;
+    weight += w;
+    ++long_flights;
   }
-  std::stable_sort(m.flights.begin(), m.flights.end(), [](const MocapFlight& a, const MocapFlight& b) { return a.t0_s < b.t0_s; });
+  if (weight > 0.0) m.gravity_found_W = g_sum / weight;
+  m.gravity_flights = long_flights;
+  if (o.calibrate_gravity && long_flights >= o.calibration_min_flights) {
+    const Eigen::Vector3d down(0.0, 0.0, -1.0);
+    m.levelled = Eigen::Quaterniond::FromTwoVectors(m.gravity_found_W.normalized(), down);
+    m.scale = o.gravity_m_s2 / m.gravity_found_W.norm();
+    const Eigen::Matrix3d sr = m.scale * m.levelled.toRotationMatrix();
+    for (MocapTrack& tr : m.tracks)
+      for (Eigen::Vector3d& p : tr.p_W) p = sr * p;
+    Eigen::AlignedBox3d box;
+    for (int c = 0; c < 8; ++c) box.extend(sr * m.ball_box_W.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+    m.ball_box_W = box;
+    find_all_flights();
+  }
 
   // Gaps: what the truth will bridge and what it loses.
   const double frame_s = 1.0 / d.frequency_hz;
@@ -409,7 +512,7 @@ JuggleScenario mocap_scenario(const MocapJuggling& m, const MocapOptions& o, dou
   const double t_begin = -1.0, t_end = m.duration_s + 1.0;  // covers exposures at both ends
   std::vector<std::vector<TrajectorySegment>> segments(m.balls);
   for (int b = 0; b < m.balls; ++b) {
-    const std::vector<BallSample> s = ball_samples(m, b);
+    std::vector<BallSample> s = ball_samples(m, b);
     std::vector<TrajectorySegment>& segs = segments[b];
     auto lost = [&](double t0, double t1) {
       TrajectorySegment g;
@@ -421,6 +524,11 @@ JuggleScenario mocap_scenario(const MocapJuggling& m, const MocapOptions& o, dou
     if (s.empty()) {
       lost(t_begin, t_end);
       continue;
+    }
+    // Step 4: the samples become the ball's centre.
+    if (o.ball_centre) {
+      const std::vector<Eigen::Vector3d> centres = ball_centres(m, s, o.spin_fit_trim_s);
+      for (std::size_t i = 0; i < s.size(); ++i) s[i].p = centres[i];
     }
     // Knot velocities: the derivative at the sample of a parabola through
     // the samples of the same phase within 5.5 frames (18 ms at 300 Hz). It
@@ -442,7 +550,9 @@ JuggleScenario mocap_scenario(const MocapJuggling& m, const MocapOptions& o, dou
       knots[i].t_s = s[i].t;
       knots[i].p_WB = s[i].p;
       const int last = static_cast<int>(wt.size()) - 1;
-      if (wt.size() >= 5) {
+      if (o.ball_centre && s[i].flight >= 0) {
+        knots[i].v_WB = m.flights[s[i].flight].spin.velocity(s[i].t);
+      } else if (wt.size() >= 5) {
         knots[i].v_WB = fit_parabola(wt, wp, 0, last).velocity(s[i].t);
       } else if (wt.size() >= 2) {
         knots[i].v_WB = (wp[last] - wp[0]) / (wt[last] - wt[0]);
@@ -484,11 +594,21 @@ JuggleScenario mocap_scenario(const MocapJuggling& m, const MocapOptions& o, dou
   }
   std::vector<HandEvent> events;
   for (const MocapFlight& f : m.flights) {
-    const Eigen::Vector3d a = f.a_W;
-    const double T = f.t1_s - f.t0_s;
-    if (f.start_seen) events.push_back({f.t0_s, f.ball, -1, HandEventKind::kThrow, f.p0_W, f.v0_W});
-    if (f.end_seen)
-      events.push_back({f.t1_s, f.ball, -1, HandEventKind::kCatch, f.p0_W + f.v0_W * T + 0.5 * a * T * T, f.v0_W + a * T});
+    // The ball's state at the throw and the catch: the centre's gravity
+    // parabola, or the marker's free one.
+    auto state = [&](double t) -> std::pair<Eigen::Vector3d, Eigen::Vector3d> {
+      if (o.ball_centre) return {f.spin.centre(t), f.spin.velocity(t)};
+      const double T = t - f.t0_s;
+      return {f.p0_W + f.v0_W * T + 0.5 * f.a_W * T * T, f.v0_W + f.a_W * T};
+    };
+    if (f.start_seen) {
+      const auto [p, v] = state(f.t0_s);
+      events.push_back({f.t0_s, f.ball, -1, HandEventKind::kThrow, p, v});
+    }
+    if (f.end_seen) {
+      const auto [p, v] = state(f.t1_s);
+      events.push_back({f.t1_s, f.ball, -1, HandEventKind::kCatch, p, v});
+    }
   }
   return JuggleScenario("mocap", duration, ball_radius_m, std::move(segments), {}, std::move(events));
 }
@@ -500,14 +620,30 @@ std::string describe(const MocapJuggling& m) {
   out += fmt::format("  {} ball sightings; {} frames ({:.1f} %) see no ball; at most {} ball(s) in one frame\n", m.sightings,
                      m.frames_without_ball, 100.0 * m.frames_without_ball / std::max<std::int64_t>(1, m.frames),
                      m.max_balls_in_a_frame);
+  if (m.gravity_found_W.norm() > 0.0) {
+    const Eigen::Vector3d& g = m.gravity_found_W;
+    out += fmt::format("  {} flights fall at ({:.3f}, {:.3f}, {:.3f}) m/s^2 ({:.3f}, {:.2f} deg off -z) in the recording's axes",
+                       m.gravity_flights, g.x(), g.y(), g.z(), g.norm(),
+                       std::acos(std::clamp(-g.z() / g.norm(), -1.0, 1.0)) * 180.0 / M_PI);
+    out += m.scale != 1.0 ? fmt::format("; turned by {:.2f} deg and scaled by {:.4f} to gravity\n",
+                                        2.0 * std::acos(std::clamp(std::abs(m.levelled.w()), 0.0, 1.0)) * 180.0 / M_PI, m.scale)
+                          : std::string("\n");
+  }
   int throws = 0;
   for (const MocapFlight& f : m.flights) throws += f.apex_z_m - f.p0_W.z() >= kThrowRise_m;
   out += fmt::format("  {} tracks, explained by {} ball(s); {} free flights: {} throws (rising {} m or more), {} hops\n",
                      m.tracks.size(), m.balls, m.flights.size(), throws, kThrowRise_m, m.flights.size() - throws);
-  for (const MocapFlight& f : m.flights)
+  for (const MocapFlight& f : m.flights) {
     out += fmt::format("    ball {}: {:7.3f}-{:7.3f} s ({:.3f} s), apex z {:.3f} m, fitted a_z {:.2f} m/s^2, rms {:.1f} mm, throw {}, catch {}\n",
                        f.ball, f.t0_s, f.t1_s, f.t1_s - f.t0_s, f.apex_z_m, f.a_W.z(), 1e3 * f.rms_residual_m,
                        f.start_seen ? "seen" : "not seen", f.end_seen ? "seen" : "not seen");
+    const MarkerSpinFit& sp = f.spin;
+    if (sp.spinning)
+      out += fmt::format("      marker circles the centre: {:.1f} rad/s, {:.1f} mm; gravity parabola rms {:.2f} mm, with the circle {:.2f} mm\n",
+                         sp.spin_rad_s, 1e3 * sp.radius_m, 1e3 * sp.parabola_rms_m, 1e3 * sp.rms_m);
+    else
+      out += fmt::format("      no spin the flight can show; gravity parabola rms {:.2f} mm\n", 1e3 * sp.parabola_rms_m);
+  }
   double lost_s = 0.0, bridged_s = 0.0;
   int bridged = 0, in_flight = 0;
   for (const MocapGap& g : m.gaps) {

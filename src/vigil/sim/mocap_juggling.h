@@ -17,16 +17,28 @@
 //  3. split each track into flights: seeds where a local fit's acceleration
 //     is gravity, grown sample by sample while a free parabola still fits,
 //     so that throw and catch are found to a few samples;
-//  4. the truth: cubic Hermite through the samples (velocities from local
+//  3b. the recording against gravity: the flights' mean acceleration is
+//     the recording's gravity (the shared recording's: 9.62 m/s^2, 0.5
+//     degrees off its z axis); the recording is turned and scaled so that
+//     it is 9.81 m/s^2 down z, and the flights are found again;
+//  4. the ball's centre: the marker is on the ball's surface and circles
+//     the centre as the ball spins (marker_spin.h), so in a flight the
+//     centre is the flight's fitted gravity parabola; between two flights
+//     the marker's offset from it goes linearly from the first flight's
+//     last sample to the next one's first (what a hand does to it is not
+//     seen);
+//  5. the truth: cubic Hermite through the samples (velocities from local
 //     slopes within a phase); gaps inside a flight are bridged (a Hermite
 //     with exact end states reproduces a parabola), short gaps elsewhere
 //     too, longer ones are lost (the ball is not rendered there).
 //
-// Caveat: a mocap marker sits on the ball's surface, so a spinning ball's
-// marker circles its centre by up to a radius; the truth is the marker.
+// A mocap marker sits on the ball's surface, so a spinning ball's marker
+// circles its centre (by 7-22 mm in the shared recording); step 4 gives the
+// renderer the centre, as a camera sees it (MocapOptions::ball_centre).
 #pragma once
 
 #include "vigil/sim/juggle_scenario.h"
+#include "vigil/sim/marker_spin.h"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -80,6 +92,18 @@ struct MocapOptions {
   double gravity_m_s2 = 9.81;
   /// Gaps outside flights up to this long are bridged, longer ones lost.
   double max_bridge_s = 0.1;
+  /// Step 3b: turn and scale the recording so that its flights fall at
+  /// gravity_m_s2 down z.
+  bool calibrate_gravity = true;
+  /// ... from at least this many flights this long.
+  int calibration_min_flights = 3;
+  double calibration_min_flight_s = 0.5;
+  /// Step 4: the truth is the ball's centre; false: the marker itself.
+  bool ball_centre = true;
+  MarkerSpinOptions spin;
+  /// The spin fit leaves out this much of each end of a flight (which the
+  /// steps above place to a few samples).
+  double spin_fit_trim_s = 0.03;
 };
 
 /// One linked track: sightings of one ball, in time order.
@@ -101,6 +125,9 @@ struct MocapFlight {
   Eigen::Vector3d p0_W = Eigen::Vector3d::Zero(), v0_W = Eigen::Vector3d::Zero(), a_W = Eigen::Vector3d::Zero();
   double rms_residual_m = 0.0, max_residual_m = 0.0;
   double apex_z_m = 0.0;
+  /// The marker's circle about the ball's centre, and the centre's gravity
+  /// parabola (marker_spin.h).
+  MarkerSpinFit spin;
 };
 
 /// A time without sightings of a ball, between two of its samples (or from
@@ -126,12 +153,19 @@ struct MocapJuggling {
   std::vector<MocapFlight> flights;
   std::vector<MocapGap> gaps;  // only gaps longer than 1.5 frames
   Eigen::AlignedBox3d ball_box_W;  // every ball sighting
+  /// Step 3b: the flights' acceleration in the recording's own axes
+  /// (zero without flights), and the turn and scale applied to the
+  /// recording (tracks, flights and box are in the calibrated frame).
+  Eigen::Vector3d gravity_found_W = Eigen::Vector3d::Zero();
+  int gravity_flights = 0;  // the flights it is the mean of
+  Eigen::Quaterniond levelled = Eigen::Quaterniond::Identity();
+  double scale = 1.0;
 };
 
-/// Steps 1-3 above. Throws std::invalid_argument for bad options.
+/// Steps 1-3 above, and the flights' spin fits. Throws std::invalid_argument for bad options.
 MocapJuggling analyse_mocap_juggling(const QualisysTsv& data, const MocapOptions& options = {});
 
-/// Step 4: the truth as a scenario named "mocap" over [0, duration_s] of the
+/// Steps 4 and 5: the truth as a scenario named "mocap" over [0, duration_s] of the
 /// recording (time 0 is the recording's), with one hand event per seen throw
 /// and catch (hand -1). Balls are absent before their first sighting, after
 /// their last and in unbridged gaps.

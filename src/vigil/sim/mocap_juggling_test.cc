@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -35,12 +36,23 @@ Eigen::Vector3d ball_a(double t) {
   return {x, 0.2, 0.24 - vz * tau + 0.5 * a_hand * tau * tau};
 }
 const Eigen::Vector3d kBallB(0.5, 0.0, 0.04);
+constexpr double kThrowA = 0.4, kCatchA = 0.4 + 8.0 / kG;
+
+// A's marker, 20 mm from its centre, 15 mm round a tilted spin axis and 13
+// mm along it; it turns at spin_rad_s in flight only (held, the ball does
+// not turn).
+Eigen::Vector3d marker_offset_a(double t, double spin_rad_s) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.2, 1.0, 0.3).normalized();
+  const Eigen::Vector3d m0 = 0.015 * axis.unitOrthogonal() + 0.013 * axis;
+  const double turned = spin_rad_s * (std::clamp(t, kThrowA, kCatchA) - kThrowA);
+  return Eigen::AngleAxisd(turned, axis) * m0;
+}
 
 // Writes a Qualisys-style export of both balls over 2 s. Columns: base_1,
 // base_2, then three unnamed. A is in column 3 until 0.6 s, unseen for 40 ms
 // (in flight), then in column 5, and unseen from 1.5 to 1.8 s (at rest). B is
 // in column 4 until 1.0 s, then in column 3: the columns do not follow balls.
-std::filesystem::path write_export(const std::string& name, const std::string& corrupt_line = "") {
+std::filesystem::path write_export(const std::string& name, const std::string& corrupt_line = "", double spin_rad_s = 0.0) {
   const auto path = vigil::testing::temp_dir("mocap") / name;
   std::ofstream f(path);
   const int frames = 600;
@@ -59,7 +71,7 @@ std::filesystem::path write_export(const std::string& name, const std::string& c
     const double t = i / kHz;
     std::string cols[3] = {unseen, unseen, unseen};
     const bool a_seen = !(t >= 0.6 && t < 0.64) && !(t >= 1.5 && t < 1.8);
-    if (a_seen) cols[t < 0.6 ? 0 : 2] = mm(ball_a(t));
+    if (a_seen) cols[t < 0.6 ? 0 : 2] = mm(ball_a(t) + (spin_rad_s > 0.0 ? marker_offset_a(t, spin_rad_s) : Eigen::Vector3d::Zero()));
     cols[t < 1.0 ? 1 : 0] = mm(kBallB);
     char head[64];
     std::snprintf(head, sizeof head, "%d\t%.5f\t", i + 1, t);
@@ -143,6 +155,89 @@ TEST(MocapJuggling, LinksByPhysicsNotColumnsAndFindsTheFlight) {
   EXPECT_GT(s.hand_events()[0].v_WB.z(), 3.0);
 }
 
+TEST(MocapJuggling, TheTruthIsTheBallsCentreNotItsSpinningMarker) {
+  const QualisysReadResult r = read_qualisys_tsv(write_export("spin.tsv", "", 8.0));
+  ASSERT_TRUE(r.ok()) << r.error;
+  MocapOptions o;
+  const MocapJuggling m = analyse_mocap_juggling(r.data, o);
+  ASSERT_EQ(m.flights.size(), 1u) << describe(m);
+  const MarkerSpinFit& spin = m.flights[0].spin;
+  ASSERT_TRUE(spin.spinning) << describe(m);
+  EXPECT_NEAR(spin.spin_rad_s, 8.0, 0.1);
+  EXPECT_NEAR(spin.radius_m, 0.015, 1e-3);
+  EXPECT_NE(describe(m).find("marker circles the centre: 8.0 rad/s"), std::string::npos) << describe(m);
+  const int a = m.flights[0].ball;
+  // The centre's truth is A's path plus one constant (the marker's offset
+  // along the spin axis, which nothing can tell from the centre): in the
+  // hands, in flight and in the flight's bridged gap alike.
+  const JuggleScenario centre = mocap_scenario(m, o, 0.035);
+  const Eigen::Vector3d axial = centre.state(a, 0.9).p_WB - ball_a(0.9);
+  EXPECT_NEAR(axial.norm(), 0.013, 1e-3);
+  for (double t : {0.45, 0.62, 0.8, 1.1})
+    EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 5e-4) << t;
+  EXPECT_LT((centre.state(a, 0.8).v_WB - Eigen::Vector3d(0.368, 0.0, 4.0 - kG * 0.4)).norm(), 0.02);
+  // In the hands the offset is the marker's mean offset 30-60 ms into and
+  // before the end of the flight, by when it has turned 0.24-0.48 rad (15
+  // mm round the axis: 4-7 mm off its offset in the hand). Also after the
+  // loss: a new track.
+  for (double t : {0.1, 0.35, 1.25, 1.9})
+    EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 6e-3) << t;
+  ASSERT_EQ(centre.hand_events().size(), 2u);
+  const HandEvent& thrown = centre.hand_events()[0];
+  EXPECT_NEAR(thrown.v_WB.z(), 4.0 - kG * (thrown.t_s - kThrowA), 0.02) << "the throw's velocity is the centre's";
+  // --marker-truth: the truth is the marker itself.
+  o.ball_centre = false;
+  const JuggleScenario marker = mocap_scenario(m, o, 0.035);
+  for (double t : {0.1, 0.8, 1.1, 1.9})
+    EXPECT_LT((marker.state(a, t).p_WB - ball_a(t) - marker_offset_a(t, 8.0)).norm(), 2e-3) << t;
+  EXPECT_GT((marker.state(a, 0.8).p_WB - centre.state(a, 0.8).p_WB).norm(), 0.01);
+}
+
+// A recording whose axes are tilted by 1 degree and whose lengths are 2 %
+// short: three throws of a ball resting between them.
+QualisysTsv tilted_short_recording(const Eigen::Matrix3d& to_recording) {
+  QualisysTsv d;
+  d.frequency_hz = kHz;
+  d.marker_names = {""};
+  const double T = 0.8, rest = 0.3, vz = 0.5 * kG * T;
+  for (int i = 0; i < static_cast<int>(3 * (T + rest) * kHz); ++i) {
+    const double t = i / kHz, phase = std::fmod(t, T + rest) - rest;
+    const double x = 0.2 * std::floor(t / (T + rest)) + (phase > 0.0 ? 0.25 * phase : 0.0);
+    const double z = phase > 0.0 ? 0.1 + vz * phase - 0.5 * kG * phase * phase : 0.1;
+    d.frame.push_back(i + 1);
+    d.t_s.push_back(t);
+    d.p_W.push_back({to_recording * Eigen::Vector3d(x, 0.3, z)});
+  }
+  return d;
+}
+
+TEST(MocapJuggling, ARecordingIsLevelledAndScaledByItsFlights) {
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const QualisysTsv d = tilted_short_recording(0.98 * tilt);
+  MocapOptions o;
+  const MocapJuggling m = analyse_mocap_juggling(d, o);
+  ASSERT_EQ(m.flights.size(), 3u) << describe(m);
+  EXPECT_EQ(m.gravity_flights, 3);
+  EXPECT_LT((m.gravity_found_W - 0.98 * tilt * Eigen::Vector3d(0.0, 0.0, -kG)).norm(), 0.02) << describe(m);
+  EXPECT_NEAR(m.scale, 1.0 / 0.98, 1e-3);
+  for (const MocapFlight& f : m.flights) {
+    EXPECT_LT((f.a_W - Eigen::Vector3d(0.0, 0.0, -kG)).norm(), 0.02) << describe(m);
+    EXPECT_FALSE(f.spin.spinning);
+    EXPECT_LT(f.spin.parabola_rms_m, 1e-4) << "levelled and scaled, the flights are gravity parabolas";
+  }
+  // The rest point is where the world had it.
+  EXPECT_LT((m.tracks[0].p_W[0] - Eigen::Vector3d(0.0, 0.3, 0.1)).norm(), 1e-4);
+  EXPECT_NE(describe(m).find("scaled by 1.0204"), std::string::npos) << describe(m);
+  // Fewer than three long flights tell too little.
+  o.calibration_min_flights = 4;
+  EXPECT_EQ(analyse_mocap_juggling(d, o).scale, 1.0);
+  o.calibration_min_flights = 3;
+  o.calibrate_gravity = false;
+  const MocapJuggling raw = analyse_mocap_juggling(d, o);
+  EXPECT_EQ(raw.scale, 1.0);
+  EXPECT_NEAR(raw.flights[0].a_W.z(), -0.98 * kG * std::cos(M_PI / 180.0), 0.02);
+}
+
 TEST(MocapJuggling, TheSharedRecordingHoldsOneBallThrownSixTimes) {
   VIGIL_REQUIRE_SHARED(path, "real/juggling/6_throws_minimal_tracking_loss.tsv");
   const QualisysReadResult r = read_qualisys_tsv(path);
@@ -173,6 +268,21 @@ TEST(MocapJuggling, TheSharedRecordingHoldsOneBallThrownSixTimes) {
     EXPECT_LT(f.rms_residual_m, 0.01);
   }
   EXPECT_EQ(throws, 6) << describe(m);
+  // Its flights fall at 9.62 m/s^2, half a degree off its z axis: turned
+  // and scaled by 1.019, they fall at 9.81 (each within 0.15); most show
+  // the marker circling a spinning ball.
+  EXPECT_EQ(m.gravity_flights, 6) << describe(m);
+  EXPECT_NEAR(m.scale, 1.019, 0.003) << describe(m);
+  int spinning = 0;
+  for (const MocapFlight& f : m.flights) {
+    if (f.t1_s - f.t0_s > 0.5) EXPECT_NEAR(f.a_W.z(), -kG, 0.15) << describe(m);
+    if (f.spin.spinning) {
+      ++spinning;
+      EXPECT_LT(f.spin.radius_m, 0.035) << describe(m);
+      EXPECT_LT(f.spin.rms_m, 0.5 * f.spin.parabola_rms_m) << describe(m);
+    }
+  }
+  EXPECT_GE(spinning, 5) << describe(m);
   EXPECT_LE(m.flights.size(), 7u) << describe(m);
   const JuggleScenario s = mocap_scenario(m, MocapOptions{}, 0.035);
   // A rig placed around the recorded volume sees the ball whenever the
