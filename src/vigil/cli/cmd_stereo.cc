@@ -46,6 +46,9 @@ struct StereoArgs {
   bool no_quiet_mode = false;
   bool no_wide_look = false;
   double held_jerk_sigma_m_s3 = -1.0;  // < 0: the options' default
+  double held_accel_sigma_m_s2 = HeldModelOptions{}.accel_sigma_m_s2;
+  double mean_flight_s = HeldModelOptions{}.mean_flight_s;
+  double mean_held_s = HeldModelOptions{}.mean_held_s;
   bool no_impact_learning = false;
   double quiet_accel_sigma_m_s2 = BallisticFilterOptions{}.quiet.accel_sigma_m_s2;
   bool no_sphere_centroid = false;
@@ -130,6 +133,9 @@ int run_stereo_command(const StereoArgs& a) {
   o.flight.quiet.enabled = !a.no_quiet_mode;
   o.wide_look = !a.no_wide_look;
   if (a.held_jerk_sigma_m_s3 >= 0.0) o.flight.held.jerk_sigma_m_s3 = a.held_jerk_sigma_m_s3;
+  o.flight.held.accel_sigma_m_s2 = a.held_accel_sigma_m_s2;
+  o.flight.held.mean_flight_s = a.mean_flight_s;
+  o.flight.held.mean_held_s = a.mean_held_s;
   o.learn_impact_law = !a.no_impact_learning;
   o.flight.quiet.accel_sigma_m_s2 = a.quiet_accel_sigma_m_s2;
   o.sphere_centroid = !a.no_sphere_centroid;
@@ -247,6 +253,17 @@ void setup_stereo(CLI::App& app) {
   cmd->add_option("--held-jerk", a->held_jerk_sigma_m_s3,
                   "hand model: white jerk of a held ball's constant-acceleration model, 1-sigma over 1 s, m/s^3 "
                   "(0: the random-acceleration model)");
+  cmd->add_option("--held-accel-noise", a->held_accel_sigma_m_s2,
+                  "hand model: white acceleration of a held ball, 1-sigma over 1 s, m/s^2 (the random-acceleration "
+                  "model)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--mean-flight", a->mean_flight_s, "hand model: mean time a ball flies before a hand takes it, s")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--mean-held", a->mean_held_s, "hand model: mean time a ball stays in a hand, s")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_flag("--no-wide-look", a->no_wide_look,
                 "size windows for the whole mixture, hand model included, from the start (no narrow window first)");
   cmd->add_flag("--no-quiet-mode", a->no_quiet_mode,

@@ -194,6 +194,23 @@ TEST(StereoCli, StereoEvalReportsTheOracleFloorOnARenderedJuggle) {
   EXPECT_LT(all, 0.9) << f.dump();
   EXPECT_LT(flight, hand) << f.dump();
   EXPECT_GT(flight, 0.2) << f.dump();
+  // points.csv says how likely the observer holds each ball in a hand.
+  {
+    std::ifstream in(dir / "points.csv");
+    std::string header, line;
+    std::getline(in, header);
+    ASSERT_EQ(header.substr(header.rfind(',') + 1), "held_p") << header;
+    int rows = 0, held = 0;
+    while (std::getline(in, line)) {
+      const double p = std::stod(line.substr(line.rfind(',') + 1));
+      EXPECT_GE(p, 0.0) << line;
+      EXPECT_LE(p, 1.0) << line;
+      held += p > 0.5;
+      ++rows;
+    }
+    EXPECT_GT(rows, 100);
+    EXPECT_GT(held, 0) << "five's balls are caught and thrown";
+  }
   // The table: the same lines as without --events, then the floor's.
   const std::string plain = with({}), floored = with({"--events", (d / "events.csv").string()});
   EXPECT_EQ(floored.rfind(plain, 0), 0u) << plain << "\n---\n" << floored;
@@ -249,6 +266,12 @@ TEST(StereoCli, BadArgumentsAreExplained) {
                     "left=/nonexistent", "--out", (dir / "t.csv").string()});
   EXPECT_NE(c.wait_exit(milliseconds(20000)), 0);
   EXPECT_NE(c.output().find("vigil stereo:"), std::string::npos) << c.output();
+  for (const char* option : {"--mean-held", "--mean-flight", "--held-accel-noise"}) {
+    testing::Child bad({testing::vigil_binary(), "stereo", "--rig", (dir / "rig.yaml").string(), "--cam",
+                        "left=/nonexistent", "--out", (dir / "t.csv").string(), option, "0"});
+    EXPECT_NE(bad.wait_exit(milliseconds(20000)), 0) << option;
+    EXPECT_NE(bad.output().find(option), std::string::npos) << bad.output();
+  }
 }
 
 }  // namespace

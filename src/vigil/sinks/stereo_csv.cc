@@ -29,7 +29,7 @@ StereoCsvWriter::StereoCsvWriter(const std::filesystem::path& tracks, const std:
   // raw_* empty when fewer than two cameras measured.
   raw_ = open_csv(raw,
                   "t_s,track_id,confirmed,cameras,pred_x_m,pred_y_m,pred_z_m,x_m,y_m,z_m,raw_x_m,raw_y_m,"
-                  "raw_z_m\n");
+                  "raw_z_m,held_p\n");
 }
 
 StereoCsvWriter::~StereoCsvWriter() { close(); }
@@ -72,9 +72,10 @@ void StereoCsvWriter::write_field(const FieldReport& r) {
                    p.confirmed ? 1 : 0, p.cameras_used, p.predicted_m.x(), p.predicted_m.y(), p.predicted_m.z(),
                    p.filtered_m.x(), p.filtered_m.y(), p.filtered_m.z());
       if (p.raw_m)
-        std::fprintf(raw_, "%.6f,%.6f,%.6f\n", p.raw_m->x(), p.raw_m->y(), p.raw_m->z());
+        std::fprintf(raw_, "%.6f,%.6f,%.6f,", p.raw_m->x(), p.raw_m->y(), p.raw_m->z());
       else
-        std::fputs(",,\n", raw_);
+        std::fputs(",,,", raw_);
+      std::fprintf(raw_, "%.4f\n", p.held_probability);
     }
   }
 }

@@ -585,6 +585,7 @@ void StereoTracker::update_track(Track& track, double t_mid_s, std::span<WindowR
   point.cameras_used = static_cast<int>(raw.size());
   point.predicted_m = predicted_m;
   point.filtered_m = track.filter.state().position();
+  point.held_probability = track.filter.held_probability();
   if (raw.size() >= 2) {
     if (auto tri = rig_.triangulate(raw)) point.raw_m = tri->position_m;
   }

@@ -236,6 +236,9 @@ struct FieldReport {
     Eigen::Vector3d predicted_m = Eigen::Vector3d::Zero();
     Eigen::Vector3d filtered_m = Eigen::Vector3d::Zero();
     std::optional<Eigen::Vector3d> raw_m;
+    /// The observer's probability that the ball is in a hand (0 without
+    /// the held mode).
+    double held_probability = 0.0;
   };
   std::vector<TrackPoint> track_points;
 };
