@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <sstream>
 
 namespace vigil {
 namespace {
@@ -200,16 +201,29 @@ TEST(StereoCli, StereoEvalReportsTheOracleFloorOnARenderedJuggle) {
     std::string header, line;
     std::getline(in, header);
     ASSERT_EQ(header.substr(header.rfind(',') + 1), "held_p") << header;
+    // Five's hands hold the balls near 0.85 m; flights rise to 1.8 m.
     int rows = 0, held = 0;
+    double high_sum = 0.0, low_sum = 0.0;
+    int high = 0, low = 0;
     while (std::getline(in, line)) {
-      const double p = std::stod(line.substr(line.rfind(',') + 1));
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      ASSERT_EQ(cells.size(), 14u) << line;
+      const double z = std::stod(cells[9]), p = std::stod(cells[13]);
       EXPECT_GE(p, 0.0) << line;
       EXPECT_LE(p, 1.0) << line;
       held += p > 0.5;
       ++rows;
+      if (z > 1.2) high_sum += p, ++high;
+      if (z < 0.95) low_sum += p, ++low;
     }
     EXPECT_GT(rows, 100);
     EXPECT_GT(held, 0) << "five's balls are caught and thrown";
+    ASSERT_GT(high, 20);
+    ASSERT_GT(low, 20);
+    EXPECT_LT(high_sum / high, 0.05) << "a ball high above the hands flies";
+    EXPECT_GT(low_sum / low, 3.0 * high_sum / high) << "low, near the hands, it may be held: " << low_sum / low;
   }
   // The table: the same lines as without --events, then the floor's.
   const std::string plain = with({}), floored = with({"--events", (d / "events.csv").string()});

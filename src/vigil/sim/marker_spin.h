@@ -2,9 +2,9 @@
 // flight, so the marker circles the ball's centre: its path is the centre's
 // gravity parabola plus a circle at a constant rate (nothing torques a ball in
 // free flight). The shared recording's flights, levelled and scaled to
-// gravity (mocap_juggling.h), miss a gravity parabola by 3.3-6.7 mm RMS; a
-// parabola plus a circle fits six of its seven to 0.9-2.3 mm, mostly at 4-8
-// rad/s and 7-22 mm of radius. A camera sees the ball's centre, not its
+// gravity (mocap_juggling.h), miss a gravity parabola by 3.0-6.5 mm RMS; a
+// parabola plus a circle fits all seven to 0.8-2.3 mm, mostly at 4-8 rad/s
+// and 7-22 mm of radius. A camera sees the ball's centre, not its
 // marker, so the renderer is given the centre's parabola this fit finds.
 //
 // The model, with tau = t - t_ref (the flight's middle):

@@ -73,12 +73,22 @@ TEST(MarkerSpin, ABallThatDoesNotSpinIsLeftAlone) {
   EXPECT_LT((fit.centre(0.3) - f.centre[90]).norm(), 2e-4);
 }
 
-TEST(MarkerSpin, AFlightTooShortForHalfATurnIsAParabola) {
-  // 0.2 s at 3 rad/s is 0.6 rad: the arc is a parabola too.
+TEST(MarkerSpin, AnArcTooShortToShowItsCircleIsAParabola) {
+  // 40 ms: half a turn would need 79 rad/s, beyond the search (60). Even
+  // told to take any gain, the fit does not look.
+  MarkerSpinOptions any_gain;
+  any_gain.min_gain = 1.0;
+  const Flight blink = spinning_flight(0.04, 7.0, 0.03, 2e-4, 3);
+  const MarkerSpinFit b = fit_marker_spin(blink.t, blink.marker, 0, static_cast<int>(blink.t.size()) - 1, kG, any_gain);
+  EXPECT_FALSE(b.spinning);
+  EXPECT_EQ(b.spin_rad_s, 0.0);
+  // 0.2 s at 3 rad/s is 0.6 rad: the arc is nearly a parabola, so a circle
+  // gains little (the gain test refuses it), though some circle always
+  // gains something.
   const Flight f = spinning_flight(0.2, 3.0, 0.03, 2e-4, 3);
-  const MarkerSpinFit fit = fit_marker_spin(f.t, f.marker, 0, static_cast<int>(f.t.size()) - 1, kG);
-  EXPECT_FALSE(fit.spinning);
-  EXPECT_GE(fit.rms_m, fit.parabola_rms_m);
+  const int last = static_cast<int>(f.t.size()) - 1;
+  EXPECT_FALSE(fit_marker_spin(f.t, f.marker, 0, last, kG).spinning);
+  EXPECT_TRUE(fit_marker_spin(f.t, f.marker, 0, last, kG, any_gain).spinning);
 }
 
 TEST(MarkerSpin, ACircleLargerThanABallIsNotASpin) {

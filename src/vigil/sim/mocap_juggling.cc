@@ -4,14 +4,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <array>
 #include <cerrno>
 #include <charconv>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <numeric>
 #include <stdexcept>
 #include <string_view>
@@ -97,6 +96,40 @@ int pick_ball(const std::vector<MocapTrack>& tracks, const std::vector<int>& las
   return best;
 }
 
+// The flight of samples i0..i1 of track tr: its ends and the marker's free
+// parabola through them (not the spin fit).
+MocapFlight flight_between(const MocapTrack& tr, int track_index, int i0, int i1) {
+  const std::vector<double>& t = tr.t_s;
+  const std::vector<Eigen::Vector3d>& p = tr.p_W;
+  const int n = static_cast<int>(t.size());
+  const Parabola f = fit_parabola(t, p, i0, i1);
+  MocapFlight fl;
+  fl.ball = tr.ball;
+  fl.track = track_index;
+  fl.t0_s = t[i0];
+  fl.t1_s = t[i1];
+  // A throw is seen when the hand phase before it is (a few samples of
+  // it at least); a flight that starts with its track was thrown unseen.
+  fl.start_seen = i0 >= kSeenPhaseSamples;
+  fl.end_seen = i1 < n - kSeenPhaseSamples;
+  fl.samples = i1 - i0 + 1;
+  fl.p0_W = f.at(fl.t0_s);
+  fl.v0_W = f.velocity(fl.t0_s);
+  fl.a_W = f.a;
+  double ss = 0.0;
+  for (int i = i0; i <= i1; ++i) {
+    const double r = (p[i] - f.at(t[i])).norm();
+    ss += r * r;
+    fl.max_residual_m = std::max(fl.max_residual_m, r);
+  }
+  fl.rms_residual_m = std::sqrt(ss / fl.samples);
+  // The apex: the parabola's vertex when it lies inside the flight.
+  double t_apex = f.a.z() < 0.0 ? f.t_ref - f.v.z() / f.a.z() : fl.t0_s;
+  t_apex = std::clamp(t_apex, fl.t0_s, fl.t1_s);
+  fl.apex_z_m = std::max({f.at(t_apex).z(), f.at(fl.t0_s).z(), f.at(fl.t1_s).z()});
+  return fl;
+}
+
 std::vector<MocapFlight> find_flights(const MocapTrack& tr, int track_index, const MocapOptions& o) {
   const int n = static_cast<int>(tr.t_s.size());
   std::vector<MocapFlight> out;
@@ -160,42 +193,8 @@ std::vector<MocapFlight> find_flights(const MocapTrack& tr, int track_index, con
     else
       merged.push_back(s);
   }
-  for (const auto& [i0, i1] : merged) {
-    if (t[i1] - t[i0] < o.min_flight_s) continue;
-    const Parabola f = fit_parabola(t, p, i0, i1);
-    MocapFlight fl;
-    fl.ball = tr.ball;
-    fl.track = track_index;
-    fl.t0_s = t[i0];
-    fl.t1_s = t[i1];
-    // A throw is seen when the hand phase before it is (a few samples of
-    // it at least); a flight that starts with its track was thrown unseen.
-    fl.start_seen = i0 >= kSeenPhaseSamples;
-    fl.end_seen = i1 < n - kSeenPhaseSamples;
-    fl.samples = i1 - i0 + 1;
-    fl.p0_W = f.at(fl.t0_s);
-    fl.v0_W = f.velocity(fl.t0_s);
-    fl.a_W = f.a;
-    double ss = 0.0;
-    for (int i = i0; i <= i1; ++i) {
-      const double r = (p[i] - f.at(t[i])).norm();
-      ss += r * r;
-      fl.max_residual_m = std::max(fl.max_residual_m, r);
-    }
-    fl.rms_residual_m = std::sqrt(ss / fl.samples);
-    // The apex: the parabola's vertex when it lies inside the flight.
-    double t_apex = f.a.z() < 0.0 ? f.t_ref - f.v.z() / f.a.z() : fl.t0_s;
-    t_apex = std::clamp(t_apex, fl.t0_s, fl.t1_s);
-    fl.apex_z_m = std::max({f.at(t_apex).z(), f.at(fl.t0_s).z(), f.at(fl.t1_s).z()});
-    // The ends are found to a few samples and may hold the hand's push or
-    // catch: the circle is fitted to the flight's inside.
-    int j0 = i0, j1 = i1;
-    while (j0 < j1 && t[j0] < t[i0] + o.spin_fit_trim_s) ++j0;
-    while (j1 > j0 && t[j1] > t[i1] - o.spin_fit_trim_s) --j1;
-    if (j1 - j0 + 1 < 6) j0 = i0, j1 = i1;
-    fl.spin = fit_marker_spin(t, p, j0, j1, o.gravity_m_s2, o.spin);
-    out.push_back(fl);
-  }
+  for (const auto& [i0, i1] : merged)
+    if (t[i1] - t[i0] >= o.min_flight_s) out.push_back(flight_between(tr, track_index, i0, i1));
   return out;
 }
 
@@ -227,57 +226,70 @@ std::vector<BallSample> ball_samples(const MocapJuggling& m, int ball) {
 
 bool same_phase(const BallSample& a, const BallSample& b) { return a.track == b.track && a.flight == b.flight; }
 
+// The spin fit of a flight of track tr. The ends are found to a few samples
+// and may hold the hand's push or catch: the circle is fitted to the
+// flight's inside, trim_s in from either end.
+// Samples i0..i1 of the track: the flight's first and last.
+std::pair<int, int> flight_samples(const MocapTrack& tr, const MocapFlight& f) {
+  const auto first = std::lower_bound(tr.t_s.begin(), tr.t_s.end(), f.t0_s);
+  const auto last = std::upper_bound(tr.t_s.begin(), tr.t_s.end(), f.t1_s);
+  return {static_cast<int>(first - tr.t_s.begin()), static_cast<int>(last - tr.t_s.begin()) - 1};
+}
+
+MarkerSpinFit fit_flight_spin(const MocapTrack& tr, const MocapFlight& f, const MocapOptions& o) {
+  const auto [i0, i1] = flight_samples(tr, f);
+  int j0 = i0, j1 = i1;
+  while (j0 < j1 && tr.t_s[j0] < f.t0_s + o.spin_fit_trim_s) ++j0;
+  while (j1 > j0 && tr.t_s[j1] > f.t1_s - o.spin_fit_trim_s) --j1;
+  if (j1 - j0 + 1 < 6) j0 = i0, j1 = i1;
+  return fit_marker_spin(tr.t_s, tr.p_W, j0, j1, o.gravity_m_s2, o.spin);
+}
+
 // Step 4: the ball's centre at each sample. In a flight, the flight's
 // gravity parabola (marker_spin.h: the marker's circle and whatever else
 // the marker does on the ball's surface is not the centre's); elsewhere the
 // marker minus an offset that goes linearly in time from the marker's
 // offset at the end of the ball's flight before to that at the start of its
 // flight after (constant where only one of them is there, zero for a ball
-// that never flies), so that the path is continuous at throws and catches.
-std::vector<Eigen::Vector3d> ball_centres(const MocapJuggling& m, const std::vector<BallSample>& s, double trim_s) {
-  std::vector<Eigen::Vector3d> out(s.size());
-  // The marker's offset near each flight's start and end: its mean over
-  // the first and last trim_s of the fitted inside (the flight's own first
-  // and last samples may hold the hand, and one sample holds the noise).
-  std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> end_offsets;
-  {
-    std::map<int, std::array<Eigen::Vector3d, 2>> sum;
-    std::map<int, std::array<int, 2>> n;
-    for (const BallSample& b : s) {
-      if (b.flight < 0) continue;
-      const MocapFlight& f = m.flights[b.flight];
-      const double from_start = b.t - f.t0_s, to_end = f.t1_s - b.t;
-      const Eigen::Vector3d off = b.p - f.spin.centre(b.t);
-      sum.try_emplace(b.flight, std::array<Eigen::Vector3d, 2>{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
-      n.try_emplace(b.flight, std::array<int, 2>{0, 0});
-      if (from_start >= trim_s && from_start <= 2.0 * trim_s) sum[b.flight][0] += off, ++n[b.flight][0];
-      if (to_end >= trim_s && to_end <= 2.0 * trim_s) sum[b.flight][1] += off, ++n[b.flight][1];
-    }
-    for (const auto& [k, sums] : sum) {
-      const auto& c = n[k];
-      end_offsets[k] = {c[0] > 0 ? Eigen::Vector3d(sums[0] / c[0]) : Eigen::Vector3d::Zero(),
-                        c[1] > 0 ? Eigen::Vector3d(sums[1] / c[1]) : Eigen::Vector3d::Zero()};
-    }
+// that never flies).
+//
+// The offset at a flight's end is the marker minus the parabola at the
+// flight's first (last) sample itself, so that the path has no step at the
+// throw or the catch: the circle there and what the circle leaves of the
+// marker's path (analyse_mocap_juggling has cut the ends the model misses
+// by more than a few times its RMS).
+std::vector<Eigen::Vector3d> ball_centres(const MocapJuggling& m, const std::vector<BallSample>& s) {
+  // [0]: at the flight's start, [1]: at its end.
+  std::vector<std::array<Eigen::Vector3d, 2>> ends(m.flights.size(), {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  for (const BallSample& b : s) {
+    if (b.flight < 0) continue;
+    const MocapFlight& f = m.flights[b.flight];
+    const Eigen::Vector3d off = b.p - f.spin.centre(b.t);
+    if (b.t == f.t0_s) ends[b.flight][0] = off;
+    if (b.t == f.t1_s) ends[b.flight][1] = off;
   }
+  const int ball = s.empty() ? -1 : m.tracks[s.front().track].ball;
+  std::vector<Eigen::Vector3d> out(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s[i].flight >= 0) {
       out[i] = m.flights[s[i].flight].spin.centre(s[i].t);
       continue;
     }
     int before = -1, after = -1;
-    for (const auto& [k, offsets] : end_offsets) {
+    for (int k = 0; k < static_cast<int>(m.flights.size()); ++k) {
       const MocapFlight& f = m.flights[k];
+      if (f.ball != ball) continue;
       if (f.t1_s <= s[i].t && (before < 0 || f.t1_s > m.flights[before].t1_s)) before = k;
       if (f.t0_s >= s[i].t && (after < 0 || f.t0_s < m.flights[after].t0_s)) after = k;
     }
     Eigen::Vector3d off = Eigen::Vector3d::Zero();
     if (before >= 0 && after >= 0) {
       const double w = (s[i].t - m.flights[before].t1_s) / (m.flights[after].t0_s - m.flights[before].t1_s);
-      off = (1.0 - w) * end_offsets[before].second + w * end_offsets[after].first;
+      off = (1.0 - w) * ends[before][1] + w * ends[after][0];
     } else if (before >= 0) {
-      off = end_offsets[before].second;
+      off = ends[before][1];
     } else if (after >= 0) {
-      off = end_offsets[after].first;
+      off = ends[after][0];
     }
     out[i] = s[i].p - off;
   }
@@ -361,8 +373,12 @@ QualisysReadResult read_qualisys_tsv(const std::filesystem::path& path) {
 
 MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o) {
   if (!(o.gate_m > 0.0 && o.gate_accel_m_s2 >= 0.0 && o.max_track_gap_s > 0.0 && o.seed_window_s > 0.0 &&
-        o.seed_accel_tol_m_s2 > 0.0 && o.grow_tol_m > 0.0 && o.gravity_m_s2 > 0.0 && o.max_bridge_s >= 0.0))
-    throw std::invalid_argument("analyse_mocap_juggling: gates, gaps, windows, tolerances and gravity must be positive");
+        o.seed_accel_tol_m_s2 > 0.0 && o.grow_tol_m > 0.0 && o.gravity_m_s2 > 0.0 && o.max_bridge_s >= 0.0 &&
+        o.calibration_min_flights >= 1 && o.calibration_min_flight_s > 0.0 && o.spin_fit_trim_s >= 0.0 &&
+        o.flight_end_tol_sigmas >= 0.0 && o.flight_end_tol_m > 0.0))
+    throw std::invalid_argument(
+        "analyse_mocap_juggling: gates, gaps, windows, tolerances, gravity and the calibration's flights must be "
+        "positive");
   if (d.t_s.empty() || d.frequency_hz <= 0.0) throw std::invalid_argument("analyse_mocap_juggling: no frames");
   MocapJuggling m;
   m.frequency_hz = d.frequency_hz;
@@ -476,17 +492,37 @@ MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o
   }
   if (weight > 0.0) m.gravity_found_W = g_sum / weight;
   m.gravity_flights = long_flights;
-  if (o.calibrate_gravity && long_flights >= o.calibration_min_flights) {
+  if (o.calibrate_gravity && long_flights >= o.calibration_min_flights && m.gravity_found_W.norm() > 0.0) {
     const Eigen::Vector3d down(0.0, 0.0, -1.0);
     m.levelled = Eigen::Quaterniond::FromTwoVectors(m.gravity_found_W.normalized(), down);
     m.scale = o.gravity_m_s2 / m.gravity_found_W.norm();
     const Eigen::Matrix3d sr = m.scale * m.levelled.toRotationMatrix();
+    m.ball_box_W.setEmpty();
     for (MocapTrack& tr : m.tracks)
-      for (Eigen::Vector3d& p : tr.p_W) p = sr * p;
-    Eigen::AlignedBox3d box;
-    for (int c = 0; c < 8; ++c) box.extend(sr * m.ball_box_W.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
-    m.ball_box_W = box;
+      for (Eigen::Vector3d& p : tr.p_W) m.ball_box_W.extend(p = sr * p);  // every sighting is in a track
     find_all_flights();
+  }
+  // The spin fits, and the flights' ends where their model says: the
+  // one-step predictions of step 3 keep a flight going while the hand is
+  // within grow_tol_m of it, 10-15 ms into a gentle lift or catch; the end
+  // samples the fitted centre and circle miss by more than
+  // max(end_tol_sigmas x the fit's rms, end_tol_m) are the hand's.
+  for (MocapFlight& f : m.flights) {
+    const MocapTrack& tr = m.tracks[f.track];
+    f.spin = fit_flight_spin(tr, f, o);
+    auto [i0, i1] = flight_samples(tr, f);
+    const double tol = std::max(o.flight_end_tol_sigmas * f.spin.rms_m, o.flight_end_tol_m);
+    auto misses = [&](int i) {
+      return (tr.p_W[i] - f.spin.centre(tr.t_s[i]) - f.spin.marker_offset(tr.t_s[i])).norm() > tol;
+    };
+    auto long_enough = [&](int a, int b) { return b - a >= 6 && tr.t_s[b] - tr.t_s[a] >= o.min_flight_s; };
+    const int n0 = i0, n1 = i1;
+    while (misses(i0) && long_enough(i0 + 1, i1)) ++i0;
+    while (misses(i1) && long_enough(i0, i1 - 1)) --i1;
+    if (i0 != n0 || i1 != n1) {
+      f = flight_between(tr, f.track, i0, i1);
+      f.spin = fit_flight_spin(tr, f, o);
+    }
   }
 
   // Gaps: what the truth will bridge and what it loses.
@@ -527,7 +563,7 @@ JuggleScenario mocap_scenario(const MocapJuggling& m, const MocapOptions& o, dou
     }
     // Step 4: the samples become the ball's centre.
     if (o.ball_centre) {
-      const std::vector<Eigen::Vector3d> centres = ball_centres(m, s, o.spin_fit_trim_s);
+      const std::vector<Eigen::Vector3d> centres = ball_centres(m, s);
       for (std::size_t i = 0; i < s.size(); ++i) s[i].p = centres[i];
     }
     // Knot velocities: the derivative at the sample of a parabola through

@@ -20,20 +20,24 @@
 //  3b. the recording against gravity: the flights' mean acceleration is
 //     the recording's gravity (the shared recording's: 9.62 m/s^2, 0.5
 //     degrees off its z axis); the recording is turned and scaled so that
-//     it is 9.81 m/s^2 down z, and the flights are found again;
+//     it is 9.81 m/s^2 down z, and the flights are found again. Small
+//     tilts only: step 3 looks for flights near gravity down z (within
+//     seed_accel_tol_m_s2 an axis, about 20 degrees); a recording with
+//     another axis up finds none and is left as it is;
 //  4. the ball's centre: the marker is on the ball's surface and circles
 //     the centre as the ball spins (marker_spin.h), so in a flight the
 //     centre is the flight's fitted gravity parabola; between two flights
-//     the marker's offset from it goes linearly from the first flight's
-//     last sample to the next one's first (what a hand does to it is not
-//     seen);
+//     the marker's offset from it goes linearly from its value at the
+//     first flight's last sample to that at the next one's first, so that
+//     the path has no step at a throw or a catch (what a hand does to the
+//     offset is not seen);
 //  5. the truth: cubic Hermite through the samples (velocities from local
 //     slopes within a phase); gaps inside a flight are bridged (a Hermite
 //     with exact end states reproduces a parabola), short gaps elsewhere
 //     too, longer ones are lost (the ball is not rendered there).
 //
 // A mocap marker sits on the ball's surface, so a spinning ball's marker
-// circles its centre (by 7-22 mm in the shared recording); step 4 gives the
+// circles its centre (by 7-38 mm in the shared recording); step 4 gives the
 // renderer the centre, as a camera sees it (MocapOptions::ball_centre).
 #pragma once
 
@@ -104,6 +108,11 @@ struct MocapOptions {
   /// The spin fit leaves out this much of each end of a flight (which the
   /// steps above place to a few samples).
   double spin_fit_trim_s = 0.03;
+  /// A flight's end samples that its fitted centre and circle miss by
+  /// more than max(flight_end_tol_sigmas x the fit's rms, flight_end_tol_m)
+  /// are the hand's: the flight ends before them.
+  double flight_end_tol_sigmas = 3.0;
+  double flight_end_tol_m = 0.001;
 };
 
 /// One linked track: sightings of one ball, in time order.
@@ -121,7 +130,9 @@ struct MocapFlight {
   /// start (end): the throw (catch) itself was not seen.
   bool start_seen = true, end_seen = true;
   int samples = 0;
-  /// The fitted parabola p(t) = p0 + v0 (t - t0) + a/2 (t - t0)^2.
+  /// The marker's fitted free parabola p(t) = p0 + v0 (t - t0) + a/2 (t -
+  /// t0)^2 (a: the flight's own acceleration; apex_z_m and the residuals
+  /// are this parabola's). The ball's centre is spin's.
   Eigen::Vector3d p0_W = Eigen::Vector3d::Zero(), v0_W = Eigen::Vector3d::Zero(), a_W = Eigen::Vector3d::Zero();
   double rms_residual_m = 0.0, max_residual_m = 0.0;
   double apex_z_m = 0.0;
@@ -154,7 +165,8 @@ struct MocapJuggling {
   std::vector<MocapGap> gaps;  // only gaps longer than 1.5 frames
   Eigen::AlignedBox3d ball_box_W;  // every ball sighting
   /// Step 3b: the flights' acceleration in the recording's own axes
-  /// (zero without flights), and the turn and scale applied to the
+  /// (zero without flights of calibration_min_flight_s or more), and the
+  /// turn and scale applied to the
   /// recording (tracks, flights and box are in the calibrated frame).
   Eigen::Vector3d gravity_found_W = Eigen::Vector3d::Zero();
   int gravity_flights = 0;  // the flights it is the mean of

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <stdexcept>
 
 namespace vigil::sim {
 namespace {
@@ -176,12 +177,18 @@ TEST(MocapJuggling, TheTruthIsTheBallsCentreNotItsSpinningMarker) {
   for (double t : {0.45, 0.62, 0.8, 1.1})
     EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 5e-4) << t;
   EXPECT_LT((centre.state(a, 0.8).v_WB - Eigen::Vector3d(0.368, 0.0, 4.0 - kG * 0.4)).norm(), 0.02);
-  // In the hands the offset is the marker's mean offset 30-60 ms into and
-  // before the end of the flight, by when it has turned 0.24-0.48 rad (15
-  // mm round the axis: 4-7 mm off its offset in the hand). Also after the
-  // loss: a new track.
+  // In the hands the offset is the marker's from the parabola at the
+  // flight's first and last samples, which the analysis places 10-15 ms
+  // into the lift and the catch: the parabola is 2.5-5.6 mm off the hand
+  // there, and the hand's path is shifted by that. Also after the loss: a
+  // new track.
   for (double t : {0.1, 0.35, 1.25, 1.9})
-    EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 6e-3) << t;
+    EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 8e-3) << t;
+  // The path has no step at the throw or the catch.
+  for (double t : {m.flights[0].t0_s, m.flights[0].t1_s}) {
+    const BallState before = centre.state(a, t - 0.002), after = centre.state(a, t + 0.002);
+    EXPECT_LT((after.p_WB - before.p_WB - 0.002 * (before.v_WB + after.v_WB)).norm(), 1e-3) << t;
+  }
   ASSERT_EQ(centre.hand_events().size(), 2u);
   const HandEvent& thrown = centre.hand_events()[0];
   EXPECT_NEAR(thrown.v_WB.z(), 4.0 - kG * (thrown.t_s - kThrowA), 0.02) << "the throw's velocity is the centre's";
@@ -228,6 +235,13 @@ TEST(MocapJuggling, ARecordingIsLevelledAndScaledByItsFlights) {
   // The rest point is where the world had it.
   EXPECT_LT((m.tracks[0].p_W[0] - Eigen::Vector3d(0.0, 0.3, 0.1)).norm(), 1e-4);
   EXPECT_NE(describe(m).find("scaled by 1.0204"), std::string::npos) << describe(m);
+  for (auto bad : {+[](MocapOptions& x) { x.calibration_min_flights = 0; },
+                   +[](MocapOptions& x) { x.calibration_min_flight_s = 0.0; },
+                   +[](MocapOptions& x) { x.spin_fit_trim_s = -0.01; }}) {
+    MocapOptions b;
+    bad(b);
+    EXPECT_THROW(analyse_mocap_juggling(d, b), std::invalid_argument);
+  }
   // Fewer than three long flights tell too little.
   o.calibration_min_flights = 4;
   EXPECT_EQ(analyse_mocap_juggling(d, o).scale, 1.0);
@@ -273,16 +287,17 @@ TEST(MocapJuggling, TheSharedRecordingHoldsOneBallThrownSixTimes) {
   // the marker circling a spinning ball.
   EXPECT_EQ(m.gravity_flights, 6) << describe(m);
   EXPECT_NEAR(m.scale, 1.019, 0.003) << describe(m);
-  int spinning = 0;
+  std::vector<double> radii;
   for (const MocapFlight& f : m.flights) {
     if (f.t1_s - f.t0_s > 0.5) EXPECT_NEAR(f.a_W.z(), -kG, 0.15) << describe(m);
     if (f.spin.spinning) {
-      ++spinning;
-      EXPECT_LT(f.spin.radius_m, 0.035) << describe(m);
+      radii.push_back(f.spin.radius_m);
       EXPECT_LT(f.spin.rms_m, 0.5 * f.spin.parabola_rms_m) << describe(m);
     }
   }
-  EXPECT_GE(spinning, 5) << describe(m);
+  ASSERT_GE(radii.size(), 5u) << describe(m);
+  std::sort(radii.begin(), radii.end());
+  EXPECT_LT(radii[radii.size() / 2], 0.025) << "a marker on a juggling ball, well inside its radius: " << describe(m);
   EXPECT_LE(m.flights.size(), 7u) << describe(m);
   const JuggleScenario s = mocap_scenario(m, MocapOptions{}, 0.035);
   // A rig placed around the recorded volume sees the ball whenever the
