@@ -4,13 +4,13 @@ the hands, on a tracked juggling render.
 
 Usage: stereo_hand_filters.py DIR POINTS.csv [--raw-sigma M]
 
-DIR is a `vigil sim juggle` render (truth_1khz.csv, events are read from the
+DIR is a `vigil sim juggle` render (truth_1khz.csv: the phases are the
 truth's in_flight column), POINTS.csv the `vigil stereo --points` file of a
 run on it. The raw triangulations of each ball (points paired with the
-nearest true ball, within 20 mm) are filtered again, causally, by a family
-of Kalman filters told each field's true phase: in flight gravity exactly
-(0.003 m/s^2 of unmodelled acceleration, the tracker's quiet flight); in a
-hand either a random-acceleration model (white acceleration q) or a
+nearest true ball within 50 mm, stereo_points.py) are filtered again,
+causally, by a family of Kalman filters told each field's true phase: in
+flight gravity exactly (0.003 m/s^2 of unmodelled acceleration, the
+tracker's quiet flight); in a hand either a random-acceleration model (white acceleration q) or a
 constant-acceleration one (white jerk q, the acceleration unknown at each
 catch), for a range of q. The table gives each filter's estimate / raw RMSE
 in flight, in the hands and overall: the hands' best over the family says
@@ -22,31 +22,14 @@ import collections
 
 import numpy as np
 
+from stereo_points import paired_points
+
 
 def paired_history(render, points_path):
-    truth = np.genfromtxt(f"{render}/truth_1khz.csv", delimiter=",", names=True)
-    pts = np.genfromtxt(points_path, delimiter=",", names=True)
-    by_ms = {}
-    for i, k in enumerate(np.round(truth["t_s"] * 1000).astype(int)):
-        by_ms.setdefault(k, []).append(i)
+    """Each ball's raw points with the truth, in time order."""
     hist = collections.defaultdict(list)
-    for r in pts:
-        if not r["confirmed"] or np.isnan(r["raw_x_m"]):
-            continue
-        cand = by_ms.get(int(round(r["t_s"] * 1000)), [])
-        if not cand:
-            continue
-        raw = np.array([r["raw_x_m"], r["raw_y_m"], r["raw_z_m"]])
-
-        def at(i):  # the 1 kHz truth moved to the field's time
-            dt = r["t_s"] - truth["t_s"][i]
-            return np.array([truth[c + "_m"][i] + dt * truth["v" + c + "_m_s"][i] for c in "xyz"])
-
-        best = min(cand, key=lambda i: np.linalg.norm(raw - at(i)))
-        p = at(best)
-        if np.linalg.norm(raw - p) > 0.02:
-            continue
-        hist[int(truth["ball_id"][best])].append((r["t_s"], raw, p, int(truth["in_flight"][best])))
+    for p in paired_points(render, points_path):
+        hist[p.ball].append((p.t, p.raw, p.truth, p.in_flight))
     for h in hist.values():
         h.sort(key=lambda x: x[0])
     return hist

@@ -21,43 +21,21 @@ points with a raw triangulation (paired with the nearest true ball, within
     same fields beside it.
 """
 import collections
-import csv
 import math
 import sys
 
 import numpy as np
+
+from stereo_points import paired_points
 
 
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     d, tag = sys.argv[1], sys.argv[2]
-    truth = collections.defaultdict(dict)  # ms -> ball -> (p, in_flight)
-    with open(f"{d}/truth_1khz.csv") as f:
-        for r in csv.DictReader(f):
-            flying = r.get("in_flight")
-            truth[round(float(r["t_s"]) * 1000)][int(r["ball_id"])] = (
-                np.array([float(r[k]) for k in ("x_m", "y_m", "z_m")]),
-                int(flying) if flying not in (None, "") else -1)
     tracks = collections.defaultdict(list)  # track -> [(t, raw, estimate, truth, in_flight)]
-    with open(f"{d}/{tag}.points.csv") as f:
-        for r in csv.DictReader(f):
-            if r.get("confirmed", "1") != "1" or r["raw_x_m"] in ("", "nan"):
-                continue
-            t = float(r["t_s"])
-            k0 = int(math.floor(t * 1000))
-            frac = t * 1000 - k0
-            if k0 not in truth or k0 + 1 not in truth:
-                continue
-            raw = np.array([float(r[k]) for k in ("raw_x_m", "raw_y_m", "raw_z_m")])
-            est = np.array([float(r[k]) for k in ("x_m", "y_m", "z_m")])
-            ball = min(truth[k0], key=lambda b: np.linalg.norm(truth[k0][b][0] - raw))
-            if ball not in truth[k0 + 1]:
-                continue
-            q = truth[k0][ball][0] * (1 - frac) + truth[k0 + 1][ball][0] * frac
-            if np.linalg.norm(raw - q) > 0.05:
-                continue
-            tracks[r["track_id"]].append((t, raw, est, q, truth[k0][ball][1]))
+    for p in paired_points(d, f"{d}/{tag}.points.csv"):
+        tracks[p.track].append((p.t, p.raw, p.estimate, p.truth, p.in_flight))
 
     pts = [p for tr in tracks.values() for p in tr]
     if not pts:
