@@ -4,9 +4,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
-#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -226,9 +226,6 @@ std::vector<BallSample> ball_samples(const MocapJuggling& m, int ball) {
 
 bool same_phase(const BallSample& a, const BallSample& b) { return a.track == b.track && a.flight == b.flight; }
 
-// The spin fit of a flight of track tr. The ends are found to a few samples
-// and may hold the hand's push or catch: the circle is fitted to the
-// flight's inside, trim_s in from either end.
 // Samples i0..i1 of the track: the flight's first and last.
 std::pair<int, int> flight_samples(const MocapTrack& tr, const MocapFlight& f) {
   const auto first = std::lower_bound(tr.t_s.begin(), tr.t_s.end(), f.t0_s);
@@ -236,6 +233,9 @@ std::pair<int, int> flight_samples(const MocapTrack& tr, const MocapFlight& f) {
   return {static_cast<int>(first - tr.t_s.begin()), static_cast<int>(last - tr.t_s.begin()) - 1};
 }
 
+// The spin fit of a flight of track tr. The ends are found to a few samples
+// and may hold the hand's push or catch: the circle is fitted to the
+// flight's inside, spin_fit_trim_s in from either end.
 MarkerSpinFit fit_flight_spin(const MocapTrack& tr, const MocapFlight& f, const MocapOptions& o) {
   const auto [i0, i1] = flight_samples(tr, f);
   int j0 = i0, j1 = i1;
