@@ -15,7 +15,9 @@ constant-acceleration one (white jerk q, the acceleration unknown at each
 catch), for a range of q. The table gives each filter's estimate / raw RMSE
 in flight, in the hands and overall: the hands' best over the family says
 how far below the raw triangulation a hand's motion can be averaged at the
-field rate without a model of the hand. (docs/results.md, "Juggling sensor".)
+field rate without a model of the hand. It also prints the quartiles of the
+tracker's own held_p in flight and in the hands. (docs/results.md,
+"Juggling sensor".)
 """
 import argparse
 import collections
@@ -101,6 +103,13 @@ def main():
     ap.add_argument("--raw-sigma", type=float, default=0.001, help="the filters' raw noise, m (1-sigma per axis)")
     a = ap.parse_args()
     hist = paired_history(a.render, a.points)
+    held = collections.defaultdict(list)
+    for p in paired_points(a.render, a.points):
+        held[p.in_flight].append(p.held_p)
+    for phase, name in ((1, "in flight"), (0, "in a hand")):
+        if held[phase] and not np.isnan(held[phase]).all():
+            q = np.nanpercentile(held[phase], [25, 50, 75])
+            print(f"the tracker's held_p {name}: quartiles {q[0]:.3f} {q[1]:.3f} {q[2]:.3f} ({len(held[phase])} fields)")
     print(f"{sum(len(h) for h in hist.values())} fields with a raw point; estimate / raw RMSE:")
     print(f"{'hand model':22s} {'q':>6s} {'flight':>7s} {'hand':>7s} {'all':>7s}")
     for model, unit, qs in (("random acceleration", "m/s^2", (1, 3, 10, 30, 100)),

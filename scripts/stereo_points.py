@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-Point = collections.namedtuple("Point", "track t raw estimate truth in_flight ball")
+Point = collections.namedtuple("Point", "track t raw estimate truth in_flight ball held_p")
 
 
 def paired_points(render_dir, points_path, gate_m=0.05):
@@ -42,5 +42,6 @@ def paired_points(render_dir, points_path, gate_m=0.05):
             q = truth[k0][ball][0] * (1 - frac) + truth[k0 + 1][ball][0] * frac
             if np.linalg.norm(raw - q) > gate_m:
                 continue
-            out.append(Point(r["track_id"], t, raw, est, q, truth[k0][ball][1], ball))
+            held = float(r["held_p"]) if r.get("held_p") not in (None, "") else float("nan")
+            out.append(Point(r["track_id"], t, raw, est, q, truth[k0][ball][1], ball, held))
     return out
