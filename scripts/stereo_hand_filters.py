@@ -27,11 +27,13 @@ import numpy as np
 from stereo_points import paired_points
 
 
-def paired_history(render, points_path):
-    """Each ball's raw points with the truth, in time order."""
+def paired_history(points):
+    """Each ball's raw points with the truth, in time order (points of an
+    unknown phase left out: the filters are told the phase)."""
     hist = collections.defaultdict(list)
-    for p in paired_points(render, points_path):
-        hist[p.ball].append((p.t, p.raw, p.truth, p.in_flight))
+    for p in points:
+        if p.in_flight in (0, 1):
+            hist[p.ball].append((p.t, p.raw, p.truth, p.in_flight))
     for h in hist.values():
         h.sort(key=lambda x: x[0])
     return hist
@@ -102,9 +104,12 @@ def main():
     ap.add_argument("points")
     ap.add_argument("--raw-sigma", type=float, default=0.001, help="the filters' raw noise, m (1-sigma per axis)")
     a = ap.parse_args()
-    hist = paired_history(a.render, a.points)
+    points = paired_points(a.render, a.points)
+    hist = paired_history(points)
+    if not hist:
+        raise SystemExit("no track point with a raw triangulation near a true ball of known phase")
     held = collections.defaultdict(list)
-    for p in paired_points(a.render, a.points):
+    for p in points:
         held[p.in_flight].append(p.held_p)
     for phase, name in ((1, "in flight"), (0, "in a hand")):
         if held[phase] and not np.isnan(held[phase]).all():

@@ -378,7 +378,8 @@ MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o
         o.flight_end_tol_sigmas >= 0.0 && o.flight_end_tol_m > 0.0))
     throw std::invalid_argument(
         "analyse_mocap_juggling: gates, gaps, windows, tolerances, gravity and the calibration's flights must be "
-        "positive");
+        "positive (the accelerations' gate, the bridge, the spin fit's trim and the end tolerance's sigmas may be "
+        "0)");
   if (d.t_s.empty() || d.frequency_hz <= 0.0) throw std::invalid_argument("analyse_mocap_juggling: no frames");
   MocapJuggling m;
   m.frequency_hz = d.frequency_hz;
@@ -520,7 +521,12 @@ MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o
     while (misses(i0) && long_enough(i0 + 1, i1)) ++i0;
     while (misses(i1) && long_enough(i0, i1 - 1)) --i1;
     if (i0 != n0 || i1 != n1) {
+      // A throw or catch the track did not show is not seen because the
+      // hand's samples were cut off the flight.
+      const bool start_seen = f.start_seen, end_seen = f.end_seen;
       f = flight_between(tr, f.track, i0, i1);
+      f.start_seen = f.start_seen && start_seen;
+      f.end_seen = f.end_seen && end_seen;
       f.spin = fit_flight_spin(tr, f, o);
     }
   }

@@ -30,7 +30,9 @@
 //     the marker's offset from it goes linearly from its value at the
 //     first flight's last sample to that at the next one's first, so that
 //     the path has no step at a throw or a catch (what a hand does to the
-//     offset is not seen);
+//     offset is not seen). Before that, each flight's ends are cut back to
+//     where its centre-and-circle model fits (flight_end_tol_*), for the
+//     marker's truth too;
 //  5. the truth: cubic Hermite through the samples (velocities from local
 //     slopes within a phase); gaps inside a flight are bridged (a Hermite
 //     with exact end states reproduces a parabola), short gaps elsewhere

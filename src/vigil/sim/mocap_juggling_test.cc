@@ -177,13 +177,16 @@ TEST(MocapJuggling, TheTruthIsTheBallsCentreNotItsSpinningMarker) {
   for (double t : {0.45, 0.62, 0.8, 1.1})
     EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 5e-4) << t;
   EXPECT_LT((centre.state(a, 0.8).v_WB - Eigen::Vector3d(0.368, 0.0, 4.0 - kG * 0.4)).norm(), 0.02);
-  // In the hands the offset is the marker's from the parabola at the
-  // flight's first and last samples, which the analysis places 10-15 ms
-  // into the lift and the catch: the parabola is 2.5-5.6 mm off the hand
-  // there, and the hand's path is shifted by that. Also after the loss: a
-  // new track.
+  // The flight's ends are where its model fits: step 3's growth alone
+  // kept 10-15 ms of the lift and the catch (0.390-1.230 s), whose
+  // parabola is 2.5-5.6 mm off the hand there, and the hand's path was
+  // shifted by that. In the hands the offset is the marker's from the
+  // parabola at the flight's first and last samples. Also after the loss:
+  // a new track.
+  EXPECT_NEAR(m.flights[0].t0_s, kThrowA, 0.005) << describe(m);
+  EXPECT_NEAR(m.flights[0].t1_s, kCatchA, 0.005) << describe(m);
   for (double t : {0.1, 0.35, 1.25, 1.9})
-    EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 8e-3) << t;
+    EXPECT_LT((centre.state(a, t).p_WB - ball_a(t) - axial).norm(), 1.5e-3) << t;
   // The path has no step at the throw or the catch.
   for (double t : {m.flights[0].t0_s, m.flights[0].t1_s}) {
     const BallState before = centre.state(a, t - 0.002), after = centre.state(a, t + 0.002);
@@ -237,7 +240,9 @@ TEST(MocapJuggling, ARecordingIsLevelledAndScaledByItsFlights) {
   EXPECT_NE(describe(m).find("scaled by 1.0204"), std::string::npos) << describe(m);
   for (auto bad : {+[](MocapOptions& x) { x.calibration_min_flights = 0; },
                    +[](MocapOptions& x) { x.calibration_min_flight_s = 0.0; },
-                   +[](MocapOptions& x) { x.spin_fit_trim_s = -0.01; }}) {
+                   +[](MocapOptions& x) { x.spin_fit_trim_s = -0.01; },
+                   +[](MocapOptions& x) { x.flight_end_tol_m = 0.0; },
+                   +[](MocapOptions& x) { x.flight_end_tol_sigmas = -1.0; }}) {
     MocapOptions b;
     bad(b);
     EXPECT_THROW(analyse_mocap_juggling(d, b), std::invalid_argument);
