@@ -479,8 +479,8 @@ MocapJuggling analyse_mocap_juggling(const QualisysTsv& d, const MocapOptions& o
   // length scale is off, is turned and scaled so that it is -9.81 m/s^2
   // along z, and its flights are found again.
   // Only throws count, and only several of them: a spinning ball's marker
-  // bends one flight's parabola by up to 0.3 m/s^2 either way (the circle's
-  // phase is random), which averages out over many.
+  // bends one flight's fitted acceleration either way (the circle's phase
+  // is random), which averages out over many.
   double weight = 0.0;
   int long_flights = 0;
   Eigen::Vector3d g_sum = Eigen::Vector3d::Zero();

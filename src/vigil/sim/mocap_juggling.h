@@ -166,17 +166,18 @@ struct MocapJuggling {
   std::vector<MocapFlight> flights;
   std::vector<MocapGap> gaps;  // only gaps longer than 1.5 frames
   Eigen::AlignedBox3d ball_box_W;  // every ball sighting
-  /// Step 3b: the flights' acceleration in the recording's own axes
-  /// (zero without flights of calibration_min_flight_s or more), and the
-  /// turn and scale applied to the
-  /// recording (tracks, flights and box are in the calibrated frame).
+  /// Step 3b: the flights' acceleration in the recording's own axes (zero
+  /// without flights of calibration_min_flight_s or more), and the turn and
+  /// scale applied to the recording (tracks, flights and box are in the
+  /// calibrated frame).
   Eigen::Vector3d gravity_found_W = Eigen::Vector3d::Zero();
   int gravity_flights = 0;  // the flights it is the mean of
   Eigen::Quaterniond levelled = Eigen::Quaterniond::Identity();
   double scale = 1.0;
 };
 
-/// Steps 1-3 above, and the flights' spin fits. Throws std::invalid_argument for bad options.
+/// Steps 1-3b above, the flights' spin fits and their ends cut where the fit
+/// stops (step 4's first half). Throws std::invalid_argument for bad options.
 MocapJuggling analyse_mocap_juggling(const QualisysTsv& data, const MocapOptions& options = {});
 
 /// Steps 4 and 5: the truth as a scenario named "mocap" over [0, duration_s] of the
