@@ -1,4 +1,9 @@
 cmake_minimum_required(VERSION 3.22)
+# The default build: optimised, with line tables only (-g1). Backtraces,
+# profilers and gdb's file:line all work; full debug info for Eigen-heavy
+# code doubles the compile time of a clean build on a 2-core machine. Set
+# CMAKE_BUILD_TYPE=Debug, or this variable, for variables in the debugger.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO_INIT "-O2 -g1 -DNDEBUG")
 project(vigil VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -57,51 +62,99 @@ target_link_libraries(vigil_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(vigil_proto PRIVATE -w)
 
 # Collects the sources of some folders under src/vigil, leaving out tests,
-# benchmarks and the CLI. Folders are the architecture (docs/architecture.md).
+# benchmarks and mains. Folders are the architecture (docs/architecture.md).
 function(vigil_sources out)
   set(files)
   foreach(dir ${ARGN})
     file(GLOB_RECURSE found CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/${dir}/*.cc)
-    list(FILTER found EXCLUDE REGEX "_(test|benchmark)\\.cc$")
+    list(FILTER found EXCLUDE REGEX "(_test|_benchmark|main)\\.cc$")
     list(APPEND files ${found})
   endforeach()
   set(${out} ${files} PARENT_SCOPE)
 endfunction()
 
-# --- estimation core: no I/O, no protobuf, no clock -------------------------
-vigil_sources(CORE_SRC common measurements cameras attention association filters world)
+# The tests of some folders.
+function(vigil_tests out)
+  set(files)
+  foreach(dir ${ARGN})
+    file(GLOB_RECURSE found CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/${dir}/*_test.cc)
+    list(APPEND files ${found})
+  endforeach()
+  set(${out} ${files} PARENT_SCOPE)
+endfunction()
+
+# One library per part; linking shows the same boundaries as the folders:
+# neither front end links the other, the SSL part links no OpenCV, and each
+# front end's estimation core links no protobuf, OpenCV or I/O library.
+
+# --- core: what both front ends use (time, units, CSV, Kalman algebra) -----
+vigil_sources(CORE_SRC core)
 add_library(vigil_core STATIC ${CORE_SRC})
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(vigil_core PUBLIC Eigen3::Eigen fmt::fmt)
 
-# --- the edges: sources, sinks, simulation and evaluation -------------------
-vigil_sources(IO_SRC sources sinks sim eval pipeline)
-add_library(vigil_io STATIC ${IO_SRC})
-target_link_libraries(vigil_io PUBLIC vigil_core vigil_proto ZLIB::ZLIB
-                      yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog
-                      vigil_opencv)
+# --- the SSL vision filter --------------------------------------------------
+# Its estimation core: no I/O, no protobuf, no clock.
+vigil_sources(SSL_CORE_SRC ssl/measurements ssl/association ssl/filters ssl/world)
+add_library(vigil_ssl_core STATIC ${SSL_CORE_SRC})
+target_link_libraries(vigil_ssl_core PUBLIC vigil_core)
+# Its edges: log and socket, decoding, sinks, simulator, evaluation.
+vigil_sources(SSL_SRC ssl/sources ssl/pipeline ssl/sinks ssl/sim ssl/eval)
+add_library(vigil_ssl STATIC ${SSL_SRC})
+target_link_libraries(vigil_ssl PUBLIC vigil_ssl_core vigil_proto ZLIB::ZLIB
+                      yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)
 
-# --- the command-line tool --------------------------------------------------
-file(GLOB CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/cli/*.cc)
-list(FILTER CLI_SRC EXCLUDE REGEX "_(test|benchmark)\\.cc$")
-add_executable(vigil ${CLI_SRC})
-target_link_libraries(vigil PRIVATE vigil_io CLI11::CLI11)
+# --- the juggling sensor ----------------------------------------------------
+# Its estimation core: cameras, attention, observer, tracker; no I/O.
+vigil_sources(STEREO_CORE_SRC stereo/measurements stereo/cameras stereo/attention stereo/filters stereo/world)
+add_library(vigil_stereo_core STATIC ${STEREO_CORE_SRC})
+target_link_libraries(vigil_stereo_core PUBLIC vigil_core)
+# Its edges: rigs, images and live cameras, sinks, renderer, evaluation.
+vigil_sources(STEREO_SRC stereo/sources stereo/pipeline stereo/sinks stereo/sim stereo/eval)
+add_library(vigil_stereo STATIC ${STEREO_SRC})
+target_link_libraries(vigil_stereo PUBLIC vigil_stereo_core vigil_opencv Threads::Threads)
 
-# --- tests: every foo_test.cc beside its foo.cc -----------------------------
+# --- the command-line tools -------------------------------------------------
+# `vigil` runs the SSL commands and hands the juggling sensor's to
+# `vigil-stereo` beside it (as git does), so that an SSL command never loads
+# OpenCV or GStreamer.
+add_library(vigil_cli STATIC ${CMAKE_SOURCE_DIR}/src/vigil/cli/command_registry.cc)
+target_link_libraries(vigil_cli PUBLIC vigil_core CLI11::CLI11)
+vigil_sources(CLI_SSL_SRC cli/ssl)
+add_executable(vigil ${CMAKE_SOURCE_DIR}/src/vigil/cli/main.cc ${CLI_SSL_SRC})
+target_link_libraries(vigil PRIVATE vigil_cli vigil_ssl)
+vigil_sources(CLI_STEREO_SRC cli/stereo)
+add_executable(vigil-stereo ${CMAKE_SOURCE_DIR}/src/vigil/cli/stereo/main.cc ${CLI_STEREO_SRC})
+target_link_libraries(vigil-stereo PRIVATE vigil_cli vigil_stereo)
+
+# --- tests: every foo_test.cc beside its foo.cc, one binary per part --------
 enable_testing()
 include(GoogleTest)
-file(GLOB_RECURSE TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/*_test.cc)
-add_executable(vigil_tests ${TEST_SRC})
-target_link_libraries(vigil_tests PRIVATE vigil_io GTest::gtest GTest::gtest_main)
-target_compile_definitions(vigil_tests PRIVATE
-  VIGIL_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
-  VIGIL_BINARY="$<TARGET_FILE:vigil>")
-add_dependencies(vigil_tests vigil)
-gtest_discover_tests(vigil_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+option(VIGIL_UNITY_TESTS "compile the tests a batch of files at a time (faster clean builds)" ON)
+function(vigil_test_binary name)
+  vigil_tests(src ${ARGN})
+  add_executable(${name} ${src})
+  # The tests are independent leaves: compiled a few files per unit, each
+  # header of gtest and Eigen is parsed and each template instantiated once
+  # per batch, not once per file.
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ${VIGIL_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 8)
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    VIGIL_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+    VIGIL_BINARY="$<TARGET_FILE:vigil>")
+  add_dependencies(${name} vigil vigil-stereo)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+vigil_test_binary(vigil_core_tests core)
+target_link_libraries(vigil_core_tests PRIVATE vigil_core)
+vigil_test_binary(vigil_ssl_tests ssl cli/ssl)
+target_link_libraries(vigil_ssl_tests PRIVATE vigil_ssl)
+vigil_test_binary(vigil_stereo_tests stereo cli/stereo)
+target_link_libraries(vigil_stereo_tests PRIVATE vigil_stereo)
 
 # --- benchmarks (run explicitly: scripts/bench) ------------------------------
 file(GLOB_RECURSE BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/*_benchmark.cc)
 if(BENCH_SRC)
   add_executable(vigil_bench ${BENCH_SRC})
-  target_link_libraries(vigil_bench PRIVATE vigil_io benchmark::benchmark benchmark::benchmark_main)
+  target_link_libraries(vigil_bench PRIVATE vigil_ssl vigil_stereo benchmark::benchmark benchmark::benchmark_main)
 endif()

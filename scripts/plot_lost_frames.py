@@ -5,7 +5,7 @@ Two panels against the share of lost frames, vigil beside the naive
 "hold the last position" baseline and, when the CSV has its rows, the
 causal oracle floor (method "floor", grey and dashed: the truth continued
 from the last event seen, a tracker that only uses the past and foresees
-all but the kicks and touches it has not seen; src/vigil/eval/lost_frames.h)
+all but the kicks and touches it has not seen; src/vigil/ssl/eval/lost_frames.h)
 and the noisy floor (method "floor_noisy", dotted: it also knows each kick's
 instant and point, but learns the kick's velocity from the noisy sightings):
 the mean error of the primary ball on the deleted frames (mm, log scale)
