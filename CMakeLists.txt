@@ -1,9 +1,4 @@
 cmake_minimum_required(VERSION 3.22)
-# The default build: optimised, with line tables only (-g1). Backtraces,
-# profilers and gdb's file:line all work; full debug info for Eigen-heavy
-# code doubles the compile time of a clean build on a 2-core machine. Set
-# CMAKE_BUILD_TYPE=Debug, or this variable, for variables in the debugger.
-set(CMAKE_CXX_FLAGS_RELWITHDEBINFO_INIT "-O2 -g1 -DNDEBUG")
 project(vigil VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -13,6 +8,13 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
+# The default build: optimised, with line tables only (-g1): backtraces,
+# profilers and gdb's file:line all work, and a clean build on a 2-core
+# machine takes much less time than with full debug info of Eigen-heavy
+# code. -DVIGIL_DEBUG_INFO=-g (or CMAKE_BUILD_TYPE=Debug) for variables in
+# the debugger.
+set(VIGIL_DEBUG_INFO "-g1" CACHE STRING "debug info of the RelWithDebInfo build: -g1 line tables, -g full")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 ${VIGIL_DEBUG_INFO} -DNDEBUG")
 
 # Every dependency comes from Debian 12; scripts/deps.sh names the packages.
 find_package(Protobuf REQUIRED)
@@ -139,6 +141,7 @@ function(vigil_test_binary name)
   # per batch, not once per file.
   set_target_properties(${name} PROPERTIES UNITY_BUILD ${VIGIL_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 8)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense>)
   target_compile_definitions(${name} PRIVATE
     VIGIL_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
     VIGIL_BINARY="$<TARGET_FILE:vigil>")
