@@ -28,7 +28,19 @@ Tracker::Tracker(TrackerOptions options) : options_(options), cameras_(options.c
   data_.ball_model = geometry_.straight;
   data_.chip_model = geometry_.chip;
   data_.walls = walls_from_geometry(geometry_, data_.walls);
-  history_.resize(options_.history_s > 0 ? kHistoryCapacity : 0);
+  // Room for the whole history, constructed only as it fills: a replay of
+  // a short log or a `vigil --help` does not pay for 256 snapshots.
+  history_capacity_ = options_.history_s > 0 ? kHistoryCapacity : 0;
+  history_.reserve(history_capacity_);
+}
+
+Tracker::HistoryEntry& Tracker::history_entry(std::size_t i) {
+  const std::size_t physical = (history_head_ + i) % history_capacity_;
+  // The ring fills its slots in order, so a new one is always the next; the
+  // reserve above keeps references to the others valid.
+  if (history_.capacity() < history_capacity_) history_.reserve(history_capacity_);  // a copied tracker
+  while (history_.size() <= physical) history_.emplace_back();
+  return history_[physical];
 }
 
 void Tracker::set_geometry(const FieldGeometry& geometry) {
@@ -170,15 +182,15 @@ void Tracker::process_frames(std::span<const SlottedFrame> frames, TimeS t) {
 }
 
 void Tracker::record_and_run(std::span<const SlottedFrame> frames, const JoinedStep& step) {
-  if (!history_.empty()) {
+  if (history_capacity_ > 0) {
     // Forget what is older than the history window, then remember this step.
     while (history_size_ > 0 &&
-           (history_size_ == history_.size() || step.t_s - history_[history_head_].step.t_s > options_.history_s)) {
-      history_head_ = (history_head_ + 1) % history_.size();
+           (history_size_ == history_capacity_ || step.t_s - history_entry(0).step.t_s > options_.history_s)) {
+      history_head_ = (history_head_ + 1) % history_capacity_;
       --history_size_;
       history_evicted_ = true;
     }
-    HistoryEntry& e = history_[(history_head_ + history_size_) % history_.size()];
+    HistoryEntry& e = history_entry(history_size_);
     e.has_before = history_size_ == 0 || ++steps_since_snapshot_ >= kSnapshotEvery;
     if (e.has_before) {
       e.before = data_;
@@ -198,8 +210,8 @@ void Tracker::record_and_run(std::span<const SlottedFrame> frames, const JoinedS
 
 void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
   const double tol = options_.same_instant_tolerance_s;
-  const std::size_t n = history_.size();
-  auto entry = [&](std::size_t i) -> HistoryEntry& { return history_[(history_head_ + i) % n]; };
+  const std::size_t n = history_capacity_;
+  auto entry = [&](std::size_t i) -> HistoryEntry& { return history_entry(i); };
   if (history_size_ == 0 || (history_evicted_ && t < entry(0).step.t_s - tol)) {
     ++data_.counters.late_frames_dropped;
     return;
@@ -246,6 +258,7 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
       return;
     }
     ++data_.counters.late_frames_folded_in;
+    entry(history_size_);  // constructed before the swaps hold references
     for (std::size_t i = history_size_; i > k; --i) std::swap(entry(i), entry(i - 1));
     ++history_size_;
     HistoryEntry& e = entry(k);
@@ -265,11 +278,10 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
 }
 
 void Tracker::rerun_from(std::size_t k) {
-  const std::size_t n = history_.size();
   const TrackerCounters counters = data_.counters;  // counters describe the input: not rewound
-  data_ = history_[(history_head_ + k) % n].before;
+  data_ = history_entry(k).before;
   for (std::size_t i = k; i < history_size_; ++i) {
-    HistoryEntry& e = history_[(history_head_ + i) % n];
+    HistoryEntry& e = history_entry(i);
     if (e.has_before) e.before = data_;
     slotted_.clear();
     for (std::size_t j = 0; j < e.frames.size(); ++j) slotted_.push_back(SlottedFrame{&e.frames[j], e.slots[j]});

@@ -75,6 +75,8 @@ class Tracker {
     std::vector<int> slots;
   };
 
+  /// The history's i-th entry from its oldest, constructed on first use.
+  HistoryEntry& history_entry(std::size_t i);
   bool sanitize(const CameraFrame& in, CameraFrame& out);
   bool is_duplicate(int slot, const CameraFrame& f);
   void process_pending();
@@ -103,6 +105,7 @@ class Tracker {
 
   std::vector<HistoryEntry> history_;  // ring, oldest at history_head_
   std::size_t history_head_ = 0, history_size_ = 0;
+  std::size_t history_capacity_ = 0;  // 0: no history (history_s = 0)
   static constexpr int kSnapshotEvery = 4;
   int steps_since_snapshot_ = kSnapshotEvery;
   bool history_evicted_ = false;  // false: the history reaches back to the first step
