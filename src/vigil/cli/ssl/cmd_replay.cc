@@ -4,10 +4,7 @@
 // 5) with timestamp = that packet's t_capture and the state estimated then.
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/ssl/tracker_cli.h"
-#include "vigil/ssl/pipeline/log_replay.h"
-#include "vigil/ssl/sinks/tracked_frame_encoder.h"
-#include "vigil/ssl/sinks/tracks_csv.h"
-#include "vigil/ssl/sources/log/log_writer.h"
+#include "vigil/ssl/pipeline/replay_to_log.h"
 
 #include <chrono>
 #include <iostream>
@@ -23,29 +20,13 @@ struct ReplayArgs {
 
 int run_replay(const ReplayArgs& a) {
   Tracker tracker(tracker_options_from(a.config));
-  log::LogWriter writer(a.out);
   std::unique_ptr<TracksCsvWriter> csv;
   if (!a.csv.empty() || !a.csv_robots.empty()) csv = std::make_unique<TracksCsvWriter>(a.csv, a.csv_robots);
-  const TrackedFrameSource source{make_uuid(), "vigil"};
-  vigil::tracked::TrackerWrapperPacket packet;
-  std::string bytes;
-  std::uint32_t out_frame = 0;
-
-  LogReplayCallbacks cb;
-  cb.on_record = [&](const log::LogRecord& r) {
-    if (r.type != static_cast<int>(log::MessageType::kIndex2021)) writer.write(r.receive_time_ns, r.type, r.payload);
-  };
-  cb.on_output = [&](const OutputTag& tag, const WorldState& w) {
-    encode_tracked_frame(w, out_frame, source, packet);
-    packet.SerializeToString(&bytes);
-    writer.write(tag.receive_time_ns, log::MessageType::kTracker2020, bytes);
-    if (csv) csv->write(out_frame, tag.camera_id, tag.frame_number, w);
-    ++out_frame;
-  };
   const auto t0 = std::chrono::steady_clock::now();
-  const LogReplayResult r = replay_log(a.in, tracker, cb);
-  writer.close();
+  const ReplayToLogResult replayed = replay_to_log(a.in, a.out, tracker, {make_uuid(), "vigil"}, csv.get());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const LogReplayResult& r = replayed.read;
+  const std::uint32_t out_frame = replayed.tracked_frames;
   if (!a.quiet) {
     std::cout << "replay: " << r.records << " records, " << r.decode.detections << " detection packets, "
               << r.decode.geometries << " geometry packets, " << r.decode.undecodable << " undecodable; "
