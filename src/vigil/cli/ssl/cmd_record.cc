@@ -115,7 +115,8 @@ class Recorder {
  public:
   explicit Recorder(const RecordOptions& o) : o_(o), sources_(open_sources(o)) {
     try {
-      writer_ = std::make_unique<log::LogWriter>(o.out);
+      // Streamed for hours and flushed: a killed recorder keeps what it wrote.
+      writer_ = std::make_unique<log::LogWriter>(o.out, log::LogWriterOptions{.atomic = false});
     } catch (const std::runtime_error& e) {
       fail(e.what());
     }

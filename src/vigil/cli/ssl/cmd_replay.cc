@@ -4,6 +4,7 @@
 // 5) with timestamp = that packet's t_capture and the state estimated then.
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/ssl/tracker_cli.h"
+#include "vigil/core/output_file.h"
 #include "vigil/ssl/pipeline/replay_to_log.h"
 
 #include <chrono>
@@ -19,6 +20,7 @@ struct ReplayArgs {
 };
 
 int run_replay(const ReplayArgs& a) {
+  refuse_to_overwrite({a.out, a.csv, a.csv_robots}, {a.in, a.config});
   Tracker tracker(tracker_options_from(a.config));
   std::unique_ptr<TracksCsvWriter> csv;
   if (!a.csv.empty() || !a.csv_robots.empty()) csv = std::make_unique<TracksCsvWriter>(a.csv, a.csv_robots);

@@ -82,5 +82,28 @@ TEST(ReplayCli, ATruncatedLogIsReplayedUpToTheDamageAndSaysWhere) {
   EXPECT_NE(replay.output().find("everything before it was replayed"), std::string::npos) << replay.output();
 }
 
+// `vigil replay a.log --out a.log` once truncated the log it was about to
+// read. Every output is checked against the input, by file, not by name.
+TEST(ReplayCli, RefusesToWriteOverItsInput) {
+  const auto dir = testing::temp_dir("replay_overwrite");
+  const std::string in = (dir / "m.log").string();
+  testing::Child sim({testing::vigil_binary(), "sim", "passes", "--duration", "2", "--out", in, "--quiet"});
+  ASSERT_EQ(sim.wait_exit(milliseconds(20000)), 0) << sim.output();
+  const auto size = std::filesystem::file_size(in);
+  std::filesystem::create_symlink(in, dir / "link.log");
+  for (const std::vector<std::string>& outputs :
+       {std::vector<std::string>{"--out", in}, {"--out", (dir / "link.log").string()},
+        {"--out", (dir / "ok.log").string(), "--csv", (dir / "." / "m.log").string()}}) {
+    std::vector<std::string> argv{testing::vigil_binary(), "replay", in};
+    argv.insert(argv.end(), outputs.begin(), outputs.end());
+    testing::Child replay(argv);
+    const auto rc = replay.wait_exit(milliseconds(20000));
+    EXPECT_NE(rc, 0) << replay.output();
+    EXPECT_NE(replay.output().find("it is the input"), std::string::npos) << replay.output();
+    EXPECT_EQ(std::filesystem::file_size(in), size) << "the input is untouched";
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "ok.log")) << "nothing written when refused";
+}
+
 }  // namespace
 }  // namespace vigil

@@ -7,27 +7,34 @@
 
 namespace vigil {
 namespace {
-std::FILE* open_csv(const std::string& path, const char* header) {
+std::FILE* open_csv(const std::string& path, std::optional<OutputFile>& file, const char* header) {
   if (path.empty()) return nullptr;
-  std::FILE* f = std::fopen(path.c_str(), "w");
+  file.emplace(path);
+  std::FILE* f = std::fopen(file->temp_path().c_str(), "w");
   if (!f) throw std::runtime_error("cannot create " + path + ": " + std::strerror(errno));
   std::fputs(header, f);
   return f;
 }
+
+// A file that did not close whole (a full disk) is not moved into place.
+void close_csv(std::FILE* f, std::optional<OutputFile>& file) {
+  if (f == nullptr) return;
+  if (std::fclose(f) != 0) file->discard();
+}
 }  // namespace
 
 TracksCsvWriter::TracksCsvWriter(const std::string& balls_path, const std::string& robots_path) {
-  balls_ = open_csv(balls_path,
+  balls_ = open_csv(balls_path, balls_file_,
                     "output,t_s,camera_id,frame_number,ball_present,track_id,x_m,y_m,z_m,vx_m_s,vy_m_s,"
                     "sigma_x_m,sigma_y_m,visibility,score,candidates,robots,kick\n");
-  robots_ = open_csv(robots_path,
+  robots_ = open_csv(robots_path, robots_file_,
                      "output,t_s,team,robot_id,x_m,y_m,orientation_rad,vx_m_s,vy_m_s,omega_rad_s,sigma_xy_m,"
                      "visibility\n");
 }
 
 TracksCsvWriter::~TracksCsvWriter() {
-  if (balls_) std::fclose(balls_);
-  if (robots_) std::fclose(robots_);
+  close_csv(balls_, balls_file_);
+  close_csv(robots_, robots_file_);
 }
 
 void TracksCsvWriter::write(std::uint64_t output, int camera_id, std::uint32_t frame_number, const WorldState& w) {

@@ -7,10 +7,12 @@
 //          one row per robot per output.
 #pragma once
 
+#include "vigil/core/output_file.h"
 #include "vigil/ssl/world/world_state.h"
 
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 namespace vigil {
@@ -19,6 +21,8 @@ class TracksCsvWriter {
  public:
   /// Either path may be empty (that file is not written). Throws
   /// std::runtime_error naming the path when a file cannot be created.
+  /// Each file appears at its path when the writer is destroyed normally
+  /// (OutputFile); while an exception unwinds, the old file is kept.
   TracksCsvWriter(const std::string& balls_path, const std::string& robots_path);
   ~TracksCsvWriter();
   TracksCsvWriter(const TracksCsvWriter&) = delete;
@@ -27,6 +31,7 @@ class TracksCsvWriter {
   void write(std::uint64_t output, int camera_id, std::uint32_t frame_number, const WorldState& world);
 
  private:
+  std::optional<OutputFile> balls_file_, robots_file_;
   std::FILE* balls_ = nullptr;
   std::FILE* robots_ = nullptr;
 };

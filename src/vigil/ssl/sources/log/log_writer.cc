@@ -1,5 +1,7 @@
 #include "vigil/ssl/sources/log/log_writer.h"
 
+#include "vigil/core/output_file.h"
+
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <zlib.h>
@@ -7,6 +9,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -24,6 +28,8 @@ bool ends_with(std::string_view s, std::string_view suffix) {
 struct LogWriter::Impl {
   std::string path;
   LogWriterOptions options;
+  std::optional<OutputFile> output;  // atomic: the temporary renamed over path at close()
+  int uncaught_at_start = 0;
   std::FILE* file = nullptr;  // plain
   gzFile gz = nullptr;        // gzip
   std::uint64_t pos = 0;      // uncompressed bytes written
@@ -78,6 +84,9 @@ LogWriter::LogWriter(const std::string& path, LogWriterOptions options) : impl_(
   Impl& w = *impl_;
   w.path = path;
   w.options = options;
+  w.uncaught_at_start = std::uncaught_exceptions();
+  if (options.atomic) w.output.emplace(path);
+  const std::string& open_path = options.atomic ? w.output->temp_path() : path;
   const bool gzip = options.gzip || ends_with(path, ".gz");
   if (gzip && options.write_index) {
     throw std::invalid_argument(fmt::format(
@@ -85,14 +94,14 @@ LogWriter::LogWriter(const std::string& path, LogWriterOptions options) : impl_(
   }
   if (gzip) {
     errno = 0;
-    w.gz = gzopen(path.c_str(), "wb");
+    w.gz = gzopen(open_path.c_str(), "wb");
     if (w.gz == nullptr) {
       throw std::runtime_error(fmt::format("cannot create log file {}: {}", path,
                                            errno != 0 ? std::strerror(errno) : "zlib gzopen failed"));
     }
     gzbuffer(w.gz, kBufferBytes);
   } else {
-    w.file = std::fopen(path.c_str(), "wb");
+    w.file = std::fopen(open_path.c_str(), "wb");
     if (w.file == nullptr) throw std::runtime_error(fmt::format("cannot create log file {}: {}", path, std::strerror(errno)));
     std::setvbuf(w.file, nullptr, _IOFBF, kBufferBytes);
   }
@@ -103,6 +112,16 @@ LogWriter::LogWriter(const std::string& path, LogWriterOptions options) : impl_(
 }
 
 LogWriter::~LogWriter() {
+  Impl& w = *impl_;
+  if (std::uncaught_exceptions() > w.uncaught_at_start && w.open()) {
+    // Unwinding: what was written is not a whole output. Keep the old file.
+    if (w.file != nullptr) std::fclose(w.file);
+    if (w.gz != nullptr) gzclose(w.gz);
+    w.file = nullptr;
+    w.gz = nullptr;
+    if (w.output) w.output->discard();
+    return;
+  }
   try {
     close();
   } catch (const std::exception& e) {
@@ -144,6 +163,7 @@ void LogWriter::close() {
     w.gz = nullptr;
     if (file != nullptr) std::fclose(file);
     if (gz != nullptr) gzclose(gz);
+    if (w.output) w.output->discard();
     throw;
   }
   w.file = nullptr;
@@ -151,12 +171,15 @@ void LogWriter::close() {
   if (gz != nullptr) {
     const int rc = gzclose(gz);
     if (rc != Z_OK) {
+      if (w.output) w.output->discard();
       throw std::runtime_error(fmt::format("log file {}: close failed: {}", w.path,
                                            rc == Z_ERRNO ? std::strerror(errno) : zError(rc)));
     }
   } else if (std::fclose(file) != 0) {
+    if (w.output) w.output->discard();
     throw std::runtime_error(fmt::format("log file {}: close failed: {}", w.path, std::strerror(errno)));
   }
+  if (w.output) w.output->commit();
 }
 
 std::uint64_t LogWriter::records_written() const { return impl_->records; }

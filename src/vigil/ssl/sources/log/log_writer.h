@@ -18,14 +18,19 @@ struct LogWriterOptions {
   bool write_index = false;
   /// Force gzip even if the path does not end in ".gz".
   bool gzip = false;
+  /// Write to a temporary beside the path, renamed over it by close(), so
+  /// that a failed run (an exception, a kill) never leaves a truncated log
+  /// where a good one was. Off for a recorder that streams for hours and
+  /// flushes so that a killed one keeps what it had written.
+  bool atomic = true;
 };
 
 class LogWriter {
  public:
-  /// Creates (truncates) the file and writes the header. Throws
+  /// Creates the file (atomic: its temporary) and writes the header. Throws
   /// std::runtime_error naming the path and the OS error on failure.
   explicit LogWriter(const std::string& path, LogWriterOptions options = {});
-  ~LogWriter();  // calls close()
+  ~LogWriter();  // calls close(); while an exception unwinds, discards instead
   LogWriter(const LogWriter&) = delete;
   LogWriter& operator=(const LogWriter&) = delete;
 
@@ -34,7 +39,8 @@ class LogWriter {
     write(receive_time_ns, static_cast<std::int32_t>(type), payload);
   }
   void flush();
-  /// Writes the index if asked for, flushes and closes. Idempotent.
+  /// Writes the index if asked for, flushes, closes and (atomic) moves the
+  /// file into place. Idempotent.
   void close();
 
   std::uint64_t records_written() const;

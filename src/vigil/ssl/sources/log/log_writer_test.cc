@@ -61,13 +61,14 @@ TEST(LogWriter, EmptyIndex) {
   EXPECT_EQ(std::filesystem::file_size(path), kFileHeaderSize + kRecordHeaderSize + 15);
 }
 
-// What a killed recorder leaves behind: everything up to the last flush
-// reads back. A gzip stream without its end is reported as cut short.
+// What a killed recorder (a writer that is not atomic) leaves behind:
+// everything up to the last flush reads back. A gzip stream without its end
+// is reported as cut short.
 TEST(LogWriter, FlushMakesRecordsReadableBeforeClose) {
   for (const bool gzip : {false, true}) {
     SCOPED_TRACE(gzip ? "gzip" : "plain");
     const auto path = testing::temp_file("log_writer", gzip ? "flush.log.gz" : "flush.log");
-    LogWriter w(path);
+    LogWriter w(path, {.atomic = false});
     for (int i = 0; i < 10; ++i) w.write(i, 4, std::string(100, static_cast<char>('a' + i)));
     w.flush();
     const auto got = read_all(path);
@@ -82,6 +83,33 @@ TEST(LogWriter, FlushMakesRecordsReadableBeforeClose) {
     EXPECT_EQ(closed.records.size(), 10u);
     EXPECT_FALSE(closed.problem);
   }
+}
+
+// By default a log appears at its path only when closed: a run that fails
+// half-way (an exception unwinds through the writer) leaves the good file
+// that was there, and no temporary beside it.
+TEST(LogWriter, AFailedRunKeepsTheOldLog) {
+  const auto dir = testing::temp_dir("log_writer_atomic");
+  const std::string path = (dir / "out.log").string();
+  samples::write_records(path, samples::every_type_records());
+  const auto good = read_all(path);
+  ASSERT_FALSE(good.records.empty());
+  try {
+    LogWriter w(path);
+    w.write(1, 4, "the start of another log");
+    EXPECT_EQ(read_all(path).records.size(), good.records.size()) << "the old log is whole while writing";
+    throw std::runtime_error("the run failed");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_EQ(read_all(path).records.size(), good.records.size());
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 1);
+  {
+    LogWriter w(path);
+    w.write(1, 4, "a whole new log");
+  }
+  const auto replaced = read_all(path);
+  ASSERT_EQ(replaced.records.size(), 1u);
+  EXPECT_EQ(replaced.records[0].payload, "a whole new log");
 }
 
 TEST(LogWriter, GzipBySuffixOrOption) {
