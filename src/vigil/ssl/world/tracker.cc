@@ -3,6 +3,7 @@
 #include "vigil/ssl/world/chip_stage.h"
 #include "vigil/ssl/world/robot_stage.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -28,19 +29,23 @@ Tracker::Tracker(TrackerOptions options) : options_(options), cameras_(options.c
   data_.ball_model = geometry_.straight;
   data_.chip_model = geometry_.chip;
   data_.walls = walls_from_geometry(geometry_, data_.walls);
-  // Room for the whole history, constructed only as it fills: a replay of
-  // a short log or a `vigil --help` does not pay for 256 snapshots.
+  // The ring grows to what the history window holds (make_history_room),
+  // at most this many steps: the steps of history_s, not 256 snapshots,
+  // are built and touched.
   history_capacity_ = options_.history_s > 0 ? kHistoryCapacity : 0;
   history_.reserve(history_capacity_);
 }
 
 Tracker::HistoryEntry& Tracker::history_entry(std::size_t i) {
-  const std::size_t physical = (history_head_ + i) % history_capacity_;
-  // The ring fills its slots in order, so a new one is always the next; the
-  // reserve above keeps references to the others valid.
-  if (history_.capacity() < history_capacity_) history_.reserve(history_capacity_);  // a copied tracker
-  while (history_.size() <= physical) history_.emplace_back();
-  return history_[physical];
+  return history_[(history_head_ + i) % history_.size()];
+}
+
+void Tracker::make_history_room() {
+  if (history_size_ < history_.size() || history_.size() >= history_capacity_) return;
+  // Every slot is live: unroll the ring so the oldest is first, and add one.
+  std::rotate(history_.begin(), history_.begin() + static_cast<std::ptrdiff_t>(history_head_), history_.end());
+  history_head_ = 0;
+  history_.emplace_back();
 }
 
 void Tracker::set_geometry(const FieldGeometry& geometry) {
@@ -186,10 +191,11 @@ void Tracker::record_and_run(std::span<const SlottedFrame> frames, const JoinedS
     // Forget what is older than the history window, then remember this step.
     while (history_size_ > 0 &&
            (history_size_ == history_capacity_ || step.t_s - history_entry(0).step.t_s > options_.history_s)) {
-      history_head_ = (history_head_ + 1) % history_capacity_;
+      history_head_ = (history_head_ + 1) % history_.size();
       --history_size_;
       history_evicted_ = true;
     }
+    make_history_room();
     HistoryEntry& e = history_entry(history_size_);
     e.has_before = history_size_ == 0 || ++steps_since_snapshot_ >= kSnapshotEvery;
     if (e.has_before) {
@@ -241,7 +247,7 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
   } else {
     // A new instant between k-1 and k: make room (dropping the oldest if full).
     if (history_size_ == n) {
-      history_head_ = (history_head_ + 1) % n;
+      history_head_ = (history_head_ + 1) % history_.size();
       --history_size_;
       history_evicted_ = true;
       if (k == 0) {
@@ -258,7 +264,7 @@ void Tracker::insert_late(std::span<const SlottedFrame> frames, TimeS t) {
       return;
     }
     ++data_.counters.late_frames_folded_in;
-    entry(history_size_);  // constructed before the swaps hold references
+    make_history_room();
     for (std::size_t i = history_size_; i > k; --i) std::swap(entry(i), entry(i - 1));
     ++history_size_;
     HistoryEntry& e = entry(k);

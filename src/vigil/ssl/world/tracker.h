@@ -75,8 +75,10 @@ class Tracker {
     std::vector<int> slots;
   };
 
-  /// The history's i-th entry from its oldest, constructed on first use.
+  /// The history's i-th entry from its oldest.
   HistoryEntry& history_entry(std::size_t i);
+  /// A free slot for one more entry: the ring grows when every slot is live.
+  void make_history_room();
   bool sanitize(const CameraFrame& in, CameraFrame& out);
   bool is_duplicate(int slot, const CameraFrame& f);
   void process_pending();
@@ -105,7 +107,7 @@ class Tracker {
 
   std::vector<HistoryEntry> history_;  // ring, oldest at history_head_
   std::size_t history_head_ = 0, history_size_ = 0;
-  std::size_t history_capacity_ = 0;  // 0: no history (history_s = 0)
+  std::size_t history_capacity_ = 0;  // most slots the ring grows to; 0: no history (history_s = 0)
   static constexpr int kSnapshotEvery = 4;
   int steps_since_snapshot_ = kSnapshotEvery;
   bool history_evicted_ = false;  // false: the history reaches back to the first step
