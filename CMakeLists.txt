@@ -28,6 +28,13 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+# civetweb (the live view's HTTP/WebSocket server) by hand: Debian's CMake
+# config also names the civetweb program, which libcivetweb-dev does not ship.
+find_path(CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
+find_library(CIVETWEB_LIBRARY civetweb REQUIRED)
+add_library(vigil_civetweb INTERFACE)
+target_include_directories(vigil_civetweb SYSTEM INTERFACE ${CIVETWEB_INCLUDE_DIR})
+target_link_libraries(vigil_civetweb INTERFACE ${CIVETWEB_LIBRARY})
 
 # OpenCV from Debian's per-module packages (libopencv-core-dev etc.). Those
 # ship no CMake config (only the libopencv-dev meta package does, and it drags
@@ -101,10 +108,16 @@ vigil_sources(SSL_CORE_SRC ssl/measurements ssl/association ssl/filters ssl/worl
 add_library(vigil_ssl_core STATIC ${SSL_CORE_SRC})
 target_link_libraries(vigil_ssl_core PUBLIC vigil_core)
 # Its edges: log and socket, decoding, sinks, simulator, evaluation.
-vigil_sources(SSL_SRC ssl/sources ssl/pipeline ssl/sinks ssl/sim ssl/eval)
+vigil_sources(SSL_SRC ssl/sources ssl/pipeline ssl/sinks ssl/view ssl/sim ssl/eval)
+# The live view's page, compiled in.
+set(VIEW_PAGE ${CMAKE_SOURCE_DIR}/src/vigil/ssl/view/page/index.html)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${VIEW_PAGE})
+file(READ ${VIEW_PAGE} VIGIL_VIEW_PAGE)
+configure_file(${CMAKE_SOURCE_DIR}/src/vigil/ssl/view/view_page.cc.in ${CMAKE_BINARY_DIR}/view_page.cc @ONLY)
+list(APPEND SSL_SRC ${CMAKE_BINARY_DIR}/view_page.cc)
 add_library(vigil_ssl STATIC ${SSL_SRC})
 target_link_libraries(vigil_ssl PUBLIC vigil_ssl_core vigil_proto ZLIB::ZLIB
-                      yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog)
+                      yaml-cpp nlohmann_json::nlohmann_json Threads::Threads spdlog::spdlog vigil_civetweb)
 
 # --- the juggling sensor ----------------------------------------------------
 # Its estimation core: cameras, attention, observer, tracker; no I/O.

@@ -10,6 +10,7 @@ VIGIL_PACKAGES=(
   libeigen3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libyaml-cpp-dev libfmt-dev libspdlog-dev nlohmann-json3-dev
+  libcivetweb-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev libopencv-calib3d-dev
   # live cameras (--cam NAME=gst:PIPELINE): appsink, videoconvert, rawvideoparse,
   # videotestsrc (base) and v4l2src, pngdec, multifilesrc (good)

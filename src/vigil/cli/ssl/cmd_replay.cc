@@ -3,6 +3,7 @@
 // records and, after each detection packet, one TrackerWrapperPacket (type
 // 5) with timestamp = that packet's t_capture and the state estimated then.
 #include "vigil/cli/command_registry.h"
+#include "vigil/cli/ssl/replay_view.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/core/output_file.h"
 #include "vigil/ssl/pipeline/replay_to_log.h"
@@ -17,6 +18,9 @@ namespace {
 struct ReplayArgs {
   std::string in, out, csv, csv_robots, config;
   bool quiet = false;
+  bool view = false;
+  std::string http;
+  double speed = 1.0;
 };
 
 int run_replay(const ReplayArgs& a) {
@@ -47,12 +51,28 @@ void setup_replay(CLI::App& app) {
   auto args = std::make_shared<ReplayArgs>();
   CLI::App* cmd = app.add_subcommand("replay", "Track a vision log offline, as fast as possible");
   cmd->add_option("input", args->in, "SSL log file (.log or .log.gz)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out, "output SSL log: input records plus one tracked frame per detection")->required();
+  cmd->add_option("--out", args->out, "output SSL log: input records plus one tracked frame per detection (required "
+                                      "unless --view)");
   cmd->add_option("--csv", args->csv, "primary ball per output, SI units (docs/outputs.md)");
   cmd->add_option("--csv-robots", args->csv_robots, "every robot per output, SI units");
   cmd->add_option("--config", args->config, "tracker options, YAML (see `vigil config`)")->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", args->quiet, "no summary");
+  cmd->add_flag("--view", args->view,
+                "play the log into the live view (a web page) instead of files: paced, with pause, step, seek and "
+                "speed on the page");
+  cmd->add_option("--http", args->http, "the live view's ADDR:PORT; loopback unless you name another address")
+      ->default_str("127.0.0.1:8080");
+  cmd->add_option("--speed", args->speed, "--view: times real time (0: as fast as the machine goes)")
+      ->check(CLI::Range(0.0, 1000.0));
   cmd->callback([args] {
+    if (args->view) {
+      if (!args->out.empty() || !args->csv.empty() || !args->csv_robots.empty())
+        throw CLI::ValidationError("--view", "plays into the live view: leave out --out, --csv and --csv-robots");
+      ReplayViewArgs v{args->in, args->config, args->http.empty() ? "127.0.0.1:8080" : args->http, args->speed};
+      if (const int rc = run_replay_view(v); rc != 0) throw CLI::RuntimeError(rc);
+      return;
+    }
+    if (args->out.empty()) throw CLI::RequiredError("--out");
     if (const int rc = run_replay(*args); rc != 0) throw CLI::RuntimeError(rc);
   });
 }

@@ -12,6 +12,9 @@
 #include "vigil/ssl/pipeline/vision_decoder.h"
 #include "vigil/ssl/sinks/tracked_frame_encoder.h"
 #include "vigil/ssl/sources/net/udp_multicast.h"
+#include "vigil/ssl/view/view_page.h"
+#include "vigil/ssl/view/view_server.h"
+#include "vigil/ssl/view/view_state.h"
 
 #include <fmt/format.h>
 
@@ -21,6 +24,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <memory>
 
 namespace vigil::cli {
@@ -34,6 +38,7 @@ struct ServeArgs {
   double rate_hz = 100.0;
   double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
   bool quiet = false;
+  std::string http;  // the live view's ADDR:PORT; empty: no view
 };
 
 TimeNs wall_now_ns() {
@@ -89,6 +94,18 @@ int run_serve(const ServeArgs& a) {
   std::uint32_t frame_number = 0;
   double pending_since_s = 0.0;
 
+  // The live view: its own threads send to browsers; this loop only hands
+  // it a state at most 60 times a second, and only while someone watches.
+  std::unique_ptr<view::ViewServer> view;
+  std::map<int, CameraFrame> last_frames;  // each camera's newest, for the view
+  view::ViewSource view_source{.mode = "live", .rate_hz = a.rate_hz};
+  if (!a.http.empty()) {
+    view = std::make_unique<view::ViewServer>(view::ViewServerOptions{.address = a.http, .page = std::string(view::view_page())});
+    std::cerr << "vigil serve: live view at " << view->url() << "\n";
+  }
+  const auto view_period = std::chrono::milliseconds(1000 / 60);
+  auto next_view = std::chrono::steady_clock::now();
+
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / a.rate_hz));
   const auto start = std::chrono::steady_clock::now();
   auto next_publish = start + period;
@@ -109,6 +126,7 @@ int run_serve(const ServeArgs& a) {
         if (decoder.has_frame()) {
           const bool was_pending = tracker.has_pending();
           tracker.add_frame(decoder.frame());
+          if (view) last_frames[decoder.frame().camera_id] = decoder.frame();
           clock.observe(ns_to_s(dg.receive_time_ns), decoder.frame().t_capture_s);
           if (!was_pending && tracker.has_pending()) pending_since_s = ns_to_s(dg.receive_time_ns);
         }
@@ -125,6 +143,12 @@ int run_serve(const ServeArgs& a) {
     encode_tracked_frame(world, frame_number++, source, packet);
     packet.SerializeToString(&bytes);
     sender.send(bytes);
+    if (view && now >= next_view && view->has_viewers()) {
+      next_view = now + view_period;
+      view_source.packets = receiver.counters().datagrams;
+      view_source.undecodable = receiver.counters().undecodable;
+      view->publish(view::view_state_json(world, tracker.geometry(), last_frames, view_source));
+    }
   }
   tracker.flush();
   if (!a.quiet) {
@@ -133,6 +157,12 @@ int run_serve(const ServeArgs& a) {
                              "frames sent, {} failed\n",
                              c.datagrams, c.undecodable, c.oversized, c.dropped, sender.sent(), sender.failed())
               << tracker_summary(tracker);
+    if (view) {
+      const view::ViewCounters v = view->counters();
+      std::cerr << fmt::format("live view: {} viewers ({} refused), {} states sent to them, {} requests for "
+                               "nothing there, {} messages from pages\n",
+                               v.viewers_total, v.viewers_refused, v.sent, v.not_found, v.messages_in);
+    }
   }
   return 0;
 }
@@ -148,7 +178,13 @@ void setup_serve(CLI::App& app) {
   cmd->add_option("--name", args->name, "source_name in the published packets")->capture_default_str();
   cmd->add_option("--config", args->config, "tracker options, YAML")->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", args->quiet, "no startup line or summary");
-  cmd->callback([args] {
+  CLI::Option* http = cmd->add_option("--http", args->http,
+                  "serve the live view (a web page of the field, the detections and the tracker's state) at "
+                  "ADDR:PORT; loopback unless you name another address")
+      ->expected(0, 1)
+      ->default_str("127.0.0.1:8080");
+  cmd->callback([args, http] {
+    if (http->count() > 0 && args->http.empty()) args->http = "127.0.0.1:8080";  // --http alone
     if (const int rc = run_serve(*args); rc != 0) throw CLI::RuntimeError(rc);
   });
 }

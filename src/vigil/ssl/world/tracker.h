@@ -59,6 +59,8 @@ class Tracker {
   const CameraRegistry& cameras() const { return cameras_; }
   const TrackerData& data() const { return data_; }
   const TrackerOptions& options() const { return options_; }
+  /// The field as the last geometry packet gave it (defaults before one).
+  const FieldGeometry& geometry() const { return geometry_; }
   /// The ball model in use (published, then learned).
   const BallModelStraightTwoPhase& ball_model() const { return data_.ball_model; }
 
