@@ -98,7 +98,9 @@ int run_serve(const ServeArgs& a) {
   // it a state at most 60 times a second, and only while someone watches.
   std::unique_ptr<view::ViewServer> view;
   std::map<int, CameraFrame> last_frames;  // each camera's newest, for the view
-  view::ViewSource view_source{.mode = "live", .rate_hz = a.rate_hz};
+  view::ViewSource view_source;
+  view_source.mode = "live";
+  view_source.rate_hz = a.rate_hz;
   if (!a.http.empty()) {
     view = std::make_unique<view::ViewServer>(view::ViewServerOptions{.address = a.http, .page = std::string(view::view_page())});
     std::cerr << "vigil serve: live view at " << view->url() << "\n";

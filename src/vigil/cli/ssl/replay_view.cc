@@ -112,7 +112,10 @@ int run_replay_view(const ReplayViewArgs& a) {
   Clock::time_point wall_start = Clock::now();
   double t_start = t_from, speed = a.speed;
   Clock::time_point next_view = Clock::now();
-  view::ViewSource source{.mode = "replay", .t_from_s = t_from, .t_to_s = t_to};
+  view::ViewSource source;
+  source.mode = "replay";
+  source.t_from_s = t_from;
+  source.t_to_s = t_to;
   WorldState world;
 
   auto feed = [&](const VisionInput& in) {

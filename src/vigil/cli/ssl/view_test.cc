@@ -285,5 +285,47 @@ TEST(LiveView, ReplayIsPacedAndFollowsThePagesControls) {
   EXPECT_NE(replay.output().find("(2 not understood)"), std::string::npos) << replay.output();
 }
 
+// `vigil view`: a viewer only, beside any tracker. Here vigil serve is the
+// tracker; the view shows the vision it hears and the frames serve sends.
+TEST(LiveView, ViewShowsAnyVisionAndAnyTrackersFrames) {
+  const auto dir = testing::temp_dir("live_view_view");
+  const std::string log = (dir / "passes.log").string();
+  testing::Child sim({testing::vigil_binary(), "sim", "passes", "--seed", "5", "--duration", "5", "--out", log,
+                      "--quiet"});
+  ASSERT_EQ(sim.wait_exit(milliseconds(20000)), 0) << sim.output();
+  const std::string vision = testing::test_endpoint(39484), tracked = testing::test_endpoint(39485);
+  testing::Child serve({testing::vigil_binary(), "serve", "--vision", vision, "--tracked", tracked, "--iface", "lo",
+                        "--rate", "50", "--duration", "8"});
+  testing::Child view({testing::vigil_binary(), "view", "--vision", vision, "--tracked", tracked, "--iface", "lo",
+                       "--http", "127.0.0.1:0", "--duration", "8"});
+  ASSERT_TRUE(serve.wait_for_output("vigil serve: vision", milliseconds(5000))) << serve.output();
+  ASSERT_TRUE(view.wait_for_output("in the live view at", milliseconds(5000))) << view.output();
+  std::smatch m;
+  const std::string out = view.output();
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("live view at http://127\\.0\\.0\\.1:([0-9]+)/"))) << out;
+  Viewer v;
+  v.connect(std::stoi(m[1].str()));
+  testing::Child play({testing::vigil_binary(), "play", log, "--to", vision, "--iface", "lo"});
+  std::this_thread::sleep_for(milliseconds(3000));
+  nlohmann::json s;
+  {
+    std::lock_guard lock(v.mutex);
+    ASSERT_FALSE(v.last.empty()) << view.output();
+    s = nlohmann::json::parse(v.last);
+  }
+  EXPECT_EQ(s["source"]["mode"], "view");
+  EXPECT_EQ(s["source"]["tracker"], "vigil") << "the tracked frames' source_name";
+  EXPECT_GE(s["cameras"].size(), 2u) << "the vision it heard";
+  EXPECT_GT(s["robots"].size(), 0u) << "the tracker's robots";
+  EXPECT_GT(s["balls"].size(), 0u) << "the tracker's ball";
+  EXPECT_GT(v.messages.load(), 60) << "streamed";
+  ASSERT_TRUE(play.wait_exit(milliseconds(10000)).has_value());
+  const auto rc = view.wait_exit(milliseconds(15000));
+  ASSERT_TRUE(rc.has_value()) << view.output();
+  EXPECT_EQ(*rc, 0) << view.output();
+  EXPECT_NE(view.output().find("(0 undecodable"), std::string::npos) << view.output();
+  serve.wait_exit(milliseconds(15000));
+}
+
 }  // namespace
 }  // namespace vigil

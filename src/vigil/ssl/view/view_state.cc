@@ -19,7 +19,7 @@ std::string view_state_json(const WorldState& w, const FieldGeometry& f, const s
   using nlohmann::json;
   json j;
   j["t"] = w.t_s;
-  j["source"] = {{"mode", src.mode},       {"rate_hz", round3(src.rate_hz)}, {"speed", src.speed},
+  j["source"] = {{"mode", src.mode},       {"tracker", src.tracker},       {"rate_hz", round3(src.rate_hz)}, {"speed", src.speed},
                  {"paused", src.paused},   {"from", src.t_from_s},           {"to", src.t_to_s},
                  {"packets", src.packets}, {"undecodable", src.undecodable}};
   j["field"] = {{"length", mm(f.field_length_m)}, {"width", mm(f.field_width_m)},

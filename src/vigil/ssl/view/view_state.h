@@ -15,7 +15,8 @@
 namespace vigil::view {
 
 struct ViewSource {
-  std::string mode;         // "live" or "replay"
+  std::string mode;         // "live" (serve), "replay" or "view" (another tracker's frames)
+  std::string tracker;      // view: the source_name of the tracked frames shown
   double rate_hz = 0.0;     // tracked frames per second
   double speed = 1.0;       // replay: times real time
   bool paused = false;
