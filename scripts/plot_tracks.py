@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Plot a tracked ball against the truth: a field view and the error over time.
 
-    vigil replay CAPTURE.log --out /tmp/t.log --csv balls.csv [--csv-robots robots.csv]
+    vigil replay CAPTURE.log --out tracked.log --csv balls.csv [--csv-robots robots.csv]
     /usr/bin/python3 scripts/plot_tracks.py balls.csv CAPTURE.sim_ball.csv \
         --out docs/images/tracks_passes.png [--title passes] \
         [--robots robots.csv --truth-robots CAPTURE.sim_robots.csv --robots-out robots.png]

@@ -27,11 +27,11 @@ struct BallFilterOptions {
   /// Unmodelled acceleration (carpet bumps, spin, model error), 1-sigma
   /// over one second. Small: a rolling ball is very predictable, and what
   /// the model does not know (a push, a curve) the manoeuvre re-update and
-  /// the running NIS scale below take up. (0.2 until the twelfth session;
-  /// with the manoeuvre gate, BallHypothesesOptions::manoeuvre_gate, 0.05
-  /// averages a rolling ball over more frames: ball median on passes 1.81
-  /// -> 1.44 mm, vanish_b05 2.29 -> 1.97, RMSE 2.53 -> 2.24 and 5.65 ->
-  /// 5.36; long gaps get their own, gap_accel_sigma_m_s2. docs/results.md.)
+  /// the running NIS scale below take up. With the manoeuvre gate
+  /// (BallHypothesesOptions::manoeuvre_gate), 0.05 averages a rolling ball
+  /// over more frames than 0.2 would (ball median on passes 1.44 against
+  /// 1.81 mm, vanish_b05 1.97 against 2.29); long gaps get their own,
+  /// gap_accel_sigma_m_s2. docs/results.md.
   double accel_sigma_m_s2 = 0.05;
   /// ...at this speed and above; slower balls get proportionally less (down
   /// to a tenth), a ball at rest stays put. 0: the same noise at any speed.
@@ -52,10 +52,10 @@ struct BallFilterOptions {
   /// manoeuvre_max_gap_s since the last update): after a longer one the
   /// prediction is uncertain already, and widening it further hands the
   /// velocity to one noisy measurement (measured: it costs the lost-frame
-  /// experiment more than it gains). 0 turns it off. (9.2, the 1 % tail,
-  /// until the twelfth session: against the tighter prediction of
-  /// accel_sigma_m_s2 0.05 a noise spike then widened the filter and took
-  /// its velocity 0.7 m/s off, vanish_b05 at 1.43 s.)
+  /// experiment more than it gains). 0 turns it off. Not 9.2, the 1 % tail:
+  /// against the tight prediction of accel_sigma_m_s2 0.05 a noise spike
+  /// would widen the filter and take its velocity 0.7 m/s off (vanish_b05
+  /// at 1.43 s).
   double manoeuvre_nis = 11.5;
   double manoeuvre_accel_sigma_m_s2 = 4.0;
   double manoeuvre_max_gap_s = 0.04;
