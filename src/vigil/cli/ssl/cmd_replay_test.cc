@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -47,6 +48,9 @@ TEST(ReplayCli, OneTrackedFramePerDetectionAtItsCaptureTime) {
       uuids.insert(t.uuid());
       tracked_with_ball += t.tracked_frame().balls_size() > 0;
       EXPECT_EQ(t.tracked_frame().robots_size() > 0, true);
+      // vigil follows chips in 3D, and says so.
+      const auto& caps = t.tracked_frame().capabilities();
+      EXPECT_NE(std::find(caps.begin(), caps.end(), vigil::tracked::CAPABILITY_DETECT_FLYING_BALLS), caps.end());
     }
   }
   EXPECT_FALSE(reader.problem().has_value());

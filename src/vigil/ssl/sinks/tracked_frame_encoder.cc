@@ -65,6 +65,7 @@ void encode_tracked_frame(const WorldState& world, std::uint32_t frame_number, c
       kb->mutable_robot_id()->set_team(k.kicker->first == Team::kYellow ? tr::YELLOW : tr::BLUE);
     }
   }
+  f->add_capabilities(tr::CAPABILITY_DETECT_FLYING_BALLS);  // chips followed in 3D
   f->add_capabilities(tr::CAPABILITY_DETECT_MULTIPLE_BALLS);
   f->add_capabilities(tr::CAPABILITY_DETECT_KICKED_BALLS);
 }

@@ -1,5 +1,6 @@
 #include "vigil/ssl/sources/config/tracker_config.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <map>
@@ -49,7 +50,15 @@ std::string tracker_options_yaml(const TrackerOptions& options) {
   TrackerOptions copy = options;
   YAML::Emitter out;
   out << YAML::BeginMap;
-  visit_options(copy, [&](const char* name, auto& value) { out << YAML::Key << name << YAML::Value << value; });
+  visit_options(copy, [&](const char* name, auto& value) {
+    out << YAML::Key << name << YAML::Value;
+    // Doubles in their shortest form that reads back to the same number
+    // (0.05, not yaml-cpp's 0.050000000000000003).
+    if constexpr (std::is_floating_point_v<std::decay_t<decltype(value)>>)
+      out << fmt::format("{}", value);
+    else
+      out << value;
+  });
   out << YAML::EndMap;
   return out.c_str();
 }

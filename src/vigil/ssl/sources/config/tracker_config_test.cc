@@ -49,6 +49,15 @@ std::vector<std::pair<std::string, double>> all_options(TrackerOptions o) {
   return out;
 }
 
+TEST(TrackerConfig, PrintsEachNumberInItsShortestForm) {
+  // `vigil config` printed 0.050000000000000003; the shortest form that
+  // reads back to the same double is what a user should see.
+  const std::string yaml = tracker_options_yaml(TrackerOptions{});
+  EXPECT_NE(yaml.find("accel_sigma_m_s2: 0.05\n"), std::string::npos) << yaml;
+  EXPECT_EQ(yaml.find("000000000"), std::string::npos) << yaml;
+  EXPECT_EQ(yaml.find("999999999"), std::string::npos) << yaml;
+}
+
 TEST(TrackerConfig, NestedAndDottedKeysOverrideDefaults) {
   const std::string path = write_config("overrides.yaml",
                                         "ball_filter:\n"
