@@ -294,7 +294,9 @@ TEST(MocapJuggling, TheSharedRecordingHoldsOneBallThrownSixTimes) {
   EXPECT_NEAR(m.scale, 1.019, 0.003) << describe(m);
   std::vector<double> radii;
   for (const MocapFlight& f : m.flights) {
-    if (f.t1_s - f.t0_s > 0.5) EXPECT_NEAR(f.a_W.z(), -kGravity_m_s2, 0.15) << describe(m);
+    if (f.t1_s - f.t0_s > 0.5) {
+      EXPECT_NEAR(f.a_W.z(), -kGravity_m_s2, 0.15) << describe(m);
+    }
     if (f.spin.spinning) {
       radii.push_back(f.spin.radius_m);
       EXPECT_LT(f.spin.rms_m, 0.5 * f.spin.parabola_rms_m) << describe(m);
