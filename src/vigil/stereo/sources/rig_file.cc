@@ -64,6 +64,16 @@ std::string read_matrix(const cv::FileNode& node, const char* key, int rows, int
                "'; expected rows, cols, dt and data)";
       }
     }
+    // Its size before OpenCV allocates it: a mangled "rows: 3" must not
+    // become a 48 GB matrix (found by rig_file_fuzz).
+    const cv::FileNode rows_node = node["rows"], cols_node = node["cols"];
+    const int r = rows_node.isInt() ? static_cast<int>(rows_node) : -1;
+    const int c = cols_node.isInt() ? static_cast<int>(cols_node) : -1;
+    const bool fits = (r == rows && c == cols) || (vector && (r == 1 || c == 1) && r * c == rows * cols);
+    if (!fits) {
+      return q(key) + " is " + (r >= 0 && c >= 0 ? std::to_string(r) + "x" + std::to_string(c) : "of unreadable size") +
+             ", expected " + want;
+    }
     cv::Mat m;
     try {
       node >> m;
@@ -262,6 +272,12 @@ RigFileResult read_rig_file(const std::filesystem::path& path) {
     // on the "%YAML:1.0" first line that its writer puts there.
     result.error = prefix + "OpenCV FileStorage cannot parse it (" + e.err +
                    "); a YAML rig file must start with the line %YAML:1.0";
+    return result;
+  } catch (const std::exception& e) {
+    // OpenCV's parser lets some malformed texts escape as standard
+    // exceptions (a std::length_error from a mangled scalar, found by
+    // rig_file_fuzz): an error like any other, not the end of the run.
+    result.error = prefix + "OpenCV FileStorage cannot parse it (" + e.what() + ")";
     return result;
   }
   result.rig = CameraRig(std::move(cameras));

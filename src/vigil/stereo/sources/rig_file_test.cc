@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <Eigen/Geometry>
 
 #include <fstream>
@@ -136,6 +138,28 @@ TEST(RigFile, MissingOrUnparseableFileIsAnError) {
   expect_error("no_cameras.yaml", "%YAML:1.0\ncams: []\n", {"missing key 'cameras'"});
   expect_error("cameras_number.yaml", "%YAML:1.0\ncameras: 5\n", {"'cameras' is the integer 5"});
   expect_error("zero_cameras.yaml", "%YAML:1.0\ncameras: []\n", {"'cameras' is empty"});
+}
+
+// Found by rig_file_fuzz: a mangled scalar made OpenCV's parser throw a
+// std::length_error past the cv::Exception handler, which ended the run,
+// and a mangled matrix size made it allocate 48 GB.
+// Every input of the fuzz corpus must read to a result or an error.
+TEST(RigFile, EveryFuzzCorpusInputIsAResultOrAnError) {
+  const std::filesystem::path corpus = std::filesystem::path(VIGIL_SOURCE_DIR) / "fuzz/corpus/rig_file_fuzz";
+  ASSERT_TRUE(std::filesystem::is_directory(corpus)) << corpus;
+  int files = 0;
+  for (const auto& f : std::filesystem::directory_iterator(corpus)) {
+    ++files;
+    RigFileResult r;
+    EXPECT_NO_THROW(r = read_rig_file(f.path())) << f.path();
+    EXPECT_TRUE(r.ok() || !r.error.empty()) << f.path();
+  }
+  EXPECT_GE(files, 2);
+  const RigFileResult crash = read_rig_file(corpus / "crash_length_error.yaml");
+  EXPECT_NE(crash.error.find("cannot parse"), std::string::npos) << crash.error;
+  // "rows: 3" mangled into a huge number: refused before OpenCV allocates it.
+  const RigFileResult huge = read_rig_file(corpus / "huge_matrix.yaml");
+  EXPECT_NE(huge.error.find(", expected 3x3"), std::string::npos) << huge.error;
 }
 
 TEST(RigFile, MissingKeysNameTheCameraAndTheKey) {
