@@ -76,7 +76,7 @@ function(vigil_sources out)
   set(files)
   foreach(dir ${ARGN})
     file(GLOB_RECURSE found CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/${dir}/*.cc)
-    list(FILTER found EXCLUDE REGEX "(_test|_benchmark|main)\\.cc$")
+    list(FILTER found EXCLUDE REGEX "(_test|_benchmark|_fuzz|main)\\.cc$")
     list(APPEND files ${found})
   endforeach()
   set(${out} ${files} PARENT_SCOPE)
@@ -157,6 +157,7 @@ function(vigil_test_binary name)
   target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense>)
   target_compile_definitions(${name} PRIVATE
     VIGIL_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+    VIGIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     VIGIL_BINARY="$<TARGET_FILE:vigil>")
   add_dependencies(${name} vigil vigil-stereo)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -173,4 +174,19 @@ file(GLOB_RECURSE BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/*_be
 if(BENCH_SRC)
   add_executable(vigil_bench ${BENCH_SRC})
   target_link_libraries(vigil_bench PRIVATE vigil_ssl vigil_stereo benchmark::benchmark benchmark::benchmark_main)
+endif()
+
+# --- fuzz targets (clang's libFuzzer; built by scripts/fuzz) ----------------
+# Each foo_fuzz.cc beside the parser it feeds becomes one fuzzer. The build
+# folder is configured with clang and -fsanitize=fuzzer-no-link,address,
+# undefined (scripts/fuzz does it), so the libraries are instrumented too.
+option(VIGIL_FUZZ "build the libFuzzer targets (needs clang)" OFF)
+if(VIGIL_FUZZ)
+  file(GLOB_RECURSE FUZZ_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vigil/*_fuzz.cc)
+  foreach(src ${FUZZ_SRC})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE vigil_ssl vigil_stereo)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()

@@ -244,7 +244,8 @@ StereoEvalResult evaluate_stereo(const CameraRig& rig, const std::filesystem::pa
     // Sort by time (the file is written in time order; be safe).
     std::vector<std::size_t> idx(s.t.size());
     for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return s.t[a] < s.t[b]; });
+    const std::vector<double>& times = s.t;  // a structured binding, which clang 14's lambdas cannot capture
+    std::sort(idx.begin(), idx.end(), [&times](std::size_t a, std::size_t b) { return times[a] < times[b]; });
     TruthSeries sorted;
     for (std::size_t i : idx)
       sorted.t.push_back(s.t[i]), sorted.p.push_back(s.p[i]), sorted.v.push_back(s.v[i]),
