@@ -158,11 +158,13 @@ TEST(LiveView, ServesThePageAndStreamsTheStateToManyViewers) {
   }
   const double seconds = last_rx - first_rx;
   ASSERT_GT(seconds, 3.0);
+  std::printf("tracked frames: %.1f Hz with 10 viewers and a stalled one\n", static_cast<double>(frames - 1) / seconds);
   // The tracker keeps its rate with eleven viewers, one of them stalled.
   EXPECT_NEAR(static_cast<double>(frames - 1) / seconds, 100.0, 10.0) << frames << " frames in " << seconds << " s";
 
   for (const auto& v : viewers) {
     const double rate = v->messages / seconds;
+    std::printf("viewer: %.1f updates/s\n", rate);
     EXPECT_GT(rate, 30.0) << "each viewer gets the stream";
     EXPECT_LT(rate, 66.0) << "at most 60 updates per second";
     std::lock_guard lock(v->mutex);
