@@ -127,7 +127,7 @@ target_link_libraries(vigil_stereo_core PUBLIC vigil_core)
 # Its edges: rigs, images and live cameras, sinks, renderer, evaluation.
 vigil_sources(STEREO_SRC stereo/sources stereo/pipeline stereo/sinks stereo/sim stereo/eval)
 add_library(vigil_stereo STATIC ${STEREO_SRC})
-target_link_libraries(vigil_stereo PUBLIC vigil_stereo_core vigil_opencv Threads::Threads)
+target_link_libraries(vigil_stereo PUBLIC vigil_stereo_core vigil_opencv yaml-cpp Threads::Threads)
 
 # --- the command-line tools -------------------------------------------------
 # `vigil` runs the SSL commands and hands the juggling sensor's to

@@ -1,10 +1,13 @@
 #include "vigil/stereo/sources/rig_file.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <opencv2/core.hpp>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -230,6 +233,26 @@ RigFileResult read_rig_file(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec)) {
     result.error = prefix + "is a folder, expected a YAML file";
     return result;
+  }
+  // OpenCV's YAML parser loops forever on some malformed texts (a 76-byte
+  // one found by rig_file_fuzz): yaml-cpp reads the text first, and only
+  // well-formed YAML reaches OpenCV. OpenCV's own "%YAML:1.0" line is not
+  // YAML 1.2 syntax and is left out of that check.
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string body = text.str();
+    if (body.rfind("%YAML:", 0) == 0) {
+      const auto eol = body.find('\n');
+      body.erase(0, eol == std::string::npos ? body.size() : eol + 1);
+    }
+    try {
+      (void)YAML::Load(body);
+    } catch (const std::exception& e) {
+      result.error = prefix + "cannot parse it as YAML (" + e.what() + ")";
+      return result;
+    }
   }
   std::vector<PinholeCamera> cameras;
   try {

@@ -141,8 +141,9 @@ TEST(RigFile, MissingOrUnparseableFileIsAnError) {
 }
 
 // Found by rig_file_fuzz: a mangled scalar made OpenCV's parser throw a
-// std::length_error past the cv::Exception handler, which ended the run,
-// and a mangled matrix size made it allocate 48 GB.
+// std::length_error past the cv::Exception handler, which ended the run, a
+// mangled matrix size made it allocate 48 GB, and a 76-byte text made it
+// loop forever.
 // Every input of the fuzz corpus must read to a result or an error.
 TEST(RigFile, EveryFuzzCorpusInputIsAResultOrAnError) {
   const std::filesystem::path corpus = std::filesystem::path(VIGIL_SOURCE_DIR) / "fuzz/corpus/rig_file_fuzz";
@@ -157,9 +158,17 @@ TEST(RigFile, EveryFuzzCorpusInputIsAResultOrAnError) {
   EXPECT_GE(files, 2);
   const RigFileResult crash = read_rig_file(corpus / "crash_length_error.yaml");
   EXPECT_NE(crash.error.find("cannot parse"), std::string::npos) << crash.error;
-  // "rows: 3" mangled into a huge number: refused before OpenCV allocates it.
-  const RigFileResult huge = read_rig_file(corpus / "huge_matrix.yaml");
-  EXPECT_NE(huge.error.find(", expected 3x3"), std::string::npos) << huge.error;
+  // A text on which OpenCV's parser loops forever: refused by the YAML check.
+  const RigFileResult hang = read_rig_file(corpus / "parser_hang.yaml");
+  EXPECT_NE(hang.error.find("cannot parse it as YAML"), std::string::npos) << hang.error;
+  // "rows: 3" mangled into a huge number: refused before OpenCV allocates
+  // it (this file, with a byte that is not UTF-8, is now refused by the YAML
+  // check already; the size check on its own is below).
+  EXPECT_FALSE(read_rig_file(corpus / "huge_matrix.yaml").ok());
+  expect_error("huge_k.yaml",
+               rig_text(camera_entry("a", {{"K", "!!opencv-matrix\n      rows: 3000000000\n      cols: 3\n      dt: d\n"
+                                                 "      data: [1., 0., 0., 0., 1., 0., 0., 0., 1.]"}})),
+               {"'K' is ", ", expected 3x3"});
 }
 
 TEST(RigFile, MissingKeysNameTheCameraAndTheKey) {
