@@ -2,15 +2,21 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <opencv2/core.hpp>
 
 #include <Eigen/Dense>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 namespace vigil {
@@ -192,6 +198,34 @@ std::string camera_label(int index, const std::string& name) {
 }
 
 // Parses one entry of `cameras`; returns an error without the file prefix.
+// OpenCV 4.6's YAML parser loops forever on some malformed texts that are
+// well-formed enough for yaml-cpp (found by rig_file_fuzz). The file is
+// parsed first in a child process with a time limit; only a file it
+// finishes on is parsed here. Rig files are read once, before any thread
+// starts, so the fork is safe and its cost (a millisecond) is paid once.
+bool opencv_parser_finishes(const std::filesystem::path& path, std::chrono::milliseconds limit) {
+  const pid_t pid = ::fork();
+  if (pid < 0) return true;  // cannot check: parse here as before
+  if (pid == 0) {
+    try {
+      cv::FileStorage fs(path.string(), cv::FileStorage::READ);
+    } catch (...) {
+    }
+    ::_exit(0);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid) return true;
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
 std::string read_camera(const cv::FileNode& node, int index, PinholeCamera* cam) {
   std::string label = camera_label(index, "");
   if (!node.isMap()) return label + " is " + node_kind(node) + ", expected a map";
@@ -253,6 +287,10 @@ RigFileResult read_rig_file(const std::filesystem::path& path) {
       result.error = prefix + "cannot parse it as YAML (" + e.what() + ")";
       return result;
     }
+  }
+  if (!opencv_parser_finishes(path, std::chrono::seconds(5))) {
+    result.error = prefix + "cannot parse it: OpenCV's YAML parser did not finish on it in 5 s (a malformed file)";
+    return result;
   }
   std::vector<PinholeCamera> cameras;
   try {

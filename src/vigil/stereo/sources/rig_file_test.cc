@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 
 #include <Eigen/Geometry>
@@ -158,9 +159,14 @@ TEST(RigFile, EveryFuzzCorpusInputIsAResultOrAnError) {
   EXPECT_GE(files, 2);
   const RigFileResult crash = read_rig_file(corpus / "crash_length_error.yaml");
   EXPECT_NE(crash.error.find("cannot parse"), std::string::npos) << crash.error;
-  // A text on which OpenCV's parser loops forever: refused by the YAML check.
+  // Texts on which OpenCV's parser loops forever: one refused by the YAML
+  // check, one that is YAML by the time limit on OpenCV's parse.
   const RigFileResult hang = read_rig_file(corpus / "parser_hang.yaml");
   EXPECT_NE(hang.error.find("cannot parse it as YAML"), std::string::npos) << hang.error;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RigFileResult hang2 = read_rig_file(corpus / "parser_hang_2.yaml");
+  EXPECT_NE(hang2.error.find("did not finish on it in 5 s"), std::string::npos) << hang2.error;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(8));
   // "rows: 3" mangled into a huge number: refused before OpenCV allocates
   // it (this file, with a byte that is not UTF-8, is now refused by the YAML
   // check already; the size check on its own is below).
