@@ -29,10 +29,11 @@ done
 
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" -eq 0 ]; then
-    echo "vigil: installing ${missing[*]}"
+    echo "vigil: installing ${missing[*]} (waiting, up to 10 minutes, for any other package install to finish)"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    # Another apt or dpkg holding its lock is waited for, not an error.
+    apt-get -o DPkg::Lock::Timeout=600 update -qq
+    apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
   else
     echo "vigil: missing Debian packages. Run, as root:" >&2
     echo "  apt-get update && apt-get install -y ${missing[*]}" >&2
