@@ -8,6 +8,7 @@
 // minimum latency), so a frame predicted "to now" compensates the latency
 // of vision. This is the only place in vigil that reads a wall clock.
 #include "vigil/cli/command_registry.h"
+#include "vigil/cli/ssl/stop_signal.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/ssl/pipeline/vision_decoder.h"
 #include "vigil/ssl/sinks/tracked_frame_encoder.h"
@@ -29,9 +30,6 @@
 
 namespace vigil::cli {
 namespace {
-
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 struct ServeArgs {
   std::string vision = "224.5.23.2:10006", tracked = "224.5.23.2:10010", iface, config, name = "vigil";
@@ -82,8 +80,7 @@ int run_serve(const ServeArgs& a) {
   so.interface = a.iface;
   net::UdpSender sender(so);
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  stop_on_signals();
   VisionDecoder decoder;
   ClockMap clock;
   const TrackedFrameSource source{make_uuid(), a.name};
@@ -114,7 +111,7 @@ int run_serve(const ServeArgs& a) {
   if (!a.quiet)
     std::cerr << fmt::format("vigil serve: vision {} -> tracked {} at {} Hz (uuid {})\n", a.vision, a.tracked,
                              a.rate_hz, source.uuid);
-  while (!g_stop) {
+  while (!stop_requested()) {
     const auto now = std::chrono::steady_clock::now();
     if (a.duration_s > 0 && now - start > std::chrono::duration<double>(a.duration_s)) break;
     if (now < next_publish) {

@@ -4,6 +4,7 @@
 // each camera's detections, and the tracker's world when --tracked is
 // given. No tracking here: what the page shows is what arrives.
 #include "vigil/cli/command_registry.h"
+#include "vigil/cli/ssl/stop_signal.h"
 #include "vigil/ssl/pipeline/vision_decoder.h"
 #include "vigil/ssl/sources/net/udp_multicast.h"
 #include "vigil/ssl/sources/tracked/tracked_frame_decoder.h"
@@ -24,9 +25,6 @@
 namespace vigil::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
-
 struct ViewArgs {
   std::string vision = "224.5.23.2:10006", tracked, iface, http = "127.0.0.1:8080";
   double duration_s = 0.0;
@@ -44,8 +42,7 @@ int run_view(const ViewArgs& a) {
   std::unique_ptr<net::UdpReceiver> tracked;
   if (!a.tracked.empty()) tracked = receiver_for(a.tracked, a.iface);
   view::ViewServer server({.address = a.http, .page = std::string(view::view_page())});
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  stop_on_signals();
   std::cerr << fmt::format("vigil view: vision {}{} in the live view at {}\n", a.vision,
                            tracked ? " and tracked frames " + a.tracked : "", server.url());
 
@@ -61,7 +58,7 @@ int run_view(const ViewArgs& a) {
   net::Datagram dg;
   const auto start = std::chrono::steady_clock::now();
   auto next_view = start;
-  while (!g_stop) {
+  while (!stop_requested()) {
     const auto now = std::chrono::steady_clock::now();
     if (a.duration_s > 0 && now - start > std::chrono::duration<double>(a.duration_s)) break;
     // Both sockets in turn, a few milliseconds each at most.

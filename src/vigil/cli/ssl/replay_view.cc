@@ -1,5 +1,6 @@
 #include "vigil/cli/ssl/replay_view.h"
 
+#include "vigil/cli/ssl/stop_signal.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/ssl/pipeline/log_replay.h"
 #include "vigil/ssl/view/view_page.h"
@@ -26,9 +27,6 @@ namespace vigil::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 /// What the page asks for; written by the server's thread, read by the loop.
 struct Controls {
@@ -98,8 +96,7 @@ int run_replay_view(const ReplayViewArgs& a) {
   Controls controls;
   controls.speed = a.speed;
   server.on_message([&controls](const std::string& m) { controls.apply(m); });
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  stop_on_signals();
   std::cerr << fmt::format("vigil replay: {} ({} camera packets, {:.1f} s) in the live view at {} (Ctrl-C ends)\n",
                            a.in, n_frames, t_to - t_from, server.url());
 
@@ -127,7 +124,7 @@ int run_replay_view(const ReplayViewArgs& a) {
       ++source.packets;
     }
   };
-  while (!g_stop) {
+  while (!stop_requested()) {
     bool paused = false;
     int steps = 0;
     double seek = -1;
