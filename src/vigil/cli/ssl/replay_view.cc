@@ -176,7 +176,6 @@ int run_replay_view(const ReplayViewArgs& a) {
         tracker->state_at(t_now, world);
         source.paused = paused || at_end;
         source.speed = speed;
-        source.rate_hz = 0;
         server.publish(view::view_state_json(world, tracker->geometry(), last_frames, source));
       }
     }

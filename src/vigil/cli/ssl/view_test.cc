@@ -57,17 +57,26 @@ struct Viewer {
   }
 };
 
-// A raw HTTP exchange: what a hostile client can send.
-std::string raw_request(int port, const std::string& bytes) {
+// A TCP connection to 127.0.0.1:port, or -1. rcvbuf > 0 shrinks the
+// receive buffer first (a client that reads slowly fills it soon).
+int connect_loopback(int port, int rcvbuf = 0) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (rcvbuf > 0) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     ::close(fd);
-    return "connect failed";
+    return -1;
   }
+  return fd;
+}
+
+// A raw HTTP exchange: what a hostile client can send.
+std::string raw_request(int port, const std::string& bytes) {
+  const int fd = connect_loopback(port);
+  if (fd < 0) return "connect failed";
   timeval tv{2, 0};
   ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   std::size_t off = 0;
@@ -127,15 +136,9 @@ TEST(LiveView, ServesThePageAndStreamsTheStateToManyViewers) {
     viewers.push_back(std::make_unique<Viewer>());
     viewers.back()->connect(port);
   }
-  const int stalled = ::socket(AF_INET, SOCK_STREAM, 0);
+  const int stalled = connect_loopback(port, 4096);
+  ASSERT_GE(stalled, 0);
   {
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<std::uint16_t>(port));
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    const int small = 4096;
-    ::setsockopt(stalled, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
-    ASSERT_EQ(::connect(stalled, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
     const std::string hello =
         "GET /stream HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
         "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
@@ -184,12 +187,9 @@ TEST(LiveView, ServesThePageAndStreamsTheStateToManyViewers) {
   raw_request(port, "GET / HTTP/1.1\r\nX: " + std::string(100000, 'x') + "\r\n\r\n");  // a huge header
   raw_request(port, std::string("\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03", 11));  // a TLS hello
   EXPECT_EQ(status_of(raw_request(port, "GET / HTTP/1.1\r\nHost: x\r\n\r\n")), 200);
-  for (const auto& v : viewers) {
-    const int before = v->messages;
-    std::this_thread::sleep_for(milliseconds(300));
-    EXPECT_GT(v->messages, before) << "viewers still stream after the hostile requests";
-    break;
-  }
+  const int before = viewers.front()->messages;
+  std::this_thread::sleep_for(milliseconds(300));
+  EXPECT_GT(viewers.front()->messages, before) << "viewers still stream after the hostile requests";
 
   ::close(stalled);
   ASSERT_TRUE(play.wait_exit(milliseconds(10000)).has_value()) << play.output();

@@ -154,7 +154,14 @@ TEST(RigFile, EveryFuzzCorpusInputIsAResultOrAnError) {
     ++files;
     RigFileResult r;
     EXPECT_NO_THROW(r = read_rig_file(f.path())) << f.path();
-    EXPECT_TRUE(r.ok() || !r.error.empty()) << f.path();
+    if (f.path().filename() == "rig.yaml") {
+      // The seed: a rig `vigil sim juggle` wrote.
+      EXPECT_TRUE(r.ok()) << r.error;
+      EXPECT_EQ(r.rig.size(), 2);
+    } else {
+      // What fuzzing found: each an error that names the file.
+      EXPECT_NE(r.error.find(f.path().string()), std::string::npos) << f.path() << ": " << r.error;
+    }
   }
   EXPECT_GE(files, 2);
   const RigFileResult crash = read_rig_file(corpus / "crash_length_error.yaml");
