@@ -2,7 +2,9 @@
 //   vigil eval --capture DIR/NAME        (NAME.log, NAME.sim_ball.csv, NAME.sim_robots.csv)
 //   vigil eval LOG --truth-ball CSV [--truth-robots CSV]
 //   vigil eval --scenario NAME [--seed N] [--duration S]   (simulated first, into --work)
+//   vigil eval --live --capture DIR/NAME | --scenario NAME   (through vigil serve, in real time)
 #include "vigil/cli/command_registry.h"
+#include "vigil/cli/ssl/eval_live.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/ssl/eval/tracking_eval.h"
 #include "vigil/ssl/pipeline/log_replay.h"
@@ -25,6 +27,9 @@ struct EvalArgs {
   std::string scenario, work;
   std::uint64_t seed = 1;
   double duration_s = 60.0;
+  bool duration_given = false;
+  bool live = false;
+  LiveEvalArgs live_args;
 };
 
 int run_eval(EvalArgs a) {
@@ -50,6 +55,20 @@ int run_eval(EvalArgs a) {
     a.truth_ball = a.capture + ".sim_ball.csv";
     if (a.truth_robots.empty() && std::filesystem::exists(a.capture + ".sim_robots.csv"))
       a.truth_robots = a.capture + ".sim_robots.csv";
+  }
+  if (a.live) {
+    if (a.capture.empty()) {
+      std::cerr << "vigil eval --live: give --capture DIR/NAME or --scenario NAME\n";
+      return 2;
+    }
+    LiveEvalArgs live = a.live_args;
+    live.capture = a.capture;
+    live.config = a.config;
+    live.json = a.json;
+    live.series = a.series;
+    live.seed = a.seed;
+    if (a.duration_given && a.scenario.empty()) live.duration_s = a.duration_s;
+    return run_eval_live(live);
   }
   if (a.log.empty() || a.truth_ball.empty()) {
     std::cerr << "vigil eval: give --capture DIR/NAME, --scenario NAME, or a LOG with --truth-ball CSV\n";
@@ -78,7 +97,7 @@ int run_eval(EvalArgs a) {
   }
   if (r.problem) {
     std::cerr << "vigil eval: " << a.log << ": byte " << r.problem->offset << ": " << r.problem->message << "\n";
-    return 2;
+    return 1;
   }
   return 0;
 }
@@ -90,14 +109,28 @@ void setup_eval(CLI::App& app) {
   cmd->add_option("--capture", args->capture, "capture prefix: PREFIX.log, PREFIX.sim_ball.csv, PREFIX.sim_robots.csv");
   cmd->add_option("--scenario", args->scenario, "simulate this scenario first (see vigil sim)");
   cmd->add_option("--seed", args->seed, "scenario seed")->capture_default_str();
-  cmd->add_option("--duration", args->duration_s, "scenario length, s")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+  CLI::Option* duration = cmd->add_option("--duration", args->duration_s, "scenario length, s; with --live and --capture: play only the first this many seconds")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  cmd->add_flag("--live", args->live,
+                "play the capture in real time over loopback into a `vigil serve` process and score what it "
+                "publishes, at each frame's timestamp, beside replay");
+  cmd->add_option("--drift", args->live_args.drift, "--live: make vision's clock run this much slower (0.02: 2 %; "
+                  "negative: faster)")
+      ->check(CLI::Range(-0.05, 0.05));
+  cmd->add_option("--jitter-ms", args->live_args.jitter_ms, "--live: add an exponential latency of this mean, ms")
+      ->check(CLI::Range(0.0, 100.0));
+  cmd->add_option("--rate", args->live_args.rate_hz, "--live: vigil serve --rate, Hz")
+      ->check(CLI::Range(1.0, 1000.0))
+      ->capture_default_str();
   cmd->add_option("--work", args->work, "where the simulated capture goes (default: a temporary folder)");
   cmd->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
   cmd->add_option("--truth-robots", args->truth_robots, "robot truth CSV");
   cmd->add_option("--json", args->json, "write the metrics as JSON here (docs/outputs.md defines them)");
   cmd->add_option("--series", args->series, "write the primary ball's error over time (CSV) here");
   cmd->add_option("--config", args->config, "tracker options, YAML")->check(CLI::ExistingFile);
-  cmd->callback([args] {
+  cmd->callback([args, duration] {
+    args->duration_given = duration->count() > 0;
     if (const int rc = run_eval(*args); rc != 0) throw CLI::RuntimeError(rc);
   });
 }

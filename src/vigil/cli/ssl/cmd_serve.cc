@@ -3,13 +3,16 @@
 // predicted to the moment it is sent.
 //
 // Clocks: the tracker runs on the vision clock (t_capture). The moment a
-// frame is sent is mapped onto that clock by the smallest recent offset
-// between our receive time and t_capture (the clock offset plus the
-// minimum latency), so a frame predicted "to now" compensates the latency
-// of vision. This is the only place in vigil that reads a wall clock.
+// frame is sent is mapped onto that clock by a model of the vision clock's
+// offset and drift against ours (ssl/pipeline/clock_model.h: the lower
+// envelope of receive - t_capture), so a frame predicted "to now" makes up
+// for vision's latency without running ahead of it when vision's clock
+// runs slow, as simulators' do. Published timestamps strictly increase.
+// This is the only place in vigil that reads a wall clock.
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/ssl/stop_signal.h"
 #include "vigil/cli/ssl/tracker_cli.h"
+#include "vigil/ssl/pipeline/clock_model.h"
 #include "vigil/ssl/pipeline/vision_decoder.h"
 #include "vigil/ssl/sinks/tracked_frame_encoder.h"
 #include "vigil/ssl/sources/net/udp_multicast.h"
@@ -35,6 +38,7 @@ struct ServeArgs {
   std::string vision = "224.5.23.2:10006", tracked = "224.5.23.2:10010", iface, config, name = "vigil";
   double rate_hz = 100.0;
   double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
+  double status_s = 10.0;   // a status line this often (0: none)
   bool quiet = false;
   std::string http;  // the live view's ADDR:PORT; empty: no view
 };
@@ -44,30 +48,13 @@ TimeNs wall_now_ns() {
       .count();
 }
 
-// Smallest (receive - t_capture) over a sliding window of packets: the clock
-// offset between vision and us, plus vision's minimum latency.
-class ClockMap {
- public:
-  void observe(double receive_s, double t_capture_s) {
-    const double offset = receive_s - t_capture_s;
-    if (offset < window_min_) window_min_ = offset;
-    if (++n_ >= kWindow) {  // restart the window so a clock change is followed
-      current_ = window_min_;
-      window_min_ = std::numeric_limits<double>::infinity();
-      n_ = 0;
-    }
-    if (!std::isfinite(current_)) current_ = offset;
-    current_ = std::min(current_, offset);
-  }
-  bool ready() const { return std::isfinite(current_); }
-  double vision_time(double wall_s) const { return wall_s - current_; }
-
- private:
-  static constexpr int kWindow = 600;
-  double current_ = std::numeric_limits<double>::infinity();
-  double window_min_ = std::numeric_limits<double>::infinity();
-  int n_ = 0;
-};
+std::string clock_text(const ClockStatus& c, double horizon_s) {
+  if (!c.ready) return "vision clock not yet seen";
+  return fmt::format("vision clock {:.3f} s behind ours, {:+.3f} % drift, latency {:.1f} ms above the fastest packets, "
+                     "predicted {:.1f} ms past the newest detection{}",
+                     c.offset_s, 100.0 * c.drift, 1e3 * c.latency_s, 1e3 * horizon_s,
+                     c.steps ? fmt::format(", {} clock steps", c.steps) : std::string());
+}
 
 int run_serve(const ServeArgs& a) {
   Tracker tracker(tracker_options_from(a.config));
@@ -82,14 +69,17 @@ int run_serve(const ServeArgs& a) {
 
   stop_on_signals();
   VisionDecoder decoder;
-  ClockMap clock;
+  ClockModel clock;
+  double newest_capture_s = -std::numeric_limits<double>::infinity();
+  double last_published_s = -std::numeric_limits<double>::infinity();
+  double horizon_s = 0.0;
   const TrackedFrameSource source{make_uuid(), a.name};
   vigil::tracked::TrackerWrapperPacket packet;
   WorldState world;
   std::string bytes;
   net::Datagram dg;
   std::uint32_t frame_number = 0;
-  double pending_since_s = 0.0;
+  std::map<int, std::uint64_t> camera_packets;  // for the status line
 
   // The live view: its own threads send to browsers; this loop only hands
   // it a state at most 60 times a second, and only while someone watches.
@@ -108,6 +98,9 @@ int run_serve(const ServeArgs& a) {
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / a.rate_hz));
   const auto start = std::chrono::steady_clock::now();
   auto next_publish = start + period;
+  const auto status_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(a.status_s > 0 ? a.status_s : 1e9));
+  auto next_status = start + status_period;
   if (!a.quiet)
     std::cerr << fmt::format("vigil serve: vision {} -> tracked {} at {} Hz (uuid {})\n", a.vision, a.tracked,
                              a.rate_hz, source.uuid);
@@ -123,11 +116,12 @@ int run_serve(const ServeArgs& a) {
         }
         if (decoder.has_geometry()) tracker.set_geometry(decoder.geometry());
         if (decoder.has_frame()) {
-          const bool was_pending = tracker.has_pending();
-          tracker.add_frame(decoder.frame());
-          if (view) last_frames[decoder.frame().camera_id] = decoder.frame();
-          clock.observe(ns_to_s(dg.receive_time_ns), decoder.frame().t_capture_s);
-          if (!was_pending && tracker.has_pending()) pending_since_s = ns_to_s(dg.receive_time_ns);
+          const CameraFrame& frame = decoder.frame();
+          tracker.add_frame(frame);
+          ++camera_packets[frame.camera_id];
+          if (view) last_frames[frame.camera_id] = frame;
+          if (clock.observe(ns_to_s(dg.receive_time_ns), frame.t_capture_s))
+            newest_capture_s = std::max(newest_capture_s, frame.t_capture_s);
         }
       }
       continue;
@@ -135,10 +129,13 @@ int run_serve(const ServeArgs& a) {
     next_publish += period;
     if (now - next_publish > 10 * period) next_publish = now + period;  // fell behind: do not burst
     if (!clock.ready()) continue;
-    const double wall_s = ns_to_s(wall_now_ns());
-    // Cameras that have not reported within 5 ms are not waited for.
-    if (tracker.has_pending() && wall_s - pending_since_s > 0.005) tracker.flush();
-    tracker.state_at(clock.vision_time(wall_s), world);
+    // What has come is used now: a camera of the same instant that is still
+    // on its way is folded in exactly when it comes (the tracker rewinds).
+    if (tracker.has_pending()) tracker.flush();
+    const double t_s = std::max(clock.to_capture(ns_to_s(wall_now_ns())), std::nextafter(last_published_s, INFINITY));
+    last_published_s = t_s;
+    horizon_s = t_s - newest_capture_s;
+    tracker.state_at(t_s, world);
     encode_tracked_frame(world, frame_number++, source, packet);
     packet.SerializeToString(&bytes);
     sender.send(bytes);
@@ -146,7 +143,24 @@ int run_serve(const ServeArgs& a) {
       next_view = now + view_period;
       view_source.packets = receiver.counters().datagrams;
       view_source.undecodable = receiver.counters().undecodable;
+      const ClockStatus c = clock.status();
+      view_source.clock_known = c.ready;
+      view_source.clock_drift = c.drift;
+      view_source.clock_latency_s = c.latency_s;
+      view_source.horizon_s = horizon_s;
       view->publish(view::view_state_json(world, tracker.geometry(), last_frames, view_source));
+    }
+    if (!a.quiet && now >= next_status) {
+      next_status = now + status_period;
+      std::string cameras;
+      for (const auto& [id, n] : camera_packets) cameras += fmt::format("{}{}: {}", cameras.empty() ? "" : ", ", id, n);
+      const auto& c = receiver.counters();
+      std::cerr << fmt::format("vigil serve: {:.0f} s: packets per camera {}; {} undecodable, {} dropped; {} ball hypotheses "
+                               "and {} robots tracked; {} frames sent; {}\n",
+                               std::chrono::duration<double>(now - start).count(),
+                               cameras.empty() ? std::string("(none yet)") : cameras, c.undecodable, c.dropped,
+                               world.balls.size(), world.robots.size(), sender.sent(),
+                               clock_text(clock.status(), horizon_s));
     }
   }
   tracker.flush();
@@ -155,6 +169,7 @@ int run_serve(const ServeArgs& a) {
     std::cerr << fmt::format("vigil serve: {} datagrams ({} undecodable, {} oversized, {} dropped); {} tracked "
                              "frames sent, {} failed\n",
                              c.datagrams, c.undecodable, c.oversized, c.dropped, sender.sent(), sender.failed())
+              << "vigil serve: " << clock_text(clock.status(), horizon_s) << "\n"
               << tracker_summary(tracker);
     if (view) {
       const view::ViewCounters v = view->counters();
@@ -176,7 +191,10 @@ void setup_serve(CLI::App& app) {
   cmd->add_option("--duration", args->duration_s, "stop after this many seconds (0: at SIGINT/SIGTERM)");
   cmd->add_option("--name", args->name, "source_name in the published packets")->capture_default_str();
   cmd->add_option("--config", args->config, "tracker options, YAML")->check(CLI::ExistingFile);
-  cmd->add_flag("--quiet", args->quiet, "no startup line or summary");
+  cmd->add_option("--status", args->status_s, "print a status line this often, s (0: never)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  cmd->add_flag("--quiet", args->quiet, "no startup line, status lines or summary");
   CLI::Option* http = cmd->add_option("--http", args->http,
                   "serve the live view (a web page of the field, the detections and the tracker's state) at "
                   "ADDR:PORT; loopback unless you name another address")

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <regex>
 #include <set>
 
 namespace vigil {
@@ -50,7 +51,7 @@ TEST(Serve, PublishesTrackedFramesLiveAtTheRequestedRate) {
   net::UdpReceiver listener(ro);
 
   testing::Child serve({testing::vigil_binary(), "serve", "--vision", vision, "--tracked", tracked, "--iface", "lo",
-                        "--rate", "200", "--duration", "8"});
+                        "--rate", "200", "--duration", "8", "--status", "1"});
   ASSERT_TRUE(serve.wait_for_output("vigil serve:", milliseconds(5000))) << serve.output();
   testing::Child play({testing::vigil_binary(), "play", log_path, "--to", vision, "--iface", "lo"});
 
@@ -100,6 +101,15 @@ TEST(Serve, PublishesTrackedFramesLiveAtTheRequestedRate) {
   // accurate as replay (2-3 mm median on this scenario).
   EXPECT_LT(median_m, 0.005) << serve.output();
   EXPECT_NE(serve.output().find("(0 undecodable"), std::string::npos) << serve.output();
+  // A status line every second while it runs: what came from each camera,
+  // what is tracked, what was bad.
+  EXPECT_TRUE(std::regex_search(serve.output(), std::regex("vigil serve: [0-9]+ s: packets per camera 0: [1-9][0-9]*, "
+                                                           "1: [1-9][0-9]*.*; 0 undecodable, 0 dropped; [1-9] ball hypotheses and "
+                                                           "[1-9][0-9]* robots tracked")))
+      << serve.output();
+  // The clock it used, said in its summary: vigil's simulator does not drift.
+  EXPECT_TRUE(std::regex_search(serve.output(), std::regex("vision clock -?[0-9.]+ s behind ours, [+-]0\\.0[0-9]{2} % drift, latency")))
+      << serve.output();
 }
 
 }  // namespace

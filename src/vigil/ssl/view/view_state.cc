@@ -22,6 +22,10 @@ std::string view_state_json(const WorldState& w, const FieldGeometry& f, const s
   j["source"] = {{"mode", src.mode},       {"tracker", src.tracker},       {"rate_hz", round3(src.rate_hz)}, {"speed", src.speed},
                  {"paused", src.paused},   {"from", src.t_from_s},           {"to", src.t_to_s},
                  {"packets", src.packets}, {"undecodable", src.undecodable}};
+  if (src.clock_known)
+    j["source"]["clock"] = {{"drift", std::round(src.clock_drift * 1e6) / 1e6},
+                            {"latency_ms", round3(src.clock_latency_s * 1e3)},
+                            {"horizon_ms", round3(src.horizon_s * 1e3)}};
   j["field"] = {{"length", mm(f.field_length_m)}, {"width", mm(f.field_width_m)},
                 {"boundary", mm(f.boundary_width_m)}, {"goal_width", mm(f.goal_width_m)},
                 {"goal_depth", mm(f.goal_depth_m)}, {"ball_radius", mm(f.ball_radius_m)},

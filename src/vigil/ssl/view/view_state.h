@@ -22,6 +22,11 @@ struct ViewSource {
   bool paused = false;
   double t_from_s = 0.0, t_to_s = 0.0;  // replay: the log's span
   std::uint64_t packets = 0, undecodable = 0;
+  /// live: how the receiving clock is mapped onto the vision clock.
+  bool clock_known = false;
+  double clock_drift = 0.0;       // 0.02: vision's clock runs 2 % slower than ours
+  double clock_latency_s = 0.0;   // median latency above the fastest packets
+  double horizon_s = 0.0;         // how far past the newest detection the published state is predicted
 };
 
 /// JSON of one update. frames: each camera's newest frame, by camera id.
