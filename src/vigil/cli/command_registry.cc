@@ -67,10 +67,15 @@ int run_commands(int argc, char** argv, const std::string& description, void (*e
       return 2;
     }
   }
+  // One rule for exit codes (README, "Exit codes"): 0 done, 1 failed while
+  // running (a file that cannot be read or written, bad data, a socket that
+  // cannot be opened), 2 misused (the command line is wrong).
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {  // a command's own result
+    return e.get_exit_code() == 0 ? 0 : e.get_exit_code() == 2 ? 2 : 1;
+  } catch (const CLI::ParseError& e) {  // --help, --version, or a wrong command line
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const std::exception& e) {
     std::cerr << "vigil: error: " << e.what() << "\n";
     return 1;

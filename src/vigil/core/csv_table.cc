@@ -2,6 +2,8 @@
 
 #include "vigil/core/csv_line.h"
 
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -12,7 +14,7 @@ CsvTable CsvTable::read(const std::filesystem::path& path, const std::vector<std
   CsvTable t;
   t.path_ = path.string();
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + t.path_);
+  if (!in) throw std::runtime_error("cannot open " + t.path_ + ": " + std::strerror(errno));
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(t.path_ + ": empty file, expected a header");
   t.names_ = split_csv_line(line);

@@ -24,7 +24,9 @@ namespace {
 // Keys in the order written (and proto field order in decoded messages).
 using json = nlohmann::ordered_json;
 
-constexpr int kExitProblem = 2;
+// A log with a problem is a failure at run time (the README's exit-code
+// rule), whether it cannot be opened or breaks off half way.
+constexpr int kExitProblem = 1;
 constexpr int kExitCannotRead = 1;
 
 struct LogOptions {

@@ -114,20 +114,20 @@ TEST(CmdLog, InfoJson) {
   EXPECT_TRUE(j["problem"].is_null());
 }
 
-TEST(CmdLog, InfoOnATruncatedLogPrintsAllAndExits2) {
+TEST(CmdLog, InfoOnATruncatedLogPrintsAllAndExits1) {
   std::uint64_t garbage_at = 0;
   const auto cut = cut_copy(capture_log("info_cut.log", &garbage_at), 3);  // inside "referee"
   const std::uint64_t at = garbage_at + log::kRecordHeaderSize + 2;
   const std::string message =
       "record at byte " + std::to_string(at) + ": payload of 7 bytes announced, file ends after 4";
   const RunResult run = run_vigil("log info '" + cut + "'");
-  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_TRUE(contains(run.out, "records: 481\n")) << run.out;
   EXPECT_TRUE(contains(run.out, "problem: at byte " + std::to_string(at) + ": " + message + "\n")) << run.out;
   EXPECT_TRUE(contains(run.err, message)) << run.err;
 
   const RunResult json_run = run_vigil("log info --json '" + cut + "'");
-  EXPECT_EQ(json_run.exit_code, 2);
+  EXPECT_EQ(json_run.exit_code, 1);
   const json j = json::parse(json_run.out);
   EXPECT_EQ(j["problem"]["offset"], at);
   EXPECT_EQ(j["problem"]["message"], message);
@@ -192,13 +192,13 @@ TEST(CmdLog, CatJsonDecodesVisionAndTrackerMessages) {
   EXPECT_EQ(j[7]["error"], "payload of 1 bytes does not decode as vigil.tracked.TrackerWrapperPacket");
 }
 
-TEST(CmdLog, CatOnATruncatedLogPrintsTheGoodRecordsAndExits2) {
+TEST(CmdLog, CatOnATruncatedLogPrintsTheGoodRecordsAndExits1) {
   const auto path = testing::temp_file("cmd_log", "cat_cut.log");
   const auto records = samples::every_type_records();
   samples::write_records(path, records);
   const auto cut = cut_copy(path, records.back().payload.size() + 10);  // inside the last header
   const RunResult run = run_vigil("log cat '" + cut + "'");
-  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_EQ(lines(run.out).size(), records.size() - 1) << run.out;
   EXPECT_TRUE(contains(run.err, "16-byte record header expected, file ends after 6")) << run.err;
 }

@@ -42,7 +42,7 @@ int run_replay(const ReplayArgs& a) {
   if (r.problem) {
     std::cerr << "vigil replay: " << a.in << ": byte " << r.problem->offset << ": " << r.problem->message
               << " (everything before it was replayed)\n";
-    return 2;
+    return 1;
   }
   return 0;
 }

@@ -82,7 +82,7 @@ TEST(ReplayCli, ATruncatedLogIsReplayedUpToTheDamageAndSaysWhere) {
   std::filesystem::copy_file(in, cut);
   std::filesystem::resize_file(cut, std::filesystem::file_size(in) - 7);
   testing::Child replay({testing::vigil_binary(), "replay", cut, "--out", (dir / "o.log").string()});
-  EXPECT_EQ(replay.wait_exit(milliseconds(20000)), 2) << replay.output();
+  EXPECT_EQ(replay.wait_exit(milliseconds(20000)), 1) << replay.output();
   EXPECT_NE(replay.output().find("everything before it was replayed"), std::string::npos) << replay.output();
 }
 

@@ -147,30 +147,30 @@ int run_report(const ReportArgs& a) {
   if (!a.scenario.empty()) {
     if (!vigil("simulate", {"sim", a.scenario, "--seed", std::to_string(a.seed), "--duration", fmt::format("{}", a.duration_s),
                             "--out", capture + ".log"} , chatty))
-      return 2;
+      return 1;
   }
   std::vector<std::string> replay = {"replay", capture + ".log", "--out", w + ".tracked.log", "--csv", w + ".balls.csv",
                                      "--csv-robots", w + ".robots.csv", "--quiet"};
   replay.insert(replay.end(), config.begin(), config.end());
-  if (!vigil("track", replay, chatty)) return 2;
+  if (!vigil("track", replay, chatty)) return 1;
   std::vector<std::string> eval = {"eval", "--capture", capture, "--json", w + ".eval.json", "--series", w + ".ball_error.csv"};
   eval.insert(eval.end(), config.begin(), config.end());
   // The scores are what the user waits for: always shown unless --quiet.
-  if (!vigil("score against the truth", eval, chatty)) return 2;
+  if (!vigil("score against the truth", eval, chatty)) return 1;
   std::vector<std::string> lost = {"experiment", "lost-frames", "--capture", capture, "--runs", std::to_string(a.runs),
                                    "--shares", a.shares, "--threads", std::to_string(a.threads),
                                    "--skip-after-placement", fmt::format("{}", a.skip_after_placement_s),
                                    "--csv", w + ".lost_frames.csv", "--json", w + ".lost_frames.json"};
   lost.insert(lost.end(), config.begin(), config.end());
   if (a.quiet) lost.push_back("--quiet");
-  if (!vigil("lost-frame experiment", lost, chatty)) return 2;
+  if (!vigil("lost-frame experiment", lost, chatty)) return 1;
 
   try {
     page.eval = nlohmann::json::parse(read_file(w + ".eval.json"));
     page.lost_frames = nlohmann::json::parse(read_file(w + ".lost_frames.json"));
   } catch (const nlohmann::json::exception& e) {
     std::cerr << "vigil report: cannot read the metrics JSON in " << work << ": " << e.what() << "\n";
-    return 2;
+    return 1;
   }
 
   // Plots: matplotlib through the project's scripts; without it the page

@@ -5,10 +5,13 @@
 // vigil sim juggle ... renders juggling image datasets instead: `vigil` hands
 // it to vigil-stereo (cli/main.cc, cli/stereo/cmd_sim_juggle.cc).
 #include "vigil/cli/command_registry.h"
+#include "vigil/core/progress.h"
 #include "vigil/ssl/sim/ssl_scenario.h"
 #include "vigil/ssl/pipeline/sim_capture.h"
 
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include <iostream>
 #include <memory>
@@ -34,11 +37,10 @@ std::string strip_log_suffix(const std::string& path) {
 
 int run_sim(const SimArgs& a) {
   const sim::ScenarioOptions o = sim::scenario(a.scenario, a.seed, a.duration_s);
-  auto progress = [&](double f) {
-    if (!a.quiet) std::cerr << fmt::format("\rsimulating {} [{:<30}] {:3.0f} %", a.scenario,
-                                            std::string(static_cast<std::size_t>(f * 30), '#'), 100 * f)
-                            << (f >= 1.0 ? "\n" : "") << std::flush;
-  };
+  // A bar on a terminal, a line per tenth in a log file (core/progress.h).
+  ProgressMeter meter("simulating " + a.scenario, "s", std::cerr, ProgressMeter::style_for_stderr(a.quiet));
+  const auto total = static_cast<std::size_t>(std::ceil(a.duration_s));
+  auto progress = [&](double f) { meter.update(static_cast<std::size_t>(std::floor(f * total)), total); };
   const sim::SimOutput s = sim::run_scenario(o, progress);
 
   const std::string prefix = a.truth.empty() ? strip_log_suffix(a.out) : a.truth;

@@ -75,19 +75,19 @@ int run_juggle(const JuggleArgs& a) {
       std::cerr << fmt::format("vigil sim juggle mocap: no --input, and the shared recording ({}) is not under "
                                "$VIGIL_SHARED_DATA, ../shared/data or beside the checkout\n",
                                kMocapRelative);
-      return 2;
+      return 1;
     }
     const sim::QualisysReadResult tsv = sim::read_qualisys_tsv(input);
     if (!tsv.ok()) {
       std::cerr << "vigil sim juggle mocap: " << tsv.error << "\n";
-      return 2;
+      return 1;
     }
     sim::MocapOptions mo;
     mo.ball_centre = !a.marker_truth;
     const sim::MocapJuggling m = sim::analyse_mocap_juggling(tsv.data, mo);
     if (m.balls == 0) {
       std::cerr << "vigil sim juggle mocap: " << input << " has no ball sightings\n";
-      return 2;
+      return 1;
     }
     if (!a.quiet) std::cout << sim::describe(m);
     scene = sim::mocap_scenario(m, mo, a.radius_m, a.duration_s);

@@ -66,7 +66,7 @@ int run_stereo_command(const StereoArgs& a) {
   const RigFileResult rig = read_rig_file(a.rig);
   if (!rig.ok()) {
     std::cerr << "vigil stereo: " << rig.error << "\n";
-    return 2;
+    return 1;
   }
   // --cam NAME=PATH, one per rig camera, in any order.
   std::map<int, std::string> paths;
@@ -99,7 +99,7 @@ int run_stereo_command(const StereoArgs& a) {
     auto source = open_image_source(path, &error);
     if (!source) {
       std::cerr << "vigil stereo: camera " << rig.rig.camera(index).name << ": " << error << "\n";
-      return 2;
+      return 1;
     }
     sources.push_back(std::move(source));
   }
@@ -108,7 +108,7 @@ int run_stereo_command(const StereoArgs& a) {
     const ImpactsFile f = read_impacts_file(a.impacts);
     if (!f.ok()) {
       std::cerr << "vigil stereo: " << f.error << "\n";
-      return 2;
+      return 1;
     }
     for (const std::string& p : f.problems) std::cerr << "vigil stereo: " << a.impacts << ": " << p << " (skipped)\n";
     impacts = f.impacts;
@@ -144,7 +144,7 @@ int run_stereo_command(const StereoArgs& a) {
     tracker = std::make_unique<StereoTracker>(rig.rig, o);
   } catch (const std::exception& e) {
     std::cerr << "vigil stereo: " << e.what() << "\n";
-    return 2;
+    return 1;
   }
   FrameMatcher matcher(std::move(sources), a.tolerance_s);
   StereoCsvWriter out(a.out, a.fields.empty() ? default_fields_path(a.out) : a.fields, a.windows, a.raw);

@@ -30,7 +30,7 @@ int run_stereo_eval(const StereoEvalArgs& a) {
   const RigFileResult rig = read_rig_file(a.rig);
   if (!rig.ok()) {
     std::cerr << "vigil stereo-eval: " << rig.error << "\n";
-    return 2;
+    return 1;
   }
   StereoEvalOptions o;
   o.match_radius_m = a.match_radius_m;
@@ -42,7 +42,7 @@ int run_stereo_eval(const StereoEvalArgs& a) {
     r = evaluate_stereo(rig.rig, a.truth, a.tracks, a.points, o);
   } catch (const std::exception& e) {
     std::cerr << "vigil stereo-eval: " << e.what() << "\n";
-    return 2;
+    return 1;
   }
   if (a.json) {
     std::cout << r.json() << "\n";

@@ -377,7 +377,7 @@ TEST(StereoLive, ABadPipelineIsExplainedNotACrash) {
   testing::Child c({testing::vigil_binary(), "stereo", "--rig", (dir / "data" / "rig.yaml").string(), "--cam",
                     "left=gst:vigilnosuchsrc ! appsink", "--cam", "right=" + (dir / "data" / "right").string(),
                     "--out", (dir / "t.csv").string()});
-  EXPECT_EQ(c.wait_exit(milliseconds(20000)), 2) << c.output();
+  EXPECT_EQ(c.wait_exit(milliseconds(20000)), 1) << c.output();
   const std::string expect = opencv_has_gstreamer() ? "cannot open the GStreamer pipeline" : "no GStreamer backend";
   EXPECT_NE(c.output().find("vigil stereo: camera left: gst:vigilnosuchsrc ! appsink: "), std::string::npos)
       << c.output();

@@ -4,6 +4,8 @@
 
 #include "vigil/core/units.h"
 
+#include <cerrno>
+#include <cstring>
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
@@ -21,7 +23,7 @@ namespace {
 template <typename Row>
 void read_csv(const std::string& path, const std::vector<std::string>& columns, Row row) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path);
+  if (!in) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(path + ": empty file, expected a header");
   const std::vector<std::string> header = split_csv_line(line);

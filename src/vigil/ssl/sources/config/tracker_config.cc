@@ -28,6 +28,8 @@ TrackerOptions load_tracker_options(const std::string& path, TrackerOptions o) {
   } catch (const YAML::Exception& e) {
     throw std::runtime_error("config " + path + ": " + e.what());
   }
+  if (root.IsDefined() && !root.IsNull() && !root.IsMap())
+    throw std::runtime_error("config " + path + ": not a YAML map of tracker options (`vigil config` prints one)");
   std::map<std::string, YAML::Node> values;
   if (root.IsDefined() && !root.IsNull()) flatten(root, "", values);
   visit_options(o, [&](const char* name, auto& value) {
