@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <stdexcept>
@@ -48,6 +50,19 @@ void OutputFile::discard() noexcept {
   done_ = true;
   std::error_code ec;
   fs::remove(temp_, ec);
+}
+
+void write_text_file(const std::string& path, std::string_view text) {
+  OutputFile out(path);
+  std::FILE* f = std::fopen(out.temp_path().c_str(), "wb");
+  if (f == nullptr) throw std::runtime_error(fmt::format("cannot write {}: {}", path, std::strerror(errno)));
+  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const int write_errno = errno;
+  if (std::fclose(f) != 0 || !written) {
+    out.discard();
+    throw std::runtime_error(fmt::format("cannot write {}: {}", path, std::strerror(written ? errno : write_errno)));
+  }
+  out.commit();
 }
 
 void refuse_to_overwrite(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {

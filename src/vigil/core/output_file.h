@@ -12,6 +12,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace vigil {
@@ -39,6 +40,11 @@ class OutputFile {
   int uncaught_at_start_;
   bool done_ = false;
 };
+
+/// Writes text to path through an OutputFile: the whole text or, on any
+/// failure, nothing and the old file kept. Throws std::runtime_error naming
+/// the path and the reason.
+void write_text_file(const std::string& path, std::string_view text);
 
 /// Throws std::invalid_argument ("refusing to write OUT: it is the input
 /// IN") when an output is the same file as an input. Empty names and files

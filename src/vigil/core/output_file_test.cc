@@ -79,6 +79,21 @@ TEST(OutputFile, ACommitThatCannotRenameSaysWhy) {
   EXPECT_FALSE(fs::exists(f.temp_path()));
 }
 
+TEST(WriteTextFile, WritesAllOrNothingAndSaysWhy) {
+  const fs::path dir = testing::temp_dir("write_text_file");
+  const fs::path target = dir / "eval.json";
+  std::ofstream(target) << "old";
+  write_text_file(target.string(), "{\"rmse\": 1}\n");
+  EXPECT_EQ(read_all(target), "{\"rmse\": 1}\n");
+  EXPECT_EQ(files_in(dir), 1u);
+  try {
+    write_text_file((dir / "no_such_folder" / "x.json").string(), "x");
+    FAIL() << "wrote into a folder that does not exist";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("No such file or directory"), std::string::npos) << e.what();
+  }
+}
+
 TEST(RefuseToOverwrite, SameFileByAnyName) {
   const fs::path dir = testing::temp_dir("refuse_overwrite");
   const fs::path in = dir / "match.log";

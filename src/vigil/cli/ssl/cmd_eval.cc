@@ -6,6 +6,7 @@
 #include "vigil/cli/command_registry.h"
 #include "vigil/cli/ssl/eval_live.h"
 #include "vigil/cli/ssl/tracker_cli.h"
+#include "vigil/core/output_file.h"
 #include "vigil/ssl/eval/tracking_eval.h"
 #include "vigil/ssl/pipeline/log_replay.h"
 #include "vigil/ssl/pipeline/sim_capture.h"
@@ -16,6 +17,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 #include <unistd.h>
 
@@ -88,12 +90,13 @@ int run_eval(EvalArgs a) {
             << " robot truth rows)\n"
             << format_report(report) << tracker_summary(tracker);
   if (!a.json.empty()) {
-    std::ofstream(a.json) << report_json(report) << "\n";
+    write_text_file(a.json, report_json(report) + "\n");
   }
   if (!a.series.empty()) {
-    std::ofstream s(a.series);
+    std::ostringstream s;
     s << "t_s,ball_error_m\n" << std::fixed << std::setprecision(6);
     for (const auto& [t, e] : eval.ball_error_series()) s << t << "," << e << "\n";
+    write_text_file(a.series, s.str());
   }
   if (r.problem) {
     std::cerr << "vigil eval: " << a.log << ": byte " << r.problem->offset << ": " << r.problem->message << "\n";

@@ -12,6 +12,7 @@
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/ssl/eval/chip_floor.h"
 #include "vigil/ssl/eval/lost_frames.h"
+#include "vigil/core/output_file.h"
 #include "vigil/core/progress.h"
 #include "vigil/ssl/pipeline/log_replay.h"
 
@@ -131,30 +132,15 @@ int run_lost_frames(LostFramesArgs a) {
                "sightings since;\ngain: hold-last rmse_del / vigil rmse_del\n";
   std::cout << format_lost_frames_table(r);
   if (!a.csv.empty()) {
-    std::ofstream out(a.csv);
-    if (!out) {
-      std::cerr << "vigil experiment lost-frames: cannot create " << a.csv << "\n";
-      return 1;
-    }
-    out << lost_frames_csv(r);
+    write_text_file(a.csv, lost_frames_csv(r));
   }
   if (!a.json.empty()) {
-    std::ofstream out(a.json);
-    if (!out) {
-      std::cerr << "vigil experiment lost-frames: cannot create " << a.json << "\n";
-      return 1;
-    }
-    out << lost_frames_json(r, name) << "\n";
+    write_text_file(a.json, lost_frames_json(r, name) + "\n");
   }
   if (!a.series.empty()) {
     std::vector<LostFramesSeriesRow> series;
     const LostFramesRun run = experiment.run_once(a.series_share, a.seed, &series);
-    std::ofstream out(a.series);
-    if (!out) {
-      std::cerr << "vigil experiment lost-frames: cannot create " << a.series << "\n";
-      return 1;
-    }
-    out << lost_frames_series_csv(series);
+    write_text_file(a.series, lost_frames_series_csv(series));
     std::cout << fmt::format("series of the run at share {} with seed {} ({} frames deleted) -> {}\n", a.series_share,
                              a.seed, run.deleted.size(), a.series);
   }
@@ -184,17 +170,14 @@ int run_chip_floor(ChipFloorArgs a) {
   std::cout << "chip floor on " << a.log << "\n" << format_chip_floor(r, a.options);
   if (r.flights.empty()) std::cout << "(no flight in the truth: nothing to bound)\n";
   if (!a.csv.empty()) {
-    std::ofstream out(a.csv);
-    if (!out) {
-      std::cerr << "vigil experiment chip-floor: cannot create " << a.csv << "\n";
-      return 1;
-    }
+    std::ostringstream out;
     out << "t_s,flight,frames_since_launch,sightings,determined,floor_error_m,tracker_error_m\n";
     for (const ChipFloorInstant& in : r.instants)
       out << fmt::format("{:.6f},{},{},{},{},{},{}\n", in.t_s, in.flight, in.frames_since_launch, in.sightings,
                          in.determined ? 1 : 0,
                          in.determined ? fmt::format("{:.6f}", in.floor_error_m) : std::string(),
                          std::isnan(in.tracker_error_m) ? std::string() : fmt::format("{:.6f}", in.tracker_error_m));
+    write_text_file(a.csv, out.str());
   }
   return 0;
 }

@@ -9,6 +9,7 @@
 // matplotlib scripts and embeds the plots and the metrics in the page. Each
 // step is thus exactly what a user would type, and the page lists the
 // command lines, so every number in it can be reproduced by hand.
+#include "vigil/core/output_file.h"
 #include "vigil/cli/command_registry.h"
 #include "vigil/ssl/eval/report_html.h"
 
@@ -110,10 +111,20 @@ std::string utc_now() {
 int run_report(const ReportArgs& a) {
   if (a.scenario.empty() == a.capture.empty()) {
     std::cerr << "vigil report: give either --scenario NAME or --capture PREFIX\n";
-    return 1;
+    return 2;
   }
   const fs::path out = a.out;
   const fs::path work = a.work.empty() ? out.parent_path() / (out.stem().string() + "_files") : fs::path(a.work);
+  // A report that fails leaves nothing behind: the data folder goes again
+  // unless it was there before.
+  struct RemoveUnlessKept {
+    fs::path dir;
+    bool created = false, keep = false;
+    ~RemoveUnlessKept() {
+      std::error_code ec;
+      if (created && !keep) fs::remove_all(dir, ec);
+    }
+  } work_folder{work, !fs::exists(work)};
   fs::create_directories(work);
   std::error_code ec;
   const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
@@ -229,17 +240,12 @@ int run_report(const ReportArgs& a) {
   page.subtitle += (a.config.empty() ? std::string("default tracker options") : "tracker options from " + a.config) +
                    "; made " + utc_now() + ".";
   const std::string html = render_report_html(page);
-  {
-    std::ofstream f(out, std::ios::binary);
-    if (!f || !(f << html)) {
-      std::cerr << "vigil report: cannot write " << out << "\n";
-      return 1;
-    }
-  }
+  write_text_file(out.string(), html);
+  work_folder.keep = true;
   const std::size_t images = page.track_figures.size() + page.lost_frames_figures.size();
   std::cout << fmt::format("report -> {} ({:.0f} kB, {} images embedded; data in {})\n", out.string(),
                            static_cast<double>(html.size()) / 1024.0, images, work.string());
-  return plot_failed ? 3 : 0;
+  return plot_failed ? 1 : 0;  // the page is written, with every table; it says which plot failed
 }
 
 void setup_report(CLI::App& app) {

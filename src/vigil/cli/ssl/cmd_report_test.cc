@@ -110,9 +110,18 @@ TEST(ReportCli, WithoutMatplotlibTheTablesStayAndThePageSaysWhy) {
 TEST(ReportCli, RefusesWithoutAScenarioOrCapture) {
   const auto dir = testing::temp_dir("report_args");
   testing::Child report({testing::vigil_binary(), "report", "--out", (dir / "r.html").string()});
-  EXPECT_EQ(report.wait_exit(milliseconds(20000)), 1);
+  EXPECT_EQ(report.wait_exit(milliseconds(20000)), 2) << "misused";
   EXPECT_NE(report.output().find("give either --scenario NAME or --capture PREFIX"), std::string::npos) << report.output();
   EXPECT_FALSE(std::filesystem::exists(dir / "r.html"));
+}
+
+TEST(ReportCli, AFailedReportLeavesNoFolderBehind) {
+  const auto dir = testing::temp_dir("report_fails");
+  testing::Child report({testing::vigil_binary(), "report", "--capture", (dir / "no_such_capture").string(), "--out",
+                         (dir / "r.html").string(), "--quiet"});
+  EXPECT_EQ(report.wait_exit(milliseconds(20000)), 1) << report.output();
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.html"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r_files")) << "the data folder it made is gone again";
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 // runs slow, as simulators' do. Published timestamps strictly increase.
 // This is the only place in vigil that reads a wall clock.
 #include "vigil/cli/command_registry.h"
-#include "vigil/cli/ssl/stop_signal.h"
+#include "vigil/cli/stop_signal.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/ssl/pipeline/clock_model.h"
 #include "vigil/ssl/pipeline/vision_decoder.h"

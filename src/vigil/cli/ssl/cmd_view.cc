@@ -4,7 +4,7 @@
 // each camera's detections, and the tracker's world when --tracked is
 // given. No tracking here: what the page shows is what arrives.
 #include "vigil/cli/command_registry.h"
-#include "vigil/cli/ssl/stop_signal.h"
+#include "vigil/cli/stop_signal.h"
 #include "vigil/ssl/pipeline/vision_decoder.h"
 #include "vigil/ssl/sources/net/udp_multicast.h"
 #include "vigil/ssl/sources/tracked/tracked_frame_decoder.h"

@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <iostream>
 #include <mutex>
 #include <random>
@@ -420,12 +421,10 @@ int run_eval_live(const LiveEvalArgs& a) {
     std::cout << tracked_counters.undecodable << " received datagrams were not tracked frames\n";
 
   if (!a.series.empty()) {
-    OutputFile out(a.series);
-    std::ofstream s(out.temp_path());
+    std::ostringstream s;
     s << "t_s,ball_error_m\n" << std::fixed << std::setprecision(6);
     for (const auto& [t, e] : live.ball_series) s << t << "," << e << "\n";
-    s.close();
-    out.commit();
+    write_text_file(a.series, s.str());
   }
   if (!a.json.empty()) {
     nlohmann::json j = {
@@ -459,9 +458,7 @@ int run_eval_live(const LiveEvalArgs& a) {
         {"kick_lag_ms", stats_json(live.kicks.s, 1e3)},
         {"replay_kick_lag_frames", stats_json(replay_kicks.frames, 1.0)},
     };
-    OutputFile out(a.json);
-    std::ofstream(out.temp_path()) << j.dump(2) << "\n";
-    out.commit();
+    write_text_file(a.json, j.dump(2) + "\n");
   }
   return 0;
 }

@@ -1,6 +1,6 @@
 #include "vigil/cli/ssl/replay_view.h"
 
-#include "vigil/cli/ssl/stop_signal.h"
+#include "vigil/cli/stop_signal.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/ssl/pipeline/log_replay.h"
 #include "vigil/ssl/view/view_page.h"

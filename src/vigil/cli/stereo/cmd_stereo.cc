@@ -3,6 +3,7 @@
 // stereo, the ballistic observer, and a fixed-rate latency-compensated
 // output. Per-field statistics go to a second file (--fields, by default
 // TRACKS.fields.csv); windows and raw triangulations on request.
+#include "vigil/cli/stop_signal.h"
 #include "vigil/cli/command_registry.h"
 #include "vigil/stereo/pipeline/stereo_run.h"
 #include "vigil/stereo/sources/impacts_file.h"
@@ -158,6 +159,10 @@ int run_stereo_command(const StereoArgs& a) {
       std::cerr << "\rvigil stereo: " << n << " fields, t = " << r.t_capture_s << " s, " << r.tracked
                 << " balls   " << std::flush;
   };
+  // Ctrl-C ends a live run like the end of a recording: the files are
+  // completed and moved into place.
+  stop_on_signals();
+  ro.should_stop = [] { return stop_requested().load(); };
   const auto t0 = std::chrono::steady_clock::now();
   const StereoRunSummary s = run_stereo(matcher, impacts, *tracker, out, ro);
   out.close();

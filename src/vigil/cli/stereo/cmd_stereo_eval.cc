@@ -6,6 +6,7 @@
 // with the scenario's events, the oracle floor (stereo/eval/oracle_floor.h): what
 // a causal estimator that knew every catch, throw and impact could reach on
 // the same fields, so that a target below it is shown infeasible.
+#include "vigil/core/output_file.h"
 #include "vigil/cli/command_registry.h"
 #include "vigil/stereo/eval/stereo_eval.h"
 #include "vigil/stereo/sources/rig_file.h"
@@ -50,7 +51,7 @@ int run_stereo_eval(const StereoEvalArgs& a) {
     std::cout << r.table();
   }
   if (!a.json_out.empty()) {
-    std::ofstream(a.json_out) << r.json() << "\n";
+    write_text_file(a.json_out, r.json() + "\n");
   }
   return 0;
 }

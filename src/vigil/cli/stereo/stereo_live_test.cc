@@ -386,3 +386,36 @@ TEST(StereoLive, ABadPipelineIsExplainedNotACrash) {
 
 }  // namespace
 }  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// A live run has no end of its own: Ctrl-C ends it like the end of a
+// recording, with its files completed and moved into place.
+TEST(StereoLive, CtrlCEndsALiveRunWithItsFilesInPlace) {
+  if (!opencv_has_gstreamer()) GTEST_SKIP() << "this OpenCV has no GStreamer backend: live gst: sources cannot run";
+  const fs::path dir = testing::temp_dir("stereo_live_sigint");
+  testing::Child sim({testing::vigil_binary(), "sim", "juggle", "one", "--out", (dir / "data").string(), "--duration",
+                      "0.1", "--width", "64", "--height", "64", "--ext", ".pgm", "--quiet"});
+  ASSERT_EQ(sim.wait_exit(milliseconds(60000)), 0) << sim.output();
+  const std::string camera =
+      "gst:videotestsrc is-live=true pattern=black ! video/x-raw,format=GRAY8,width=64,height=64,framerate=30/1 ! "
+      "appsink sync=false drop=true max-buffers=1";
+  testing::Child stereo({testing::vigil_binary(), "stereo", "--rig", (dir / "data" / "rig.yaml").string(), "--cam",
+                         "left=" + camera, "--cam", "right=" + camera, "--out", (dir / "tracks.csv").string()});
+  std::this_thread::sleep_for(milliseconds(2500));
+  stereo.signal(SIGINT);
+  const auto rc = stereo.wait_exit(milliseconds(10000));
+  ASSERT_TRUE(rc.has_value()) << "still running after SIGINT: " << stereo.output();
+  EXPECT_EQ(*rc, 0) << stereo.output();
+  ASSERT_TRUE(fs::exists(dir / "tracks.csv")) << stereo.output();
+  std::ifstream in(dir / "tracks.csv");
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "t_s,ball_id,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,sigma_m");
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".part-"), std::string::npos) << "a temporary left: " << e.path();
+}
+
+}  // namespace
+}  // namespace vigil

@@ -1,5 +1,7 @@
 #include "vigil/ssl/eval/ground_truth.h"
 
+#include "vigil/core/output_file.h"
+
 #include "vigil/core/csv_line.h"
 
 #include "vigil/core/units.h"
@@ -106,26 +108,25 @@ GroundTruth read_ground_truth(const std::string& ball_csv, const std::string& ro
 }
 
 void write_ground_truth(const GroundTruth& truth, const std::string& ball_csv, const std::string& robots_csv) {
-  std::ofstream b(ball_csv);
-  if (!b) throw std::runtime_error("cannot create " + ball_csv);
-  b << "frame_number,t_capture_s,x_mm,y_mm,z_mm,vx_mm_s,vy_mm_s,vz_mm_s\n";
+  // Each file appears whole or not at all (core/output_file.h).
+  std::string text = "frame_number,t_capture_s,x_mm,y_mm,z_mm,vx_mm_s,vy_mm_s,vz_mm_s\n";
   char line[256];
   for (const BallTruth& t : truth.balls) {
     std::snprintf(line, sizeof line, "%u,%.6f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n", t.frame_number, t.t_s,
                   m_to_mm(t.p_m.x()), m_to_mm(t.p_m.y()), m_to_mm(t.p_m.z()), m_to_mm(t.v_m_s.x()),
                   m_to_mm(t.v_m_s.y()), m_to_mm(t.v_m_s.z()));
-    b << line;
+    text += line;
   }
+  write_text_file(ball_csv, text);
   if (robots_csv.empty()) return;
-  std::ofstream r(robots_csv);
-  if (!r) throw std::runtime_error("cannot create " + robots_csv);
-  r << "frame_number,t_capture_s,team,id,x_mm,y_mm,orientation_rad,vx_mm_s,vy_mm_s\n";
+  text = "frame_number,t_capture_s,team,id,x_mm,y_mm,orientation_rad,vx_mm_s,vy_mm_s\n";
   for (const RobotTruth& t : truth.robots) {
     std::snprintf(line, sizeof line, "%u,%.6f,%s,%d,%.3f,%.3f,%.5f,%.3f,%.3f\n", t.frame_number, t.t_s,
                   t.team == Team::kYellow ? "yellow" : "blue", t.id, m_to_mm(t.p_m.x()), m_to_mm(t.p_m.y()),
                   t.orientation_rad, m_to_mm(t.v_m_s.x()), m_to_mm(t.v_m_s.y()));
-    r << line;
+    text += line;
   }
+  write_text_file(robots_csv, text);
 }
 
 }  // namespace vigil

@@ -29,7 +29,9 @@ StereoRunSummary run_stereo(FrameMatcher& frames, const std::vector<ImpactReport
     }
   };
 
-  while (auto set = frames.next()) {
+  while (!(options.should_stop && options.should_stop())) {
+    auto set = frames.next();
+    if (!set) break;
     const double t = set->t_capture_s;
     if (std::isnan(latency) || latency < 0.0) {
       // One field period, from the first two fields.

@@ -26,6 +26,9 @@ struct StereoRunOptions {
   double latency_s = -1.0;
   /// Called after every field (progress, figures); may be empty.
   std::function<void(const FieldReport&, long fields_done)> on_field;
+  /// Asked before every field; true ends the run as if the cameras had (a
+  /// live run stopped by Ctrl-C). May be empty.
+  std::function<bool()> should_stop;
 };
 
 struct StereoRunSummary {

@@ -1,20 +1,24 @@
 #include "vigil/stereo/sinks/stereo_csv.h"
 
+#include <cerrno>
+#include <cstring>
+#include <exception>
 #include <stdexcept>
 
 namespace vigil {
-namespace {
 
-std::FILE* open_csv(const std::filesystem::path& path, const char* header) {
+// Each file is written to a temporary beside it and renamed into place by
+// close() (core/output_file.h): a failed or interrupted run never leaves
+// a truncated file where a good one was.
+std::FILE* StereoCsvWriter::open_csv(const std::filesystem::path& path, const char* header) {
   if (path.empty()) return nullptr;
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  auto& out = outputs_.emplace_back(std::make_unique<OutputFile>(path.string()));
+  std::FILE* f = std::fopen(out->temp_path().c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
   std::fputs(header, f);
   return f;
 }
-
-}  // namespace
 
 StereoCsvWriter::StereoCsvWriter(const std::filesystem::path& tracks, const std::filesystem::path& fields,
                                  const std::filesystem::path& windows, const std::filesystem::path& raw) {
@@ -32,13 +36,31 @@ StereoCsvWriter::StereoCsvWriter(const std::filesystem::path& tracks, const std:
                   "raw_z_m,held_p\n");
 }
 
-StereoCsvWriter::~StereoCsvWriter() { close(); }
+StereoCsvWriter::~StereoCsvWriter() {
+  if (std::uncaught_exceptions() > 0) {  // a failed run: the old files stay
+    for (std::FILE** f : {&tracks_, &fields_, &windows_, &raw_})
+      if (*f) std::fclose(*f);
+    for (auto& out : outputs_) out->discard();
+    return;
+  }
+  try {
+    close();
+  } catch (const std::exception&) {
+    for (auto& out : outputs_) out->discard();
+  }
+}
 
 void StereoCsvWriter::close() {
+  bool ok = true;
   for (std::FILE** f : {&tracks_, &fields_, &windows_, &raw_}) {
-    if (*f) std::fclose(*f);
+    if (*f && std::fclose(*f) != 0) ok = false;
     *f = nullptr;
   }
+  if (!ok) {
+    for (auto& out : outputs_) out->discard();
+    throw std::runtime_error(std::string("cannot finish writing the stereo outputs: ") + std::strerror(errno));
+  }
+  for (auto& out : outputs_) out->commit();
 }
 
 void StereoCsvWriter::write_tracks(double t_s, std::span<const StereoBallEstimate> balls) {

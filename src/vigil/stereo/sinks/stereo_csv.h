@@ -5,13 +5,17 @@
 //   fields   per field: pixels examined, windows and their verdicts, events
 //   windows  per field, track and camera: the window, its verdict, centroid
 //   points   per field and track: prediction, estimate, raw triangulation
-// Each file is written as it goes; the output streams are flushed on close.
+// Each file is written as it goes, to a temporary beside it that close()
+// renames into place.
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
+#include "vigil/core/output_file.h"
 #include "vigil/stereo/world/stereo_tracker.h"
 
 namespace vigil {
@@ -19,7 +23,8 @@ namespace vigil {
 class StereoCsvWriter {
  public:
   /// Empty paths are not written. Throws std::runtime_error naming the path
-  /// when a file cannot be created.
+  /// when a file cannot be created. The files appear, whole, at close() (or
+  /// when the writer is destroyed other than by an exception).
   StereoCsvWriter(const std::filesystem::path& tracks, const std::filesystem::path& fields,
                   const std::filesystem::path& windows, const std::filesystem::path& raw);
   ~StereoCsvWriter();
@@ -35,6 +40,8 @@ class StereoCsvWriter {
   std::FILE* fields_ = nullptr;
   std::FILE* windows_ = nullptr;
   std::FILE* raw_ = nullptr;
+  std::vector<std::unique_ptr<OutputFile>> outputs_;
+  std::FILE* open_csv(const std::filesystem::path& path, const char* header);
 };
 
 }  // namespace vigil

@@ -1,6 +1,8 @@
 // SIGINT and SIGTERM end a long-running command cleanly (serve, view,
-// replay --view): the handler only sets a flag that the command's loop
-// reads, and the loop then says what it did and exits 0.
+// replay --view, stereo): the handler only sets a flag that the command's
+// loop reads, and the loop then says what it did, moves its files into
+// place and exits 0. A second signal ends the process at once, for a loop
+// stuck waiting on a device.
 #pragma once
 
 #include <atomic>
@@ -17,7 +19,12 @@ inline std::atomic<bool>& stop_requested() {
 /// first SIGINT or SIGTERM.
 inline void stop_on_signals() {
   stop_requested() = false;
-  auto handler = [](int) { stop_requested() = true; };
+  auto handler = [](int sig) {
+    if (stop_requested().exchange(true)) {  // the second: no more waiting
+      std::signal(sig, SIG_DFL);
+      std::raise(sig);
+    }
+  };
   std::signal(SIGINT, handler);
   std::signal(SIGTERM, handler);
 }
