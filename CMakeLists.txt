@@ -142,6 +142,10 @@ vigil_sources(CLI_STEREO_SRC cli/stereo)
 add_executable(vigil-stereo ${CMAKE_SOURCE_DIR}/src/vigil/cli/stereo/main.cc ${CLI_STEREO_SRC})
 target_link_libraries(vigil-stereo PRIVATE vigil_cli vigil_stereo)
 
+# --- examples: a team's AI reading tracked frames (docs/match-day.md) --------
+add_executable(vigil-tracked-client ${CMAKE_SOURCE_DIR}/examples/clients/tracked_client.cc)
+target_link_libraries(vigil-tracked-client PRIVATE vigil_proto)
+
 # --- tests: every foo_test.cc beside its foo.cc, one binary per part --------
 enable_testing()
 include(GoogleTest)
@@ -166,6 +170,10 @@ vigil_test_binary(vigil_core_tests core)
 target_link_libraries(vigil_core_tests PRIVATE vigil_core)
 vigil_test_binary(vigil_ssl_tests ssl cli/ssl)
 target_link_libraries(vigil_ssl_tests PRIVATE vigil_ssl)
+# The client examples, against vigil serve.
+target_sources(vigil_ssl_tests PRIVATE ${CMAKE_SOURCE_DIR}/examples/clients/clients_test.cc)
+target_compile_definitions(vigil_ssl_tests PRIVATE VIGIL_TRACKED_CLIENT="$<TARGET_FILE:vigil-tracked-client>")
+add_dependencies(vigil_ssl_tests vigil-tracked-client)
 vigil_test_binary(vigil_stereo_tests stereo cli/stereo)
 target_link_libraries(vigil_stereo_tests PRIVATE vigil_stereo)
 

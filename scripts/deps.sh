@@ -16,6 +16,8 @@ VIGIL_PACKAGES=(
   # videotestsrc (base) and v4l2src, pngdec, multifilesrc (good)
   gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   python3 python3-numpy python3-matplotlib
+  # examples/clients/tracked_client.py
+  python3-protobuf
   # scripts/time_commands: peak memory of a whole process
   time
 )

@@ -13,6 +13,7 @@ import argparse
 import csv
 import math
 
+import find_matplotlib  # noqa: F401  (re-runs under Debian's python3 when this one lacks matplotlib)
 import matplotlib
 
 matplotlib.use("Agg")

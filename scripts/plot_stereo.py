@@ -21,6 +21,7 @@ import csv
 import math
 import sys
 
+import find_matplotlib  # noqa: F401  (re-runs under Debian's python3 when this one lacks matplotlib)
 import matplotlib
 
 matplotlib.use("Agg")

@@ -19,6 +19,7 @@ import math
 import os
 import sys
 
+import find_matplotlib  # noqa: F401  (re-runs under Debian's python3 when this one lacks matplotlib)
 import matplotlib
 
 matplotlib.use("Agg")

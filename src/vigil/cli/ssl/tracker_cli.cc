@@ -58,8 +58,10 @@ std::string tracker_summary(const Tracker& t) {
       latency = std::abs(cam.latency_mean_s) < 10.0
                     ? fmt::format("{:.1f} ms (min {:.1f}, max {:.1f})", 1e3 * cam.latency_mean_s,
                                   1e3 * cam.latency_min_s, 1e3 * cam.latency_max_s)
-                    : fmt::format("clock offset {:.3f} s (jitter {:.1f} ms)", cam.latency_mean_s,
-                                  1e3 * (cam.latency_max_s - cam.latency_min_s));
+                    : fmt::format("unknown: vision stamps another clock than ours (a simulator's time), "
+                                  "receive - t_capture is {:.3f} s on average and varied by {:.1f} ms (that "
+                                  "clock's drift and the latency's jitter)",
+                                  cam.latency_mean_s, 1e3 * (cam.latency_max_s - cam.latency_min_s));
     }
     s += fmt::format("camera {}: {} frames, {:.1f} Hz, centre {}, latency {}\n", cam.camera_id, cam.frames,
                      cam.frame_interval_s > 0 ? 1.0 / cam.frame_interval_s : 0.0,
