@@ -81,6 +81,14 @@ async function replayPage(browser) {
   check(/^[1-9][0-9]* yellow, [1-9][0-9]* blue$/.test(robots), "the robots are counted", robots);
   const cameras = await page.locator("#cameras input").count();
   check(cameras >= 2, "a checkbox per camera", `${cameras}`);
+  const cameraRows = await page.locator("#camera_stats tbody tr").count();
+  check(cameraRows === cameras, "each camera's frames, rate and latency", `${cameraRows} rows`);
+  const step = await text(page, "step_time");
+  check(/^tracker [0-9.]+ us\/packet$/.test(step), "the tracker's time per packet", step);
+  const path = await page.evaluate(() => state.tracker.path.length);
+  check(path > 0, "the primary ball's predicted path", `${path} points`);
+  const penalty = await page.evaluate(() => state.field.penalty_depth);
+  check(penalty > 0, "the penalty areas from the geometry", `${penalty} mm`);
 
   // Real time: two seconds of wall clock play about two seconds of capture.
   const t0 = await time(page), w0 = Date.now();
@@ -140,6 +148,7 @@ async function viewPage(browser) {
   await until("the tracker named", async () => (await text(page, "mode")) === "viewing tracker vigil", 10000);
   ok("vigil view shows the tracker by name");
   check(!(await page.locator("#replay").isVisible()), "a viewer has no replay controls");
+  check(!(await page.locator("#camera_stats").isVisible()), "nor the tracker's own figures (it runs none)");
   await until("a ball row", async () => (await page.locator("#balls tbody tr").count()) > 0, 5000);
   ok("the tracked ball is in the table");
   const robots = await text(page, "robots");

@@ -80,6 +80,7 @@ int run_serve(const ServeArgs& a) {
   net::Datagram dg;
   std::uint32_t frame_number = 0;
   std::map<int, std::uint64_t> camera_packets;  // for the status line
+  std::int64_t step_ns = 0, steps_timed = 0;     // the tracker's time per packet, for the page
 
   // The live view: its own threads send to browsers; this loop only hands
   // it a state at most 60 times a second, and only while someone watches.
@@ -117,7 +118,10 @@ int run_serve(const ServeArgs& a) {
         if (decoder.has_geometry()) tracker.set_geometry(decoder.geometry());
         if (decoder.has_frame()) {
           const CameraFrame& frame = decoder.frame();
+          const auto t0 = std::chrono::steady_clock::now();
           tracker.add_frame(frame);
+          step_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count();
+          ++steps_timed;
           ++camera_packets[frame.camera_id];
           if (view) last_frames[frame.camera_id] = frame;
           if (clock.observe(ns_to_s(dg.receive_time_ns), frame.t_capture_s))
@@ -148,7 +152,9 @@ int run_serve(const ServeArgs& a) {
       view_source.clock_drift = c.drift;
       view_source.clock_latency_s = c.latency_s;
       view_source.horizon_s = horizon_s;
-      view->publish(view::view_state_json(world, tracker.geometry(), last_frames, view_source));
+      view::TrackerView mind = view::tracker_view(tracker, t_s);
+      if (steps_timed > 0) mind.step_us = 1e-3 * static_cast<double>(step_ns) / static_cast<double>(steps_timed);
+      view->publish(view::view_state_json(world, tracker.geometry(), last_frames, view_source, &mind));
     }
     if (!a.quiet && now >= next_status) {
       next_status = now + status_period;

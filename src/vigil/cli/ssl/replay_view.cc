@@ -114,11 +114,15 @@ int run_replay_view(const ReplayViewArgs& a) {
   source.t_from_s = t_from;
   source.t_to_s = t_to;
   WorldState world;
+  std::int64_t step_ns = 0, steps_timed = 0;  // the tracker's time per packet, for the page
 
   auto feed = [&](const VisionInput& in) {
     if (in.geometry) tracker->set_geometry(*in.geometry);
     if (in.frame) {
+      const auto t0 = Clock::now();
       tracker->add_frame(*in.frame);
+      step_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+      ++steps_timed;
       last_frames[in.frame->camera_id] = *in.frame;
       t_now = std::max(t_now, in.frame->t_capture_s);  // cameras' packets come a little out of order
       ++source.packets;
@@ -176,7 +180,9 @@ int run_replay_view(const ReplayViewArgs& a) {
         tracker->state_at(t_now, world);
         source.paused = paused || at_end;
         source.speed = speed;
-        server.publish(view::view_state_json(world, tracker->geometry(), last_frames, source));
+        view::TrackerView mind = view::tracker_view(*tracker, t_now);
+        if (steps_timed > 0) mind.step_us = 1e-3 * static_cast<double>(step_ns) / static_cast<double>(steps_timed);
+        server.publish(view::view_state_json(world, tracker->geometry(), last_frames, source, &mind));
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(speed == 0 && !paused ? 0 : 2));

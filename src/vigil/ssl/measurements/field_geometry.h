@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -63,6 +64,16 @@ struct CameraCalibration {
   std::optional<SslCameraParameters> model;
 };
 
+/// The markings SSL-Vision sends (field lines and arcs), for drawing.
+struct FieldLine {
+  Eigen::Vector2d p1_m = Eigen::Vector2d::Zero(), p2_m = Eigen::Vector2d::Zero();
+  double thickness_m = 0.01;
+};
+struct FieldArc {
+  Eigen::Vector2d center_m = Eigen::Vector2d::Zero();
+  double radius_m = 0.0, a1_rad = 0.0, a2_rad = 0.0, thickness_m = 0.01;
+};
+
 struct FieldGeometry {
   double field_length_m = 12.0;
   double field_width_m = 9.0;
@@ -71,6 +82,12 @@ struct FieldGeometry {
   double goal_depth_m = 0.18;
   double ball_radius_m = 0.0215;
   double max_robot_radius_m = 0.09;
+  double penalty_area_depth_m = 0.0;  // 0: not sent
+  double penalty_area_width_m = 0.0;
+  double center_circle_radius_m = 0.0;
+  std::vector<FieldLine> lines;  // finite ones only, at most kMaxMarkings
+  std::vector<FieldArc> arcs;
+  static constexpr std::size_t kMaxMarkings = 64;
   std::vector<CameraCalibration> cameras;
   BallModelStraightTwoPhase straight;
   BallModelChipFixedLoss chip;

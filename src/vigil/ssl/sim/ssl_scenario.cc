@@ -145,6 +145,11 @@ class World {
     g.field_width_m = o_.field_width_m;
     // Where the wall stands, unless told to publish otherwise.
     g.boundary_width_m = o_.published_boundary_width_m >= 0 ? o_.published_boundary_width_m : kFloorMargin_m;
+    // The rules' penalty areas: Division A's on a 12 m field, B's otherwise.
+    const bool division_a = o_.field_length_m >= 11.0;
+    g.penalty_area_depth_m = division_a ? 1.8 : 1.0;
+    g.penalty_area_width_m = division_a ? 3.6 : 2.0;
+    g.center_circle_radius_m = 0.5;
     for (const SimCamera& c : cameras_)
       g.cameras.push_back(CameraCalibration{c.id, c.model.centre_F_m(), c.model.parameters()});
     g.straight = o_.published_ball;

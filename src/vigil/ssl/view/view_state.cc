@@ -14,8 +14,27 @@ double round3(double x) { return std::isfinite(x) ? std::round(x * 1000.0) / 100
 
 }  // namespace
 
+TrackerView tracker_view(const Tracker& tracker, TimeS t, double horizon_s, double step_s) {
+  TrackerView v;
+  v.path_step_s = step_s;
+  WorldState ahead;
+  for (double dt = step_s; dt <= horizon_s + 1e-9; dt += step_s) {
+    tracker.state_at(t + dt, ahead);
+    if (ahead.balls.empty()) break;
+    v.ball_path_m.push_back(ahead.balls.front().p_F_m);
+  }
+  for (int slot = 0; slot < kMaxCameras; ++slot) {
+    const CameraState& c = tracker.cameras().camera(slot);
+    if (c.camera_id < 0 || c.frames == 0) continue;
+    const bool same_clock = c.latency_samples > 0 && std::abs(c.latency_mean_s) < 10.0;
+    v.cameras.push_back({c.camera_id, c.frames, c.frame_interval_s > 0 ? 1.0 / c.frame_interval_s : 0.0,
+                         same_clock ? c.latency_mean_s : NAN});
+  }
+  return v;
+}
+
 std::string view_state_json(const WorldState& w, const FieldGeometry& f, const std::map<int, CameraFrame>& frames,
-                            const ViewSource& src) {
+                            const ViewSource& src, const TrackerView* tracker) {
   using nlohmann::json;
   json j;
   j["t"] = w.t_s;
@@ -29,7 +48,26 @@ std::string view_state_json(const WorldState& w, const FieldGeometry& f, const s
   j["field"] = {{"length", mm(f.field_length_m)}, {"width", mm(f.field_width_m)},
                 {"boundary", mm(f.boundary_width_m)}, {"goal_width", mm(f.goal_width_m)},
                 {"goal_depth", mm(f.goal_depth_m)}, {"ball_radius", mm(f.ball_radius_m)},
-                {"robot_radius", mm(f.max_robot_radius_m)}};
+                {"robot_radius", mm(f.max_robot_radius_m)}, {"penalty_depth", mm(f.penalty_area_depth_m)},
+                {"penalty_width", mm(f.penalty_area_width_m)}, {"center_radius", mm(f.center_circle_radius_m)}};
+  // SSL-Vision's own markings, when it sends them: the page draws these.
+  json lines = json::array(), arcs = json::array();
+  for (const FieldLine& l : f.lines)
+    lines.push_back({mm(l.p1_m.x()), mm(l.p1_m.y()), mm(l.p2_m.x()), mm(l.p2_m.y()), mm(l.thickness_m)});
+  for (const FieldArc& a : f.arcs)
+    arcs.push_back({mm(a.center_m.x()), mm(a.center_m.y()), mm(a.radius_m), round3(a.a1_rad), round3(a.a2_rad),
+                    mm(a.thickness_m)});
+  j["field"]["lines"] = std::move(lines);
+  j["field"]["arcs"] = std::move(arcs);
+  if (tracker != nullptr) {
+    json path = json::array(), cams = json::array();
+    for (const Eigen::Vector3d& p : tracker->ball_path_m) path.push_back({mm(p.x()), mm(p.y()), mm(p.z())});
+    for (const TrackerView::Camera& c : tracker->cameras)
+      cams.push_back({{"id", c.id}, {"frames", c.frames}, {"rate_hz", round3(c.rate_hz)},
+                      {"latency_ms", std::isfinite(c.latency_s) ? json(round3(c.latency_s * 1e3)) : json(nullptr)}});
+    j["tracker"] = {{"path", std::move(path)}, {"path_step_s", tracker->path_step_s}, {"cameras", std::move(cams)},
+                    {"step_us", std::isfinite(tracker->step_us) ? json(round3(tracker->step_us)) : json(nullptr)}};
+  }
   json balls = json::array();
   for (const BallEstimate& b : w.balls) {
     // The position's 2x2 covariance, mm^2: the page draws its 2-sigma ellipse.

@@ -7,10 +7,15 @@
 
 #include "vigil/ssl/measurements/camera_frame.h"
 #include "vigil/ssl/measurements/field_geometry.h"
+#include "vigil/ssl/world/tracker.h"
 #include "vigil/ssl/world/world_state.h"
 
+#include <Eigen/Core>
+
+#include <cmath>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace vigil::view {
 
@@ -29,8 +34,28 @@ struct ViewSource {
   double horizon_s = 0.0;         // how far past the newest detection the published state is predicted
 };
 
+/// What only a command that runs the tracker itself can show (serve,
+/// replay --view): the tracker's mind beyond the world state.
+struct TrackerView {
+  std::vector<Eigen::Vector3d> ball_path_m;  // the primary ball predicted ahead, every path_step_s
+  double path_step_s = 0.1;
+  struct Camera {
+    int id = 0;
+    std::uint64_t frames = 0;
+    double rate_hz = 0.0;
+    double latency_s = NAN;  // NaN: vision stamps another clock (a simulator's)
+  };
+  std::vector<Camera> cameras;
+  double step_us = NAN;  // tracker time per camera packet, mean
+};
+
+/// The primary ball's path over the next horizon_s, and each camera's
+/// rate and latency, from the tracker as it is at t.
+TrackerView tracker_view(const Tracker& tracker, TimeS t, double horizon_s = 1.0, double step_s = 0.1);
+
 /// JSON of one update. frames: each camera's newest frame, by camera id.
 std::string view_state_json(const WorldState& world, const FieldGeometry& field,
-                            const std::map<int, CameraFrame>& frames, const ViewSource& source);
+                            const std::map<int, CameraFrame>& frames, const ViewSource& source,
+                            const TrackerView* tracker = nullptr);
 
 }  // namespace vigil::view

@@ -3,6 +3,7 @@
 #include "vigil/core/units.h"
 
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 
 namespace vigil::ssl {
@@ -84,6 +85,28 @@ FieldGeometry to_field_geometry(const SSL_GeometryData& in) {
   if (f.goal_depth() > 0) g.goal_depth_m = mm_to_m(f.goal_depth());
   if (f.has_ball_radius() && f.ball_radius() > 0) g.ball_radius_m = mm_to_m(f.ball_radius());
   if (f.has_max_robot_radius() && f.max_robot_radius() > 0) g.max_robot_radius_m = mm_to_m(f.max_robot_radius());
+  if (f.penalty_area_depth() > 0) g.penalty_area_depth_m = mm_to_m(f.penalty_area_depth());
+  if (f.penalty_area_width() > 0) g.penalty_area_width_m = mm_to_m(f.penalty_area_width());
+  if (f.center_circle_radius() > 0) g.center_circle_radius_m = mm_to_m(f.center_circle_radius());
+  // Markings are only drawn: any that is not finite, or beyond the first
+  // 64, is left out rather than trusted.
+  auto finite = [](std::initializer_list<double> xs) {
+    for (double x : xs)
+      if (!std::isfinite(x)) return false;
+    return true;
+  };
+  for (const SSL_FieldLineSegment& l : f.field_lines()) {
+    if (g.lines.size() >= FieldGeometry::kMaxMarkings) break;
+    if (!finite({l.p1().x(), l.p1().y(), l.p2().x(), l.p2().y(), l.thickness()})) continue;
+    g.lines.push_back({Eigen::Vector2d(mm_to_m(l.p1().x()), mm_to_m(l.p1().y())),
+                       Eigen::Vector2d(mm_to_m(l.p2().x()), mm_to_m(l.p2().y())), mm_to_m(l.thickness())});
+  }
+  for (const SSL_FieldCircularArc& a : f.field_arcs()) {
+    if (g.arcs.size() >= FieldGeometry::kMaxMarkings) break;
+    if (!finite({a.center().x(), a.center().y(), a.radius(), a.a1(), a.a2(), a.thickness()}) || a.radius() < 0) continue;
+    g.arcs.push_back({Eigen::Vector2d(mm_to_m(a.center().x()), mm_to_m(a.center().y())), mm_to_m(a.radius()), a.a1(),
+                      a.a2(), mm_to_m(a.thickness())});
+  }
   for (const SSL_GeometryCameraCalibration& c : in.calib()) g.cameras.push_back(to_camera_calibration(c));
   if (in.has_models()) {
     const SSL_GeometryModels& m = in.models();
@@ -142,6 +165,29 @@ void to_geometry_data(const FieldGeometry& in, SSL_GeometryData& out) {
   f->set_boundary_width(static_cast<std::int32_t>(std::lround(m_to_mm(in.boundary_width_m))));
   f->set_ball_radius(static_cast<float>(m_to_mm(in.ball_radius_m)));
   f->set_max_robot_radius(static_cast<float>(m_to_mm(in.max_robot_radius_m)));
+  auto mm = [](double m) { return static_cast<std::int32_t>(std::lround(m_to_mm(m))); };
+  if (in.penalty_area_depth_m > 0) f->set_penalty_area_depth(mm(in.penalty_area_depth_m));
+  if (in.penalty_area_width_m > 0) f->set_penalty_area_width(mm(in.penalty_area_width_m));
+  if (in.center_circle_radius_m > 0) f->set_center_circle_radius(mm(in.center_circle_radius_m));
+  for (const FieldLine& l : in.lines) {
+    SSL_FieldLineSegment* o = f->add_field_lines();
+    o->set_name("line");
+    o->mutable_p1()->set_x(static_cast<float>(m_to_mm(l.p1_m.x())));
+    o->mutable_p1()->set_y(static_cast<float>(m_to_mm(l.p1_m.y())));
+    o->mutable_p2()->set_x(static_cast<float>(m_to_mm(l.p2_m.x())));
+    o->mutable_p2()->set_y(static_cast<float>(m_to_mm(l.p2_m.y())));
+    o->set_thickness(static_cast<float>(m_to_mm(l.thickness_m)));
+  }
+  for (const FieldArc& a : in.arcs) {
+    SSL_FieldCircularArc* o = f->add_field_arcs();
+    o->set_name("arc");
+    o->mutable_center()->set_x(static_cast<float>(m_to_mm(a.center_m.x())));
+    o->mutable_center()->set_y(static_cast<float>(m_to_mm(a.center_m.y())));
+    o->set_radius(static_cast<float>(m_to_mm(a.radius_m)));
+    o->set_a1(static_cast<float>(a.a1_rad));
+    o->set_a2(static_cast<float>(a.a2_rad));
+    o->set_thickness(static_cast<float>(m_to_mm(a.thickness_m)));
+  }
   for (const CameraCalibration& c : in.cameras) {
     SSL_GeometryCameraCalibration* cc = out.add_calib();
     cc->set_camera_id(static_cast<std::uint32_t>(c.camera_id));
