@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 
 namespace vigil::cli {
 
@@ -20,10 +21,7 @@ inline std::atomic<bool>& stop_requested() {
 inline void stop_on_signals() {
   stop_requested() = false;
   auto handler = [](int sig) {
-    if (stop_requested().exchange(true)) {  // the second: no more waiting
-      std::signal(sig, SIG_DFL);
-      std::raise(sig);
-    }
+    if (stop_requested().exchange(true)) std::_Exit(128 + sig);  // the second: no more waiting
   };
   std::signal(SIGINT, handler);
   std::signal(SIGTERM, handler);

@@ -41,9 +41,9 @@ int run_eval(EvalArgs a) {
     sim::ScenarioOptions o;
     try {
       o = sim::scenario(a.scenario, a.seed, a.duration_s);
-    } catch (const std::invalid_argument& e) {
+    } catch (const std::invalid_argument& e) {  // an unknown scenario: misused
       std::cerr << "vigil eval: " << e.what() << "\n";
-      return 1;
+      return 2;
     }
     const std::filesystem::path work =
         a.work.empty() ? std::filesystem::temp_directory_path() / ("vigil_eval_" + std::to_string(::getpid()))
@@ -74,7 +74,7 @@ int run_eval(EvalArgs a) {
   }
   if (a.log.empty() || a.truth_ball.empty()) {
     std::cerr << "vigil eval: give --capture DIR/NAME, --scenario NAME, or a LOG with --truth-ball CSV\n";
-    return 1;
+    return 2;
   }
   const GroundTruth truth = read_ground_truth(a.truth_ball, a.truth_robots);
   Tracker tracker(tracker_options_from(a.config));
@@ -115,17 +115,20 @@ void setup_eval(CLI::App& app) {
   CLI::Option* duration = cmd->add_option("--duration", args->duration_s, "scenario length, s; with --live and --capture: play only the first this many seconds")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
-  cmd->add_flag("--live", args->live,
+  CLI::Option* live = cmd->add_flag("--live", args->live,
                 "play the capture in real time over loopback into a `vigil serve` process and score what it "
                 "publishes, at each frame's timestamp, beside replay");
   cmd->add_option("--drift", args->live_args.drift, "--live: make vision's clock run this much slower (0.02: 2 %; "
                   "negative: faster)")
-      ->check(CLI::Range(-0.05, 0.05));
+      ->check(CLI::Range(-0.05, 0.05))
+      ->needs(live);
   cmd->add_option("--jitter-ms", args->live_args.jitter_ms, "--live: add an exponential latency of this mean, ms")
-      ->check(CLI::Range(0.0, 100.0));
+      ->check(CLI::Range(0.0, 100.0))
+      ->needs(live);
   cmd->add_option("--rate", args->live_args.rate_hz, "--live: vigil serve --rate, Hz")
       ->check(CLI::Range(1.0, 1000.0))
-      ->capture_default_str();
+      ->capture_default_str()
+      ->needs(live);
   cmd->add_option("--work", args->work, "where the simulated capture goes (default: a temporary folder)");
   cmd->add_option("--truth-ball", args->truth_ball, "ball truth CSV (frame_number,t_capture_s,x_mm,...)");
   cmd->add_option("--truth-robots", args->truth_robots, "robot truth CSV");

@@ -277,7 +277,7 @@ TEST(EvalCli, AFalseBallBeyondReachDoesNotTakeOverABallHiddenInPlay) {
 
 TEST(EvalCli, UnknownScenarioIsNamed) {
   testing::Child c({testing::vigil_binary(), "eval", "--scenario", "no-such-thing"});
-  EXPECT_EQ(c.wait_exit(milliseconds(20000)), 1);
+  EXPECT_EQ(c.wait_exit(milliseconds(20000)), 2) << "misused";
   EXPECT_NE(c.output().find("no-such-thing"), std::string::npos) << c.output();
 }
 

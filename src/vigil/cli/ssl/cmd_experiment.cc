@@ -85,14 +85,14 @@ int run_lost_frames(LostFramesArgs a) {
   }
   if (a.log.empty() || a.truth_ball.empty()) {
     std::cerr << "vigil experiment lost-frames: give --capture DIR/NAME, or a LOG with --truth-ball CSV\n";
-    return 1;
+    return 2;
   }
   LostFramesOptions o;
   try {
     o.shares = parse_shares(a.shares);
   } catch (const std::invalid_argument& e) {
     std::cerr << "vigil experiment lost-frames: " << e.what() << "\n";
-    return 1;
+    return 2;
   }
   o.runs = a.runs;
   o.base_seed = a.seed;
@@ -159,7 +159,7 @@ int run_chip_floor(ChipFloorArgs a) {
   }
   if (a.log.empty() || a.truth_ball.empty()) {
     std::cerr << "vigil experiment chip-floor: give --capture DIR/NAME, or a LOG with --truth-ball CSV\n";
-    return 1;
+    return 2;
   }
   const GroundTruth truth = read_ground_truth(a.truth_ball, "");
   const VisionInputs inputs = load_vision_inputs(a.log);

@@ -290,14 +290,14 @@ void setup_log(CLI::App& app) {
   auto info_opts = std::make_shared<LogOptions>();
   auto* info = log_cmd->add_subcommand(
       "info", "Summarise a log: records per type, cameras and frame rates, time spans, geometry, problems");
-  info->add_option("file", info_opts->path, "SSL log file (.log or .log.gz)")->required();
+  info->add_option("file", info_opts->path, "SSL log file (.log or .log.gz)")->required()->check(CLI::ExistingFile);
   info->add_flag("--json", info_opts->json, "Print one JSON object instead of text");
   info->callback([info_opts] { run_info(*info_opts); });
 
   auto cat_opts = std::make_shared<LogOptions>();
   auto* cat = log_cmd->add_subcommand(
       "cat", "One line per record: byte offset, receive time (s), type, payload size");
-  cat->add_option("file", cat_opts->path, "SSL log file (.log or .log.gz)")->required();
+  cat->add_option("file", cat_opts->path, "SSL log file (.log or .log.gz)")->required()->check(CLI::ExistingFile);
   cat->add_option("--type", cat_opts->types, "Only records of this message type (0..6; repeatable)");
   cat->add_flag("--json", cat_opts->json, "One JSON object per line, with the decoded message for types 2, 4, 5");
   cat->callback([cat_opts] { run_cat(*cat_opts); });

@@ -73,6 +73,8 @@ int run_serve(const ServeArgs& a) {
   double newest_capture_s = -std::numeric_limits<double>::infinity();
   double last_published_s = -std::numeric_limits<double>::infinity();
   double horizon_s = 0.0;
+  std::size_t clock_steps_seen = 0;
+  double last_capture_s = -std::numeric_limits<double>::infinity();
   const TrackedFrameSource source{make_uuid(), a.name};
   vigil::tracked::TrackerWrapperPacket packet;
   WorldState world;
@@ -124,8 +126,10 @@ int run_serve(const ServeArgs& a) {
           ++steps_timed;
           ++camera_packets[frame.camera_id];
           if (view) last_frames[frame.camera_id] = frame;
-          if (clock.observe(ns_to_s(dg.receive_time_ns), frame.t_capture_s))
+          if (clock.observe(ns_to_s(dg.receive_time_ns), frame.t_capture_s)) {
             newest_capture_s = std::max(newest_capture_s, frame.t_capture_s);
+            last_capture_s = frame.t_capture_s;
+          }
         }
       }
       continue;
@@ -136,6 +140,13 @@ int run_serve(const ServeArgs& a) {
     // What has come is used now: a camera of the same instant that is still
     // on its way is folded in exactly when it comes (the tracker rewinds).
     if (tracker.has_pending()) tracker.flush();
+    // Vision's clock jumped (a restarted SSL-Vision or simulator): the
+    // frames follow it, back too; between steps they strictly increase.
+    if (const std::size_t steps = clock.status().steps; steps != clock_steps_seen) {
+      clock_steps_seen = steps;
+      last_published_s = -std::numeric_limits<double>::infinity();
+      newest_capture_s = last_capture_s;
+    }
     const double t_s = std::max(clock.to_capture(ns_to_s(wall_now_ns())), std::nextafter(last_published_s, INFINITY));
     last_published_s = t_s;
     horizon_s = t_s - newest_capture_s;

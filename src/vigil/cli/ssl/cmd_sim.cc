@@ -15,6 +15,7 @@
 
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 
 namespace vigil::cli {
 namespace {
@@ -36,7 +37,13 @@ std::string strip_log_suffix(const std::string& path) {
 }
 
 int run_sim(const SimArgs& a) {
-  const sim::ScenarioOptions o = sim::scenario(a.scenario, a.seed, a.duration_s);
+  sim::ScenarioOptions o;
+  try {
+    o = sim::scenario(a.scenario, a.seed, a.duration_s);
+  } catch (const std::invalid_argument& e) {  // an unknown scenario: misused
+    std::cerr << "vigil sim: " << e.what() << "\n";
+    return 2;
+  }
   // A bar on a terminal, a line per tenth in a log file (core/progress.h).
   ProgressMeter meter("simulating " + a.scenario, "s", std::cerr, ProgressMeter::style_for_stderr(a.quiet));
   const auto total = static_cast<std::size_t>(std::ceil(a.duration_s));

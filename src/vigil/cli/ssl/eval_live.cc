@@ -25,6 +25,7 @@
 #include <sstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -57,6 +58,7 @@ struct Capture {
   std::vector<PlayItem> items;
   GroundTruth truth;
   std::size_t skipped_records = 0;  // not SSL_VISION_2014 (serve reads only those)
+  std::optional<std::string> problem;  // the log broke off here; what came before is played
 };
 
 /// Reads the capture, cuts it to duration_s, and applies the added drift
@@ -101,7 +103,7 @@ Capture load_capture(const LiveEvalArgs& a) {
     packet.SerializeToString(&item.payload);
     c.items.push_back(std::move(item));
   }
-  if (reader.problem()) std::cerr << "vigil eval --live: " << a.capture << ".log: " << reader.problem()->message << "\n";
+  if (reader.problem()) c.problem = reader.problem()->message;
   if (a.drift != 0.0 && !std::isnan(first_capture))
     for (BallTruth& b : c.truth.balls) {
       b.t_s = first_capture + (b.t_s - first_capture) * squeeze;
@@ -165,10 +167,19 @@ class ServeProcess {
     return false;
   }
   void interrupt() { kill(pid_, SIGINT); }
-  /// The exit status (as waitpid gives it).
-  int wait() {
+  /// The exit status (as waitpid gives it); a child that has not ended
+  /// within limit is killed.
+  int wait(milliseconds limit = milliseconds(10000)) {
     if (!exited_) {
-      waitpid(pid_, &status_, 0);
+      const auto until = std::chrono::steady_clock::now() + limit;
+      while (waitpid(pid_, &status_, WNOHANG) != pid_) {
+        if (std::chrono::steady_clock::now() > until) {
+          kill(pid_, SIGKILL);
+          waitpid(pid_, &status_, 0);
+          break;
+        }
+        std::this_thread::sleep_for(milliseconds(10));
+      }
       exited_ = true;
       reader_.join();
     }
@@ -246,7 +257,7 @@ std::string mm(const ErrorStats& s) {
 }
 
 nlohmann::json stats_json(const ErrorStats& s, double scale) {
-  return {{"n", s.n}, {"rmse", s.rmse * scale}, {"median", s.median * scale}, {"p95", s.p95 * scale},
+  return {{"n", s.n}, {"rmse", s.rmse * scale}, {"mean", s.mean * scale}, {"median", s.median * scale}, {"p95", s.p95 * scale},
           {"max", s.max * scale}};
 }
 
@@ -419,6 +430,9 @@ int run_eval_live(const LiveEvalArgs& a) {
             << "kicks, replay: " << kicks_text(replay_kicks) << "\n";
   if (tracked_counters.undecodable > 0)
     std::cout << tracked_counters.undecodable << " received datagrams were not tracked frames\n";
+  if (capture.skipped_records > 0)
+    std::cout << capture.skipped_records << " log records were not SSL_VISION_2014 packets (serve reads only those): "
+              << "not played\n";
 
   if (!a.series.empty()) {
     std::ostringstream s;
@@ -459,6 +473,11 @@ int run_eval_live(const LiveEvalArgs& a) {
         {"replay_kick_lag_frames", stats_json(replay_kicks.frames, 1.0)},
     };
     write_text_file(a.json, j.dump(2) + "\n");
+  }
+  if (capture.problem) {
+    std::cerr << "vigil eval --live: " << a.capture << ".log: " << *capture.problem
+              << " (everything before it was played and scored)\n";
+    return 1;
   }
   return 0;
 }

@@ -33,6 +33,9 @@ nlohmann::json eval_live(std::vector<std::string> args, const std::string& name)
 void expect_live_promises(const nlohmann::json& j, double seconds) {
   ASSERT_TRUE(j.is_object());
   EXPECT_GT(j["frames_received"].get<double>(), 0.9 * 100 * seconds) << "serve --rate 100";
+  EXPECT_GT(j["frames_scored"].get<double>(), 0.9 * j["frames_received"].get<double>()) << j.dump(2);
+  EXPECT_GT(j["live_ball_kicks_seen_mm"]["n"].get<double>(), 0.8 * j["frames_scored"].get<double>()) << j.dump(2);
+  EXPECT_GT(j["kicks"].get<int>(), 0) << "the capture must hold kicks for the kick checks to mean anything";
   EXPECT_EQ(j["timestamps_not_increasing"], 0) << j.dump(2);
   EXPECT_LT(j["clock_error_ms"]["p95"].get<double>(), 5.0) << j.dump(2);
   EXPECT_LT(j["clock_error_ms"]["median"].get<double>(), 1.5) << j.dump(2);

@@ -5,10 +5,12 @@
 // TRACKS.fields.csv); windows and raw triangulations on request.
 #include "vigil/cli/stop_signal.h"
 #include "vigil/cli/command_registry.h"
+#include "vigil/stereo/sources/live_camera_source.h"
 #include "vigil/stereo/pipeline/stereo_run.h"
 #include "vigil/stereo/sources/impacts_file.h"
 #include "vigil/stereo/sources/rig_file.h"
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <map>
@@ -160,11 +162,18 @@ int run_stereo_command(const StereoArgs& a) {
                 << " balls   " << std::flush;
   };
   // Ctrl-C ends a live run like the end of a recording: the files are
-  // completed and moved into place.
+  // completed and moved into place. A run over files is only cut short by
+  // it: its outputs are not written (the old files stay), and it fails.
+  const bool live = std::any_of(paths.begin(), paths.end(), [](const auto& kv) { return is_live_source(kv.second); });
   stop_on_signals();
   ro.should_stop = [] { return stop_requested().load(); };
   const auto t0 = std::chrono::steady_clock::now();
   const StereoRunSummary s = run_stereo(matcher, impacts, *tracker, out, ro);
+  if (stop_requested() && !live) {
+    out.discard();
+    std::cerr << "vigil stereo: interrupted: no output written (" << a.out << " and the others keep what they had)\n";
+    return 1;
+  }
   out.close();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) {
@@ -200,7 +209,8 @@ int run_stereo_command(const StereoArgs& a) {
     }
     if (s.unmatched_frames) std::cout << "  " << s.unmatched_frames << " frames had no partner and were dropped\n";
   }
-  return s.fields > 0 ? 0 : 3;
+  if (s.fields == 0) std::cerr << "vigil stereo: no field was read from the cameras\n";
+  return s.fields > 0 ? 0 : 1;
 }
 
 void setup_stereo(CLI::App& app) {

@@ -55,38 +55,80 @@ bool ClockModel::observe(double receive_s, double capture_s) {
     ++rejected_;
     return false;
   }
-  const double o = receive_s - capture_s;
+  const ClockPoint p{receive_s, receive_s - capture_s};
   if (ready()) {
-    const double above = o - offset_at(receive_s);
-    const bool earlier_than_possible = above < -options_.step_s;
-    const bool never_near = above > options_.step_s && receive_s - near_envelope_r_ > options_.step_confirm_s;
+    const double off = p.offset_s - offset_at(receive_s);
     const bool receive_went_back = receive_s < buckets_.back().receive_s - options_.step_s;
-    if (earlier_than_possible || never_near || receive_went_back) {
+    if (off < -options_.step_s || receive_went_back) {
+      // Received before it was captured, by the model: impossible but for a
+      // step (or a stray). Held aside until enough agree.
+      late_run_ = false;
+      const bool agrees = !candidates_.empty() &&
+                          std::abs(p.offset_s - candidates_.back().offset_s) <= options_.step_s &&
+                          receive_s >= candidates_.back().receive_s - options_.step_s;
+      if (!agrees) candidates_.clear();
+      candidates_.push_back(p);
+      if (candidates_.size() < options_.step_confirm_points) {
+        ++set_aside_;
+        return true;
+      }
+      set_aside_ -= candidates_.size() - 1;  // they were a step after all
+      const std::vector<ClockPoint> from = std::move(candidates_);
+      candidates_.clear();
       restart();
       ++steps_;
-    } else if (above <= options_.step_s) {
-      near_envelope_r_ = receive_s;
+      for (const ClockPoint& c : from) add(c);
+      return true;
+    }
+    candidates_.clear();
+    if (off > options_.step_s) {
+      // Late, which latency can be; a step only when every point is.
+      if (!late_run_) {
+        late_run_ = true;
+        late_since_s_ = receive_s;
+      } else if (receive_s - late_since_s_ >= options_.step_confirm_s) {
+        std::vector<ClockPoint> from;
+        for (const ClockPoint& q : recent_)
+          if (q.receive_s >= late_since_s_) from.push_back(q);
+        from.push_back(p);
+        points_ -= from.size() - 1;  // counted when they came; counted again below
+        late_run_ = false;
+        restart();
+        ++steps_;
+        for (const ClockPoint& c : from) add(c);
+        return true;
+      }
+    } else {
+      late_run_ = false;
     }
   }
-  if (!ready()) near_envelope_r_ = receive_s;
-  ++points_;
+  add(p);
+  return true;
+}
 
+void ClockModel::add(const ClockPoint& p) {
+  ++points_;
   const auto bucket = [this](double r) { return std::floor(r / options_.bucket_s); };
-  if (!buckets_.empty() && bucket(buckets_.back().receive_s) == bucket(receive_s)) {
-    if (o < buckets_.back().offset_s) buckets_.back() = {receive_s, o};
+  if (!buckets_.empty() && bucket(buckets_.back().receive_s) == bucket(p.receive_s)) {
+    if (p.offset_s < buckets_.back().offset_s) buckets_.back() = p;
   } else {
-    buckets_.push_back({receive_s, o});
+    buckets_.push_back(p);
   }
-  const auto old = std::find_if(buckets_.begin(), buckets_.end() - 1, [&](const ClockPoint& p) {
-    return p.receive_s >= receive_s - options_.horizon_s;
+  const auto old = std::find_if(buckets_.begin(), buckets_.end() - 1, [&](const ClockPoint& q) {
+    return q.receive_s >= p.receive_s - options_.horizon_s;
   });
   buckets_.erase(buckets_.begin(), old);
-  recent_.push_back({receive_s, o});
+  recent_.push_back(p);
   const double keep_s = std::max(options_.latency_window_s, options_.shift_confirm_s) + 0.1;
-  while (recent_.front().receive_s < receive_s - keep_s) recent_.pop_front();
+  while (recent_.front().receive_s < p.receive_s - keep_s) recent_.pop_front();
   line_ = fit_lower_envelope(buckets_, options_, hull_);
-  follow_a_rise(receive_s);
-  return true;
+  follow_a_rise(p.receive_s);
+}
+
+void ClockModel::restart() {
+  buckets_.clear();
+  recent_.clear();
+  line_ = {};
 }
 
 void ClockModel::follow_a_rise(double receive_s) {
@@ -102,11 +144,6 @@ void ClockModel::follow_a_rise(double receive_s) {
   ++shifts_;
 }
 
-void ClockModel::restart() {
-  buckets_.clear();
-  recent_.clear();
-  line_ = {};
-}
 
 ClockStatus ClockModel::status() const {
   ClockStatus s;
@@ -115,6 +152,7 @@ ClockStatus ClockModel::status() const {
   s.rejected = rejected_;
   s.steps = steps_;
   s.shifts = shifts_;
+  s.set_aside = set_aside_;
   if (!s.ready) return s;
   s.offset_s = offset_at(buckets_.back().receive_s);
   s.drift = line_.drift;

@@ -9,9 +9,11 @@
 // The model is that line: the lower envelope of the points over a sliding
 // horizon, fitted as the linear program "below every point, as high as
 // possible on average" (its solution is the edge of the points' lower
-// convex hull above their mean receive time). A packet below the line by
-// more than a step, or every packet above it by more than a step for a
-// while, means the source's clock jumped: the model starts again; every
+// convex hull above their mean receive time). Packets below the line by
+// more than a step, several in a row and agreeing with each other, or every
+// packet above it by more than a step for half a second, mean the source's
+// clock jumped: the model starts again from them (one packet far below
+// alone is set aside as a stray); every
 // packet of the last second a little above it means the offset rose
 // by as much (grSim's clock stalls now and then): the older points are
 // raised to match.
@@ -31,8 +33,13 @@ struct ClockModelOptions {
   double bucket_s = 0.05;       // one lowest point kept per bucket of receive time
   double min_span_s = 0.3;      // below this span only the offset is estimated, not the drift
   double max_drift = 0.10;      // |drift| is clamped to this (10 %)
-  double step_s = 0.05;         // a point this far off the envelope may be a clock step...
-  double step_confirm_s = 0.5;  // ...above it: only when no point came within step_s for this long
+  double step_s = 0.05;  // a point this far off the envelope may be a clock step:
+  /// below it (received before it was captured, by the model): when this
+  /// many in a row agree with each other; one alone is set aside (a stray);
+  std::size_t step_confirm_points = 3;
+  /// above it (late): when every point has been that late for this long,
+  /// from the first of them (latency jitter and bursts leave some near).
+  double step_confirm_s = 0.5;
   /// Every point of the last shift_confirm_s above the envelope by more
   /// than shift_s: the offset rose (the source's clock lost time, a hiccup
   /// of a simulator, or the network's latency grew); the older points are
@@ -72,6 +79,7 @@ struct ClockStatus {
   std::size_t points = 0;  // accepted
   std::size_t rejected = 0;  // non-finite times
   std::size_t steps = 0;   // restarts after a clock step
+  std::size_t set_aside = 0;  // far-off points no others agreed with (stray packets), or not yet
   std::size_t shifts = 0;  // rises of the offset followed (shift_s)
 };
 
@@ -91,15 +99,18 @@ class ClockModel {
 
  private:
   void restart();
+  void add(const ClockPoint& p);
   void follow_a_rise(double receive_s);
 
   ClockModelOptions options_;
   std::vector<ClockPoint> buckets_;  // the lowest point of each bucket, oldest first (a few hundred)
   std::deque<ClockPoint> recent_;    // every point of the latency window
   ClockLine line_;
-  double near_envelope_r_ = 0.0;     // the last point within step_s of the envelope
+  std::vector<ClockPoint> candidates_;  // points in a row far below that agree: a step, once there are enough
+  bool late_run_ = false;               // every point since late_since_s_ far above the envelope
+  double late_since_s_ = 0.0;
   std::vector<ClockPoint> hull_;     // reused
-  std::size_t points_ = 0, rejected_ = 0, steps_ = 0, shifts_ = 0;
+  std::size_t points_ = 0, rejected_ = 0, steps_ = 0, shifts_ = 0, set_aside_ = 0;
 };
 
 }  // namespace vigil

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -148,9 +149,23 @@ TEST(ClockModel, TimesThatAreNotNumbersAreCountedAndIgnored) {
 TEST(ClockModel, AReceiveClockThatGoesBackStartsAgain) {
   ClockModel model;
   for (int i = 0; i < 200; ++i) model.observe(100.0 + i / 60.0, 50.0 + i / 60.0);
-  model.observe(90.0, 50.0 + 200 / 60.0);  // the receiving host's clock was set back 13 s
+  // The receiving host's clock is set back 10 s, and vision's with it: the
+  // offset is the same, only the receive time went back.
+  for (int i = 0; i < 3; ++i) model.observe(90.0 + i / 60.0, 40.0 + i / 60.0);
   EXPECT_EQ(model.status().steps, 1u);
-  EXPECT_NEAR(model.to_capture(90.0), 50.0 + 200 / 60.0, 1e-9);
+  EXPECT_NEAR(model.to_capture(90.1), 40.1, 1e-9);
+}
+
+TEST(ClockModel, AStrayPacketOrALatePacketAfterASilenceIsNoStep) {
+  ClockModel model;
+  for (int i = 0; i < 600; ++i) model.observe(100.0 + i / 60.0, 50.0 + i / 60.0);  // offset 50 s
+  model.observe(110.0, 110.0);  // a packet stamped a minute ahead: set aside
+  // Vision pauses for 2 s; the packets after it are held up 200 ms and
+  // come in a burst, then on time again.
+  for (int k = 0; k <= 100; ++k) model.observe(std::max(112.2 + 0.001 * k, 112.0 + k / 60.0), 62.0 + k / 60.0);
+  EXPECT_EQ(model.status().steps, 0u);
+  EXPECT_EQ(model.status().set_aside, 1u);
+  EXPECT_NEAR(model.to_capture(115.0), 65.0, 1e-6);
 }
 
 }  // namespace

@@ -50,6 +50,14 @@ StereoCsvWriter::~StereoCsvWriter() {
   }
 }
 
+void StereoCsvWriter::discard() {
+  for (std::FILE** f : {&tracks_, &fields_, &windows_, &raw_}) {
+    if (*f) std::fclose(*f);
+    *f = nullptr;
+  }
+  for (auto& out : outputs_) out->discard();
+}
+
 void StereoCsvWriter::close() {
   bool ok = true;
   for (std::FILE** f : {&tracks_, &fields_, &windows_, &raw_}) {

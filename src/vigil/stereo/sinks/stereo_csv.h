@@ -34,6 +34,8 @@ class StereoCsvWriter {
   void write_tracks(double t_s, std::span<const StereoBallEstimate> balls);
   void write_field(const FieldReport& report);
   void close();
+  /// Closes without moving anything into place: the old files stay.
+  void discard();
 
  private:
   std::FILE* tracks_ = nullptr;
