@@ -4,6 +4,7 @@
 // Renders a juggling scenario (one, two, high, cross, five, or mocap: the
 // recorded juggling in --input) as a stereo image dataset with its truth
 // (layout: stereo/sim/juggle_dataset.h).
+#include "vigil/core/progress.h"
 #include "vigil/cli/command_registry.h"
 
 #include "vigil/stereo/sim/ball_renderer.h"
@@ -125,15 +126,9 @@ int run_juggle(const JuggleArgs& a) {
   dso.ext = a.ext;
   dso.meta = meta;
   const auto start = Clock::now();
-  int shown_percent = -1;  // redraw only when the number changes
-  auto progress = [&](double f) {
-    const int percent = static_cast<int>(100 * f);
-    if (a.quiet || percent == shown_percent) return;
-    shown_percent = percent;
-    std::cerr << fmt::format("\rrendering {} [{:<30}] {:3.0f} %", a.scenario, std::string(static_cast<std::size_t>(f * 30), '#'),
-                               100 * f)
-                << (f >= 1.0 ? "\n" : "") << std::flush;
-  };
+  // A bar on a terminal, a line per tenth in a log file (core/progress.h).
+  ProgressMeter meter("rendering " + a.scenario, "of the frames", std::cerr, ProgressMeter::style_for_stderr(a.quiet));
+  auto progress = [&](double f) { meter.update(static_cast<std::size_t>(std::lround(100 * f)), 100); };
   const sim::JuggleDatasetSummary s = sim::write_juggle_dataset(a.out, scene, renderer, dso, progress);
   if (!s.ok()) {
     std::cerr << "\nvigil sim juggle: " << s.error << "\n";
