@@ -133,8 +133,9 @@ target_link_libraries(vigil_stereo PUBLIC vigil_stereo_core vigil_opencv yaml-cp
 # `vigil` runs the SSL commands and hands the juggling sensor's to
 # `vigil-stereo` beside it (as git does), so that an SSL command never loads
 # OpenCV or GStreamer.
-add_library(vigil_cli STATIC ${CMAKE_SOURCE_DIR}/src/vigil/cli/command_registry.cc)
-target_link_libraries(vigil_cli PUBLIC vigil_core CLI11::CLI11)
+add_library(vigil_cli STATIC ${CMAKE_SOURCE_DIR}/src/vigil/cli/command_registry.cc
+            ${CMAKE_SOURCE_DIR}/src/vigil/cli/child_process.cc)
+target_link_libraries(vigil_cli PUBLIC vigil_core CLI11::CLI11 fmt::fmt Threads::Threads)
 vigil_sources(CLI_SSL_SRC cli/ssl)
 add_executable(vigil ${CMAKE_SOURCE_DIR}/src/vigil/cli/main.cc ${CLI_SSL_SRC})
 target_link_libraries(vigil PRIVATE vigil_cli vigil_ssl)

@@ -10,14 +10,12 @@
 // step is thus exactly what a user would type, and the page lists the
 // command lines, so every number in it can be reproduced by hand.
 #include "vigil/core/output_file.h"
+#include "vigil/cli/child_process.h"
 #include "vigil/cli/command_registry.h"
 #include "vigil/ssl/eval/report_html.h"
 
 #include <fmt/format.h>
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -27,8 +25,6 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
-
-extern char** environ;
 
 namespace vigil::cli {
 namespace {
@@ -46,28 +42,7 @@ struct ReportArgs {
   bool quiet = false;
 };
 
-enum class Output { kShow, kHideStdout, kHideAll };
-
-/// Runs argv[0] with argv, waits; the exit code, 128 + signal, or -errno
-/// when it could not be started at all (not found).
-int run_child(const std::vector<std::string>& argv, Output output) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  if (output != Output::kShow) posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  if (output == Output::kHideAll) posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
-  std::vector<char*> cargv;
-  for (const std::string& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
-  cargv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, cargv[0], &actions, nullptr, cargv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) return -rc;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -errno;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+using Output = ChildOutput;
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -1,5 +1,6 @@
 #include "vigil/cli/ssl/eval_live.h"
 
+#include "vigil/cli/child_process.h"
 #include "vigil/cli/ssl/tracker_cli.h"
 #include "vigil/core/output_file.h"
 #include "vigil/ssl/eval/live_eval.h"
@@ -24,18 +25,11 @@
 #include <iomanip>
 #include <sstream>
 #include <iostream>
-#include <mutex>
 #include <optional>
 #include <random>
 #include <thread>
 
-#include <fcntl.h>
-#include <poll.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
-
-extern char** environ;
 
 namespace vigil::cli {
 namespace {
@@ -111,89 +105,6 @@ Capture load_capture(const LiveEvalArgs& a) {
     }
   return c;
 }
-
-/// `vigil serve` as a child process, its output kept.
-class ServeProcess {
- public:
-  explicit ServeProcess(const std::vector<std::string>& args) {
-    int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
-    posix_spawn_file_actions_adddup2(&actions, fds[1], 2);
-    std::vector<char*> argv;
-    for (const std::string& s : args) argv.push_back(const_cast<char*>(s.c_str()));
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, args[0].c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    close(fds[1]);
-    if (rc != 0) {
-      close(fds[0]);
-      throw std::runtime_error(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
-    }
-    reader_ = std::thread([this, fd = fds[0]] {
-      char buf[4096];
-      for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;) {
-        std::lock_guard lock(mutex_);
-        output_.append(buf, static_cast<std::size_t>(n));
-      }
-      close(fd);
-    });
-  }
-  ~ServeProcess() {
-    if (!exited_) {
-      kill(pid_, SIGKILL);
-      wait();
-    }
-  }
-  std::string output() {
-    std::lock_guard lock(mutex_);
-    return output_;
-  }
-  bool wait_for(const std::string& text, milliseconds limit) {
-    const auto until = std::chrono::steady_clock::now() + limit;
-    while (std::chrono::steady_clock::now() < until) {
-      if (output().find(text) != std::string::npos) return true;
-      int status;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        status_ = status;
-        reader_.join();
-        return output().find(text) != std::string::npos;
-      }
-      std::this_thread::sleep_for(milliseconds(20));
-    }
-    return false;
-  }
-  void interrupt() { kill(pid_, SIGINT); }
-  /// The exit status (as waitpid gives it); a child that has not ended
-  /// within limit is killed.
-  int wait(milliseconds limit = milliseconds(10000)) {
-    if (!exited_) {
-      const auto until = std::chrono::steady_clock::now() + limit;
-      while (waitpid(pid_, &status_, WNOHANG) != pid_) {
-        if (std::chrono::steady_clock::now() > until) {
-          kill(pid_, SIGKILL);
-          waitpid(pid_, &status_, 0);
-          break;
-        }
-        std::this_thread::sleep_for(milliseconds(10));
-      }
-      exited_ = true;
-      reader_.join();
-    }
-    return status_;
-  }
-
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
-  std::thread reader_;
-  std::mutex mutex_;
-  std::string output_;
-};
 
 PublishedFrame to_published(double receive_s, const WorldState& w) {
   PublishedFrame f;
@@ -325,14 +236,14 @@ int run_eval_live(const LiveEvalArgs& a) {
     }
   } join_listener{stop, listen};
 
-  std::unique_ptr<ServeProcess> serve;
+  std::unique_ptr<ChildProcess> serve;
   try {
-    serve = std::make_unique<ServeProcess>(serve_args);
+    serve = std::make_unique<ChildProcess>(serve_args, ChildOutput::kCapture);
   } catch (const std::exception& e) {
     std::cerr << "vigil eval --live: " << e.what() << "\n";
     return 1;
   }
-  if (!serve->wait_for("vigil serve: vision", milliseconds(10000))) {
+  if (!serve->wait_for_output("vigil serve: vision", milliseconds(10000))) {
     std::cerr << "vigil eval --live: vigil serve did not start:\n" << serve->output();
     return 1;
   }
@@ -361,11 +272,11 @@ int run_eval_live(const LiveEvalArgs& a) {
   // (the capture's end, or the cut of --duration): not scored.
   const double last_send_s = send_times.back();
   std::this_thread::sleep_for(milliseconds(100));
-  serve->interrupt();
-  const int status = serve->wait();
+  serve->signal(SIGINT);
+  const int status = serve->wait(milliseconds(10000));
   stop = true;
   listen.join();
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (status != 0) {
     std::cerr << "vigil eval --live: vigil serve failed:\n" << serve->output();
     return 1;
   }
